@@ -1,0 +1,1 @@
+"""sectorpilot ground tools: the ``sectorpilot`` command line."""

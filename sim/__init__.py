@@ -1,0 +1,1 @@
+"""sectorpilot simulator: quadrotor dynamics. Never imports ``autopilot``."""
