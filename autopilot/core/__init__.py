@@ -1,1 +1,35 @@
-"""core."""
+"""The paper's control law as a pure library.
+
+Nothing here opens a socket, reads a clock or configures logging: every block is
+built with the sample time Ts (or takes dt) and is driven by its caller. The
+MAVLink processes (``autopilot.mavlink``) and the in-process verification flight
+wrap these blocks; the frozen dataclasses of :mod:`autopilot.core.messages` are
+the seam between them.
+"""
+
+from .config import ControllerConfig
+from .controller import FlightController
+from .messages import (
+    ControlOutput,
+    LoopSignals,
+    PositionSetpoint,
+    VehicleState,
+    VelocitySetpoint,
+)
+from .stability import Loop, SectorEstimate, SectorReport, StabilityMonitor, Status, corollary1
+
+__all__ = [
+    "ControlOutput",
+    "ControllerConfig",
+    "FlightController",
+    "Loop",
+    "LoopSignals",
+    "PositionSetpoint",
+    "SectorEstimate",
+    "SectorReport",
+    "StabilityMonitor",
+    "Status",
+    "VehicleState",
+    "VelocitySetpoint",
+    "corollary1",
+]

@@ -1,0 +1,124 @@
+"""The FlightController: the nested PD architecture of Fig. 1, one step per Ts."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .attitude import attitude_error, attitude_torque
+from .conditioning import SetpointConditioner
+from .config import ControllerConfig
+from .inertial import force_to_attitude, position_to_velocity, velocity_to_force
+from .lead import make_lead
+from .limits import sigma, wrap_pi
+from .messages import ControlOutput, LoopSignals, PositionSetpoint, VehicleState, VelocitySetpoint
+from .mixer import Mixer
+from .stability import Loop
+
+
+class FlightController:
+    """Setpoint conditioning -> inertial loop -> eq. 16 + sigma_c -> attitude loop
+    -> mixer -> lead compensator -> sigma, at the sample time ``config.Ts_s``.
+
+    ``step`` takes the measured state and a position (or velocity) setpoint
+    and returns the rotor thrust commands with every intermediate signal,
+    including the x and y of each loop for the sector monitor. ``configure``
+    swaps the constants (a gain change) from the next step on, keeping the
+    filters' states.
+    """
+
+    def __init__(self, config: ControllerConfig, zeta0_ned_m=(0.0, 0.0, 0.0), psi0_rad: float = 0.0):
+        self.config = config
+        self.conditioner = _conditioner(config, np.asarray(zeta0_ned_m, dtype=float), psi0_rad)
+        self.lead = make_lead(config.tau_s, config.lead_T_s, config.Ts_s, config.lead_enabled)
+        self.mixer = Mixer(config.delta_m, config.Kt_m)
+        self._I_b = np.array(config.I_b_kg_m2, dtype=float)
+        self._psi_prev = self._psi_continuous = psi0_rad
+
+    @property
+    def gains(self) -> dict[Loop, float]:
+        c = self.config
+        return {Loop.ANGULAR_MOMENTUM: c.k_yw, Loop.ATTITUDE: c.k_eta,
+                Loop.VELOCITY: c.k_vI, Loop.POSITION: c.k_zeta}
+
+    def reset(self, state: VehicleState, rotor_thrust_N: float = 0.0) -> None:
+        """Start from this state: the conditioned setpoint at rest on the vehicle's
+        pose, the lead compensator in steady state at ``rotor_thrust_N``."""
+        psi = float(state.eta_rad[2])
+        self.conditioner.reset(state.zeta_ned_m, psi)
+        self.lead.reset(rotor_thrust_N)
+        self._psi_prev = self._psi_continuous = psi
+
+    def configure(self, config: ControllerConfig) -> None:
+        """Use new constants from the next step on.
+
+        Blocks whose constants did not change keep their state; a rebuilt
+        setpoint filter restarts at rest on its current value, a rebuilt lead
+        compensator in steady state at its current output.
+        """
+        old, self.config = self.config, config
+        if _conditioning_key(old) != _conditioning_key(config):
+            self.conditioner = _conditioner(config, self.conditioner.position_filter.value,
+                                            self.conditioner.yaw_filter.value)
+        if (old.tau_s, old.lead_T_s, old.Ts_s) != (config.tau_s, config.lead_T_s, config.Ts_s):
+            output = self.lead.output
+            self.lead = make_lead(config.tau_s, config.lead_T_s, config.Ts_s, config.lead_enabled)
+            self.lead.reset(output)
+        self.mixer = Mixer(config.delta_m, config.Kt_m)
+        self._I_b = np.array(config.I_b_kg_m2, dtype=float)
+
+    def step(self, state: VehicleState, setpoint: PositionSetpoint | VelocitySetpoint) -> ControlOutput:
+        c = self.config
+        zeta, v_I, eta, w = state.zeta_ned_m, state.v_I_ned_m_s, state.eta_rad, state.w_frd_rad_s
+        if isinstance(setpoint, VelocitySetpoint):
+            self.conditioner.hold_position(zeta)
+            zeta_d = np.array(zeta, dtype=float)
+            e_zeta = np.zeros(3)
+            v_d = _limit_norm(np.asarray(setpoint.v_d_ned_m_s, dtype=float), c.v_max_m_s)
+        else:
+            zeta_d = self.conditioner.update_position(setpoint.zeta_s_ned_m)
+            e_zeta, v_d = position_to_velocity(zeta_d, zeta, c.k_zeta)
+        psi_d = self.conditioner.update_yaw(setpoint.psi_s_rad)
+        e_v, f_Ic = velocity_to_force(v_d, v_I, c.k_vI, c.m_kg, c.g_m_s2)
+
+        phi_set, theta_set, T_c, tilt_limited = force_to_attitude(
+            f_Ic, eta, c.tilt_max_rad, c.hover_thrust_N)
+        eta_set = np.array([phi_set, theta_set, psi_d])
+        y_w = self._I_b * w
+        x_eta, Gamma_c = attitude_torque(attitude_error(eta_set, eta), y_w, c.k_yw, c.k_eta)
+
+        thrust, saturated = sigma(self.lead.update(self.mixer.mix(Gamma_c, T_c)), c.Tmax_N)
+
+        psi = float(eta[2])
+        self._psi_continuous += wrap_pi(psi - self._psi_prev)
+        self._psi_prev = psi
+        signals = LoopSignals(
+            x_yw=Gamma_c, y_yw=y_w,
+            x_eta=x_eta, y_eta=np.array([eta[0], eta[1], self._psi_continuous]),
+            x_vI=c.k_vI * e_v, y_vI=np.asarray(v_I, dtype=float),
+            x_zeta=c.k_zeta * e_zeta,
+            y_zeta=np.asarray(zeta, dtype=float),
+        )
+        return ControlOutput(
+            thrust_cmd_N=thrust, saturated=saturated, zeta_d_ned_m=zeta_d, psi_d_rad=psi_d,
+            v_d_ned_m_s=v_d, f_Ic_ned_N=f_Ic, eta_set_rad=eta_set, tilt_limited=tilt_limited,
+            T_c_N=T_c, Gamma_c_frd_Nm=Gamma_c, signals=signals,
+        )
+
+
+def _conditioning_key(c: ControllerConfig) -> tuple[float, ...]:
+    return (c.v_max_m_s, c.w_f_rad_s, c.w_f_yaw_rad_s, c.Ts_s)
+
+
+def _lead_key(c: ControllerConfig) -> tuple:
+    return (c.tau_s, c.lead_T_s, c.Ts_s, c.lead_enabled)
+
+
+def _conditioner(c: ControllerConfig, zeta0: np.ndarray, psi0: float) -> SetpointConditioner:
+    return SetpointConditioner(c.v_max_m_s, c.w_f_rad_s, c.w_f_yaw_rad_s, c.Ts_s, zeta0, psi0)
+
+
+def _limit_norm(v: np.ndarray, limit: float) -> np.ndarray:
+    n = math.sqrt(float(v @ v))
+    return v if n <= limit else v * (limit / n)

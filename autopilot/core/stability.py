@@ -1,0 +1,138 @@
+"""The sector-stability monitor: eq. 18 and Corollary 1 for each loop of Table II.
+
+For a loop whose plant maps the controller output x to the measured output y,
+the paper's sector coefficient is the cumulative ratio
+
+    a(T) = <y, x>_T / ||x_T||^2,        (eq. 18)
+
+reported once the input energy ||x_T||^2 exceeds eps_min, with y measured
+from its value when the monitor starts (Definition 3 assumes y(0) = 0).
+Corollary 1: the loop with gain k is l2-stable if a >= 0, or if a < 0 and
+0 < k < -1/a; we report the margin -k a (below 1 means satisfied).
+
+Apart from the paper's estimate, :class:`SectorEstimate` keeps a windowed one
+with exponential forgetting (time constant ``window_s``) for watching recent
+behaviour in flight. It is only ever reported as ``a_windowed``; the verdict is
+always the paper's cumulative one.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from enum import IntEnum
+
+import numpy as np
+
+from .messages import LoopSignals
+
+
+class Loop(IntEnum):
+    """The four loops of Table II (values match the MAVLink enum SECTOR_LOOP)."""
+
+    ANGULAR_MOMENTUM = 0    # k_yw:   Gamma_c -> y_w
+    ATTITUDE = 1            # k_eta:  k_eta e_eta -> eta
+    VELOCITY = 2            # k_vI:   k_vI e_v -> v_I
+    POSITION = 3            # k_zeta: k_zeta e_zeta -> zeta - zeta(0)
+
+
+class Status(IntEnum):
+    """Corollary 1's verdict (values match the MAVLink enum SECTOR_STATUS)."""
+
+    INSUFFICIENT_EXCITATION = 0
+    SATISFIED = 1
+    VIOLATED = 2
+
+
+GAIN_NAME = {Loop.ANGULAR_MOMENTUM: "k_yw", Loop.ATTITUDE: "k_eta",
+             Loop.VELOCITY: "k_vI", Loop.POSITION: "k_zeta"}
+
+
+@dataclass(frozen=True, slots=True)
+class SectorReport:
+    loop: Loop
+    k: float
+    a: float | None             # eq. 18, None until ||x_T||^2 > eps_min
+    bound: float | None         # -1/a when a < 0 (Corollary 1: k must stay below it)
+    margin: float | None        # -k a; below 1 means satisfied
+    input_energy: float         # ||x_T||^2
+    a_windowed: float | None    # exponentially forgetting estimate, for run-time watching
+    status: Status
+
+
+def corollary1(k: float, a: float | None) -> Status:
+    """Corollary 1: satisfied when a >= 0 (any k > 0), or a < 0 and 0 < k < -1/a."""
+    if a is None:
+        return Status.INSUFFICIENT_EXCITATION
+    if k <= 0.0:
+        return Status.VIOLATED
+    if a >= 0.0:
+        return Status.SATISFIED
+    return Status.SATISFIED if k < -1.0 / a else Status.VIOLATED
+
+
+class SectorEstimate:
+    """Running <y, x>_T and ||x_T||^2 for one loop, plus a windowed pair."""
+
+    def __init__(self, loop: Loop, eps_min: float, Ts_s: float, window_s: float):
+        if eps_min <= 0.0 or Ts_s <= 0.0 or window_s <= 0.0:
+            raise ValueError("eps_min, Ts and the window time constant must be positive")
+        self.loop = loop
+        self.eps_min = eps_min
+        self.forget = math.exp(-Ts_s / window_s)
+        self.reset()
+
+    def reset(self) -> None:
+        """Start again: the next sample's y becomes y(0)."""
+        self._y0: np.ndarray | None = None
+        self.yx = self.xx = 0.0
+        self.yx_w = self.xx_w = 0.0
+        self.samples = 0
+
+    def update(self, x: np.ndarray, y: np.ndarray) -> None:
+        if self._y0 is None:
+            self._y0 = np.array(y, dtype=float)
+        yx = float((y - self._y0) @ x)
+        xx = float(x @ x)
+        self.yx += yx
+        self.xx += xx
+        self.yx_w = self.forget * self.yx_w + yx
+        self.xx_w = self.forget * self.xx_w + xx
+        self.samples += 1
+
+    @property
+    def a(self) -> float | None:
+        return self.yx / self.xx if self.xx > self.eps_min else None
+
+    @property
+    def a_windowed(self) -> float | None:
+        return self.yx_w / self.xx_w if self.xx_w > self.eps_min else None
+
+    def report(self, k: float) -> SectorReport:
+        a = self.a
+        bound = -1.0 / a if a is not None and a < 0.0 else None
+        margin = -k * a if a is not None else None
+        return SectorReport(loop=self.loop, k=k, a=a, bound=bound, margin=margin,
+                            input_energy=self.xx, a_windowed=self.a_windowed,
+                            status=corollary1(k, a))
+
+
+class StabilityMonitor:
+    """The four loops' estimates, fed with each step's :class:`LoopSignals`."""
+
+    def __init__(self, Ts_s: float, eps_min: dict[Loop, float], window_s: float):
+        self.loops = {loop: SectorEstimate(loop, eps_min[loop], Ts_s, window_s) for loop in Loop}
+
+    def reset(self) -> None:
+        for estimate in self.loops.values():
+            estimate.reset()
+
+    def update(self, s: LoopSignals) -> None:
+        L = self.loops
+        L[Loop.ANGULAR_MOMENTUM].update(s.x_yw, s.y_yw)
+        L[Loop.ATTITUDE].update(s.x_eta, s.y_eta)
+        L[Loop.VELOCITY].update(s.x_vI, s.y_vI)
+        L[Loop.POSITION].update(s.x_zeta, s.y_zeta)
+
+    def reports(self, gains: dict[Loop, float]) -> tuple[SectorReport, ...]:
+        return tuple(self.loops[loop].report(gains[loop]) for loop in Loop)

@@ -1,0 +1,59 @@
+"""Every tunable parameter, declared once. Defaults come from the airframe."""
+
+from __future__ import annotations
+
+import math
+
+from airframes import Airframe
+
+from .schema import ParamDef
+
+EPS_MIN_DEFAULTS = {"yw": 1e-8, "eta": 1e-8, "vI": 1e-4, "zeta": 1e-4}
+"""eps_min per loop, in the squared units of that loop's x, summed over samples."""
+
+SECTOR_WINDOW_S = 10.0
+"""Time constant of the windowed (forgetting) sector estimate."""
+
+
+def param_definitions(airframe: Airframe) -> tuple[ParamDef, ...]:
+    """The parameter table for this airframe (defaults from its file)."""
+    c, p = airframe.control, airframe.physical
+    return (
+        # Table II gains
+        ParamDef("ATT_K_YW", float, c.k_yw, 1e-3, 1e4, "1/s", "k_yw: angular momentum loop gain, "
+                 "Gamma_c = k_yw (k_eta e_eta - y_w)", "Gains", "k_yw"),
+        ParamDef("ATT_K_ETA", float, c.k_eta, 1e-5, 1e2, "N.m.s/rad", "k_eta: attitude loop gain",
+                 "Gains", "k_eta"),
+        ParamDef("POS_K_VI", float, c.k_vI, 1e-3, 1e3, "N.s/m", "k_vI: inertial velocity loop gain, "
+                 "f_Ic = k_vI e_v - m g e_D", "Gains", "k_vI"),
+        ParamDef("POS_K_ZETA", float, c.k_zeta, 1e-3, 1e2, "1/s", "k_zeta: position loop gain, "
+                 "v_d = k_zeta e_zeta", "Gains", "k_zeta"),
+        # Setpoint conditioning, lead compensator, sigma_c
+        ParamDef("SP_V_MAX", float, c.v_max_m_s, 0.05, 20.0, "m/s", "Setpoint rate limiter: maximum "
+                 "speed of the position setpoint along the line to the target", "Conditioning",
+                 "v_max_m_s"),
+        ParamDef("SP_W_F", float, c.w_f_rad_s, 0.05, 100.0, "rad/s", "Natural frequency of the "
+                 "critically damped position setpoint filter", "Conditioning", "w_f_rad_s"),
+        ParamDef("SP_W_F_YAW", float, c.w_f_rad_s, 0.05, 100.0, "rad/s", "Natural frequency of the "
+                 "critically damped yaw setpoint filter", "Conditioning", "w_f_yaw_rad_s"),
+        ParamDef("LEAD_T", float, c.lead_T_s, 1e-4, round(0.999 * p.tau_s, 6), "s", "Lead compensator "
+                 "(tau s + 1)/(T s + 1): pole time constant T, below the rotor lag tau",
+                 "Conditioning", "lead_T_s"),
+        ParamDef("LEAD_EN", int, 1, 0, 1, "", "1: lead compensator on; 0: bypassed (for a plant "
+                 "without rotor lag)", "Conditioning", "lead_enabled"),
+        ParamDef("TILT_MAX", float, c.tilt_max_rad, 0.05, round(math.pi / 2 - 0.01, 6), "rad",
+                 "sigma_c: limit on the roll and pitch setpoints", "Conditioning", "tilt_max_rad"),
+        # Sector-stability monitor
+        ParamDef("SEC_EPS_YW", float, EPS_MIN_DEFAULTS["yw"], 1e-15, 1e6, "(N.m)^2",
+                 "eps_min of the angular momentum loop: a is reported once ||x_T||^2 exceeds it",
+                 "Monitor", "eps_yw"),
+        ParamDef("SEC_EPS_ETA", float, EPS_MIN_DEFAULTS["eta"], 1e-15, 1e6, "(N.m.s)^2",
+                 "eps_min of the attitude loop", "Monitor", "eps_eta"),
+        ParamDef("SEC_EPS_VI", float, EPS_MIN_DEFAULTS["vI"], 1e-15, 1e6, "N^2",
+                 "eps_min of the inertial velocity loop", "Monitor", "eps_vI"),
+        ParamDef("SEC_EPS_ZETA", float, EPS_MIN_DEFAULTS["zeta"], 1e-15, 1e6, "(m/s)^2",
+                 "eps_min of the position loop", "Monitor", "eps_zeta"),
+        ParamDef("SEC_WINDOW", float, SECTOR_WINDOW_S, 0.1, 3600.0, "s", "Time constant of the "
+                 "windowed sector estimate (exponential forgetting); the verdict uses the paper's "
+                 "cumulative estimate", "Monitor", "window_s"),
+    )

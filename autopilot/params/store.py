@@ -1,0 +1,62 @@
+"""Validated parameter values, and what the control law is built from them."""
+
+from __future__ import annotations
+
+from airframes import Airframe
+
+from ..core.config import ControllerConfig
+from ..core.stability import Loop, StabilityMonitor
+from .definitions import param_definitions
+from .schema import ParamDef, ParamError
+
+_EPS_TARGETS = {Loop.ANGULAR_MOMENTUM: "eps_yw", Loop.ATTITUDE: "eps_eta",
+                Loop.VELOCITY: "eps_vI", Loop.POSITION: "eps_zeta"}
+
+
+class ParamStore:
+    """The current value of every parameter of one airframe, in table order."""
+
+    def __init__(self, airframe: Airframe):
+        self.airframe = airframe
+        self.definitions: tuple[ParamDef, ...] = param_definitions(airframe)
+        self._by_name = {d.name: d for d in self.definitions}
+        self._values = {d.name: d.default for d in self.definitions}
+
+    def __contains__(self, name: str) -> bool:
+        return name in self._by_name
+
+    def __len__(self) -> int:
+        return len(self.definitions)
+
+    def definition(self, name: str) -> ParamDef:
+        try:
+            return self._by_name[name]
+        except KeyError:
+            raise ParamError(f"unknown parameter {name!r}") from None
+
+    def index(self, name: str) -> int:
+        return self.definitions.index(self.definition(name))
+
+    def get(self, name: str) -> float | int:
+        return self._values[self.definition(name).name]
+
+    def set(self, name: str, value: object) -> float | int:
+        """Validate and store a value; raise ParamError (value unchanged) if refused."""
+        checked = self.definition(name).check(value)
+        self._values[name] = checked
+        return checked
+
+    def candidate(self, name: str, value: object) -> dict[str, float | int]:
+        """All values as they would be after this change (validated, not stored)."""
+        return {**self._values, name: self.definition(name).check(value)}
+
+    def controller_config(self, values: dict[str, float | int] | None = None) -> ControllerConfig:
+        values = self._values if values is None else values
+        fields = {d.target: values[d.name] for d in self.definitions if d.group != "Monitor"}
+        fields["lead_enabled"] = bool(fields["lead_enabled"])
+        return ControllerConfig.from_airframe(self.airframe, **fields)
+
+    def stability_monitor(self) -> StabilityMonitor:
+        by_target = {d.target: self._values[d.name] for d in self.definitions}
+        eps = {loop: by_target[target] for loop, target in _EPS_TARGETS.items()}
+        return StabilityMonitor(self.airframe.control.Ts_s, eps, by_target["window_s"])

@@ -1,0 +1,67 @@
+"""The parameter table: one declaration per value, validated, documented."""
+
+from pathlib import Path
+
+import pytest
+
+from airframes import load_airframe
+from autopilot.params import ParamError, ParamStore
+from autopilot.params.doc import render_markdown
+from autopilot.core import ControllerConfig
+
+DOC = Path(__file__).resolve().parents[1] / "docs" / "params.md"
+
+
+def test_docs_params_md_is_current():
+    assert DOC.read_text() == render_markdown(), (
+        "docs/params.md is stale: run `python -m autopilot.params.doc > docs/params.md`")
+
+
+@pytest.mark.parametrize("name", ["starmac", "hummingbird"])
+def test_defaults_come_from_the_airframe_and_build_its_controller(name):
+    af = load_airframe(name)
+    store = ParamStore(af)
+    assert store.controller_config() == ControllerConfig.from_airframe(af)
+    assert store.get("ATT_K_YW") == af.control.k_yw
+    assert all(len(d.name) <= 16 for d in store.definitions)
+    assert len({d.name for d in store.definitions}) == len(store)
+
+
+def test_every_parameter_reaches_the_controller_or_the_monitor():
+    store = ParamStore(load_airframe("starmac"))
+    config_fields = set(ControllerConfig.field_names())
+    monitor_fields = {"eps_yw", "eps_eta", "eps_vI", "eps_zeta", "window_s"}
+    for d in store.definitions:
+        assert d.target in config_fields | monitor_fields, d.name
+
+
+def test_set_changes_the_controller_config():
+    store = ParamStore(load_airframe("starmac"))
+    store.set("POS_K_ZETA", 1.2)
+    store.set("LEAD_EN", 0)
+    config = store.controller_config()
+    assert config.k_zeta == 1.2 and config.lead_enabled is False
+
+
+@pytest.mark.parametrize("name,value,message", [
+    ("NOPE", 1.0, "unknown parameter 'NOPE'"),
+    ("ATT_K_YW", -1.0, r"outside \[0.001, 10000\]"),
+    ("ATT_K_YW", float("nan"), "not a finite number"),
+    ("ATT_K_YW", "10", "expected a number"),
+    ("LEAD_EN", 0.5, "expected an integer"),
+    ("LEAD_T", 0.2, "outside"),
+])
+def test_bad_values_are_refused_and_the_old_value_kept(name, value, message):
+    store = ParamStore(load_airframe("starmac"))
+    before = dict((d.name, store.get(d.name)) for d in store.definitions)
+    with pytest.raises(ParamError, match=message):
+        store.set(name, value)
+    assert {d.name: store.get(d.name) for d in store.definitions} == before
+
+
+def test_monitor_is_built_from_its_parameters():
+    store = ParamStore(load_airframe("hummingbird"))
+    store.set("SEC_EPS_ZETA", 0.5)
+    monitor = store.stability_monitor()
+    from autopilot.core import Loop
+    assert monitor.loops[Loop.POSITION].eps_min == 0.5
