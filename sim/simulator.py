@@ -1,0 +1,225 @@
+"""The simulator facade: initial conditions, held motor commands, measurements.
+
+Typical lockstep use, once per control period ``Ts``::
+
+    sim = Simulator(load_airframe("starmac"), effects=parse_effects("all"), seed=1)
+    m = sim.measure()
+    sim.advance(thrust_cmd_N, Ts)       # commands held for Ts, physics at 1 kHz
+
+The physics runs in :func:`sim.physics.run_physics`; this class owns time (a
+whole number of physics steps), the random streams and the digital effects.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from airframes import G_M_S2, Airframe, load_airframe
+
+from ._jit import from_numpy, to_list, vector
+from .attitude import quaternion_from_euler
+from .digital import DelayLine, DigitalEffects, corrupt, jitter_steps, quantize_thrust
+from .effects import parse_effects
+from .measurement import N_SIGNALS, Imu, Measurement, observe
+from .params import P_WIND_N, make_params
+from .physics import run_physics
+from .state import N_ROTORS, PD, QUATERNION, State
+from .streams import NormalStream
+from .wind import Wind, initial_gust
+
+__all__ = ["Simulator"]
+
+
+class Simulator:
+    """A quadrotor in lockstep: ``advance`` with held commands, then ``measure``.
+
+    Parameters
+    ----------
+    airframe : Airframe or str
+        An airframe, or a name / path for :func:`airframes.load_airframe`.
+    effects : frozenset of str or str
+        Effects to switch on (:data:`sim.EFFECTS`; a string goes through
+        :func:`sim.parse_effects`).
+    seed : int
+        Seeds the wind, noise and jitter streams (independent of each other).
+    physics_rate_hz : float
+        RK4 rate.
+    initial_position_ned_m, initial_yaw_rad :
+        Where the vehicle starts, level and at rest.
+    start_hovering : bool
+        True: airborne with every rotor at ``m g / 4`` (an equilibrium). False:
+        rotors stopped; landed if ``down == 0``, falling if above the ground.
+    digital : DigitalEffects
+        Magnitudes of the digital effects.
+    wind : Wind
+        Wind statistics for the ``wind`` effect.
+    """
+
+    def __init__(self, airframe: Airframe | str, effects: frozenset | str = frozenset(),
+                 seed: int = 0, physics_rate_hz: float = 1000.0,
+                 initial_position_ned_m=(0.0, 0.0, 0.0), initial_yaw_rad: float = 0.0,
+                 start_hovering: bool = False, digital: DigitalEffects = DigitalEffects(),
+                 wind: Wind = Wind()):
+        self.airframe = airframe if isinstance(airframe, Airframe) else load_airframe(airframe)
+        self.effects = parse_effects(effects)
+        if not (math.isfinite(physics_rate_hz) and physics_rate_hz > 0.0):
+            raise ValueError(f"physics_rate_hz must be positive, got {physics_rate_hz!r}")
+        self.physics_rate_hz = float(physics_rate_hz)
+        self.physics_dt_s = 1.0 / self.physics_rate_hz
+        self.digital, self.wind = digital, wind
+        self._p = make_params(self.airframe, self.effects, wind, self.physics_dt_s)
+        self._noise_std = digital.noise_std()
+        self._quant_step = digital.quantization_step()
+        self._no_noise = vector([0.0] * N_SIGNALS)
+        self._calm = {}                       # n_steps -> zero gust noise, when wind is off
+        self._seed, self._position, self._yaw, self._hovering = seed, None, None, None
+        self.reset(seed, initial_position_ned_m, initial_yaw_rad, start_hovering)
+
+    # ---- initial conditions -------------------------------------------------------------
+
+    def reset(self, seed: int | None = None, initial_position_ned_m=None,
+              initial_yaw_rad: float | None = None, start_hovering: bool | None = None) -> None:
+        """Back to time 0 and the initial conditions; ``None`` keeps the previous value."""
+        self._seed = self._seed if seed is None else seed
+        if initial_position_ned_m is not None:
+            self._position = tuple(float(c) for c in initial_position_ned_m)
+        self._yaw = self._yaw if initial_yaw_rad is None else float(initial_yaw_rad)
+        self._hovering = self._hovering if start_hovering is None else bool(start_hovering)
+        wind_ss, noise_ss, jitter_ss = np.random.SeedSequence(self._seed).spawn(3)
+        wind_rng = np.random.default_rng(wind_ss)
+        gust = initial_gust(self.wind, wind_rng) if "wind" in self.effects else [0.0] * 3
+        self._gust = vector(gust)
+        self._wind_noise = NormalStream(wind_rng)
+        self._noise = NormalStream(np.random.default_rng(noise_ss))
+        self._jitter_rng = np.random.default_rng(jitter_ss)
+        self._steps = 0
+        self.state = self._initial_state()
+
+    def _initial_state(self) -> State:
+        n, e, d = self._position
+        if not all(math.isfinite(c) for c in (n, e, d, self._yaw)):
+            raise ValueError(f"initial position and yaw must be finite, got {self._position}, "
+                             f"{self._yaw}")
+        if d > 0.0:
+            raise ValueError(f"initial down = {d} m is below the ground (down = 0)")
+        T = self.airframe.physical.m_kg * G_M_S2 / N_ROTORS if self._hovering else 0.0
+        return State(position_ned_m=(n, e, d),
+                     quaternion_wxyz=quaternion_from_euler(0.0, 0.0, self._yaw),
+                     thrust_N=(T,) * N_ROTORS, landed=(d == 0.0 and not self._hovering))
+
+    @property
+    def state(self) -> State:
+        """The exact state (a copy)."""
+        return State.unpack(self._x, self._landed)
+
+    @state.setter
+    def state(self, state: State) -> None:
+        """Replace the state; the held commands become its thrusts and the delay
+        line is refilled with it (as after :meth:`reset`)."""
+        x = state.pack()
+        if not np.all(np.isfinite(x)):
+            raise ValueError(f"state must be finite, got {state}")
+        if x[PD] > 0.0 or (state.landed and x[PD] != 0.0):
+            raise ValueError(f"down = {x[PD]} m: the vehicle must be above the ground, and "
+                             "exactly on it (down = 0) when landed")
+        x[QUATERNION] /= np.linalg.norm(x[QUATERNION])
+        self._x, self._landed = vector(x), state.landed
+        self._cmd = vector(state.thrust_N)
+        truth, measured = self._samples()
+        self._truth = truth
+        n_delay = self.digital.delay_samples if "delay" in self.effects else 0
+        self._delay = DelayLine(n_delay, measured)
+
+    # ---- stepping ----------------------------------------------------------------------
+
+    def advance(self, thrust_cmd_N, duration_s: float) -> None:
+        """Hold the rotor thrust commands (N, rotors 1..4) for ``duration_s``.
+
+        ``duration_s`` must be a whole number of physics steps. Commands are
+        saturated to ``[0, Tmax]`` by the rotor model (eq. 17).
+        """
+        cmd = self._command(thrust_cmd_N)
+        n = self._steps_in(duration_s)
+        n_late = 0
+        if "jitter" in self.effects:
+            n_late = jitter_steps(n, self.digital.jitter_max_fraction, self._jitter_rng)
+        if "wind" in self.effects:
+            noise = from_numpy(self._wind_noise.take(3 * n))
+        else:
+            noise = self._calm.get(n)
+            if noise is None:
+                noise = self._calm[n] = vector([0.0] * (3 * n))
+        self._landed = bool(run_physics(self._x, self._landed, self._cmd, cmd, n_late, n,
+                                        self.time_s, self.physics_dt_s, self._p, self._gust,
+                                        noise))
+        self._cmd = cmd
+        self._steps += n
+        self._truth, measured = self._samples()
+        self._delay.push(measured)
+
+    def _command(self, thrust_cmd_N):
+        cmd = list(map(float, thrust_cmd_N))
+        if len(cmd) != N_ROTORS or not all(map(math.isfinite, cmd)):
+            raise ValueError(f"thrust_cmd_N must be {N_ROTORS} finite values, got {thrust_cmd_N!r}")
+        cmd = vector(cmd)
+        if "quantization" in self.effects:
+            quantize_thrust(cmd, self.airframe.physical.Tmax_N, self.digital.quantization_bits)
+        return cmd
+
+    def _steps_in(self, duration_s: float) -> int:
+        n = round(duration_s * self.physics_rate_hz)
+        if n < 1 or abs(n - duration_s * self.physics_rate_hz) > 1e-6:
+            raise ValueError(f"duration_s = {duration_s!r} is not a positive whole number of "
+                             f"physics steps of {self.physics_dt_s:g} s")
+        return n
+
+    # ---- outputs -----------------------------------------------------------------------
+
+    def _samples(self):
+        """(truth, measured) samples ``(y, landed)`` of the current state, ``y`` a list."""
+        y = observe(self.time_s, self._x, self._cmd, self._gust, self._p, self._landed)
+        truth = (to_list(y), self._landed)
+        noise_on, quantize_on = "noise" in self.effects, "quantization" in self.effects
+        if not (noise_on or quantize_on):
+            return truth, truth
+        normal = (from_numpy(self._noise.take(N_SIGNALS)) if noise_on
+                  else self._no_noise)
+        m = corrupt(y, normal, self._noise_std, self._quant_step,
+                    2.0 ** (self.digital.quantization_bits - 1), noise_on, quantize_on)
+        return truth, (to_list(m), self._landed)
+
+    def measure(self) -> Measurement:
+        """The measurement delivered now, with the digital effects applied."""
+        return Measurement.from_signals(self.time_s, *self._delay.output)
+
+    def truth(self) -> Measurement:
+        """The exact measurement of the current state, no effects."""
+        return Measurement.from_signals(self.time_s, *self._truth)
+
+    def imu(self) -> Imu:
+        """Accelerometer (specific force) and gyro as delivered now, body FRD."""
+        m = self.measure()
+        return Imu(m.time_s, m.specific_force_frd_m_s2, m.body_rate_frd_rad_s)
+
+    @property
+    def time_s(self) -> float:
+        """Simulation time: the number of physics steps taken times the step."""
+        return self._steps * self.physics_dt_s
+
+    @property
+    def landed(self) -> bool:
+        return self._landed
+
+    @property
+    def wind_ned_m_s(self) -> tuple[float, float, float]:
+        """The wind (mean plus gust) acting over the next physics step; zero without ``wind``."""
+        if "wind" not in self.effects:
+            return (0.0, 0.0, 0.0)
+        return tuple(float(self._p[P_WIND_N + i] + self._gust[i]) for i in range(3))
+
+    @property
+    def thrust_command_N(self) -> tuple[float, ...]:
+        """The command held now (after quantization, before the rotor saturation)."""
+        return tuple(float(c) for c in self._cmd)
