@@ -31,8 +31,9 @@ def test_every_parameter_reaches_the_controller_or_the_monitor():
     store = ParamStore(load_airframe("starmac"))
     config_fields = set(ControllerConfig.field_names())
     monitor_fields = {"eps_yw", "eps_eta", "eps_vI", "eps_zeta", "window_s"}
+    telemetry_fields = {"sector_rate_hz"}
     for d in store.definitions:
-        assert d.target in config_fields | monitor_fields, d.name
+        assert d.target in config_fields | monitor_fields | telemetry_fields, d.name
 
 
 def test_set_changes_the_controller_config():

@@ -19,6 +19,5 @@ def sigma_c(angle_rad: float, limit_rad: float) -> float:
 
 def sigma(thrust_N: np.ndarray, Tmax_N: float) -> tuple[np.ndarray, tuple[bool, ...]]:
     """sigma: clamp each rotor thrust command to [0, Tmax]; report which were clipped."""
-    clipped = np.clip(thrust_N, 0.0, Tmax_N)
-    saturated = tuple(bool(s) for s in (clipped != thrust_N))
-    return clipped, saturated
+    clipped = np.minimum(np.maximum(thrust_N, 0.0), Tmax_N)
+    return clipped, tuple((clipped != thrust_N).tolist())

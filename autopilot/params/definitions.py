@@ -56,4 +56,7 @@ def param_definitions(airframe: Airframe) -> tuple[ParamDef, ...]:
         ParamDef("SEC_WINDOW", float, SECTOR_WINDOW_S, 0.1, 3600.0, "s", "Time constant of the "
                  "windowed sector estimate (exponential forgetting); the verdict uses the paper's "
                  "cumulative estimate", "Monitor", "window_s"),
+        ParamDef("SEC_RATE_HZ", float, 5.0, 0.0, 50.0, "Hz", "Rate of SECTOR_STABILITY_STATUS (one "
+                 "per loop) and its NAMED_VALUE_FLOAT mirror, in simulation time; 0 stops them",
+                 "Telemetry", "sector_rate_hz"),
     )

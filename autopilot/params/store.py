@@ -52,9 +52,17 @@ class ParamStore:
 
     def controller_config(self, values: dict[str, float | int] | None = None) -> ControllerConfig:
         values = self._values if values is None else values
-        fields = {d.target: values[d.name] for d in self.definitions if d.group != "Monitor"}
+        config_fields = ControllerConfig.field_names()
+        fields = {d.target: values[d.name] for d in self.definitions if d.target in config_fields}
         fields["lead_enabled"] = bool(fields["lead_enabled"])
         return ControllerConfig.from_airframe(self.airframe, **fields)
+
+    def by_target(self, target: str) -> float | int:
+        """The value of the parameter that sets ``target`` (a config or monitor field)."""
+        for d in self.definitions:
+            if d.target == target:
+                return self._values[d.name]
+        raise KeyError(target)
 
     def stability_monitor(self) -> StabilityMonitor:
         by_target = {d.target: self._values[d.name] for d in self.definitions}
