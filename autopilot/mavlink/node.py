@@ -1,0 +1,212 @@
+"""The autopilot process: the simulator link, the ground-station links, one loop.
+
+Single-threaded: ``select`` on every socket. A sensor datagram from the
+simulator drives one control step (lockstep: the autopilot's clock *is* the
+simulation time in the datagram) and the telemetry due at that time. The wall
+clock is used only to notice that the simulator went silent, to keep a 1 Hz
+heartbeat going meanwhile, and to flush the log.
+"""
+
+from __future__ import annotations
+
+import select
+import socket
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from ..vehicle import Vehicle
+from .dialect import mavlink as mav
+from .handlers import GcsHandlers
+from .links import Address, TlogWriter, UdpLink
+from .telemetry import Scheduler, VehicleTelemetry, statustext
+from .translate import actuator_controls, state_from_hil_state_quaternion, state_from_odometry
+
+LOCKSTEP_FLAG = 1
+SENSOR_TIMEOUT_S = 1.0
+FALLBACK_PERIOD_S = 1.0
+
+
+@dataclass
+class NodeConfig:
+    hil_address: Address
+    links: list[tuple[str, Address, Address | None]]    # (name, local, remote)
+    sysid: int = 1
+    compid: int = 1
+    home: tuple[float, float, float] = (47.397742, 8.545594, 488.0)
+    log_dir: Path | None = None
+    instance: int = 0
+    sensor_timeout_s: float = SENSOR_TIMEOUT_S
+    autopilot_type: int = mav.MAV_AUTOPILOT_PX4
+    telemetry_rates_hz: dict[str, float] = field(default_factory=lambda: {
+        "HEARTBEAT": 1.0, "SYS_STATUS": 1.0, "LOCAL_POSITION_NED": 10.0, "ATTITUDE": 10.0})
+
+
+class HilLink:
+    """The simulator link: our ephemeral UDP port, talking to the simulator's."""
+
+    def __init__(self, sim_address: Address, sysid: int, compid: int):
+        self.sim_address = sim_address
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.sock.setblocking(False)
+        self.sock.bind(("127.0.0.1" if sim_address[0] in ("127.0.0.1", "localhost") else "0.0.0.0", 0))
+        self.packer = mav.MAVLink(None, srcSystem=sysid, srcComponent=compid)
+        self.parser = mav.MAVLink(None)
+        self.parser.robust_parsing = True
+
+    def send(self, msg) -> None:
+        try:
+            self.sock.sendto(msg.pack(self.packer), self.sim_address)
+        except OSError:
+            pass                # the simulator is not there (yet)
+
+    def heartbeat(self) -> None:
+        self.send(mav.MAVLink_heartbeat_message(mav.MAV_TYPE_QUADROTOR, mav.MAV_AUTOPILOT_PX4, 0, 0,
+                                                mav.MAV_STATE_STANDBY, 3))
+
+    def receive(self) -> list:
+        messages = []
+        while True:
+            try:
+                data = self.sock.recv(65535)
+            except (BlockingIOError, InterruptedError):
+                return messages
+            except OSError:
+                continue
+            try:
+                messages.extend(m for m in self.parser.parse_buffer(data) or []
+                                if not isinstance(m, mav.MAVLink_bad_data))
+            except Exception:   # malformed input must never stop the autopilot
+                self.parser = mav.MAVLink(None)
+                self.parser.robust_parsing = True
+
+    def close(self) -> None:
+        self.sock.close()
+
+
+class AutopilotNode:
+    def __init__(self, vehicle: Vehicle, config: NodeConfig):
+        self.vehicle = vehicle
+        self.config = config
+        self.hil = HilLink(config.hil_address, config.sysid, config.compid)
+        self.links = [UdpLink(name, local, remote) for name, local, remote in config.links]
+        self.packer = mav.MAVLink(None, srcSystem=config.sysid, srcComponent=config.compid)
+        self.handlers = GcsHandlers(vehicle, config.sysid, config.compid)
+        self.telemetry = VehicleTelemetry(vehicle, config.autopilot_type)
+        self.scheduler = self._scheduler()
+        self.tlog = self._open_tlog()
+        self.running = True
+        self._statustext_id = 0
+        self._last_sensor_wall = None
+        self._last_fallback_wall = 0.0
+        self._last_flush_wall = time.monotonic()
+        self._epoch_us = int(time.time() * 1e6)
+        self._Tmax_N = vehicle.config.Tmax_N
+
+    def _scheduler(self) -> Scheduler:
+        t, rates = self.telemetry, self.config.telemetry_rates_hz
+        s = Scheduler()
+        s.add("HEARTBEAT", rates["HEARTBEAT"], t.heartbeat)
+        s.add("SYS_STATUS", rates["SYS_STATUS"], t.sys_status)
+        s.add("LOCAL_POSITION_NED", rates["LOCAL_POSITION_NED"], t.local_position_ned)
+        s.add("ATTITUDE", rates["ATTITUDE"], t.attitude)
+        s.add("SECTOR_STABILITY_STATUS", self.vehicle.params.by_target("sector_rate_hz"), t.sector)
+        return s
+
+    def _open_tlog(self) -> TlogWriter | None:
+        if self.config.log_dir is None:
+            return None
+        stamp = time.strftime("%Y%m%d-%H%M%S")
+        return TlogWriter(Path(self.config.log_dir) / f"sectorpilot-{stamp}-i{self.config.instance}.tlog")
+
+    @property
+    def tlog_path(self) -> Path | None:
+        return self.tlog.path if self.tlog else None
+
+    # -- output -----------------------------------------------------------------------------
+    def _timestamp_us(self) -> int:
+        """tlog time: the wall-clock epoch at start plus the simulation time."""
+        return self._epoch_us + (self.vehicle.time_us or 0)
+
+    def send(self, messages: list) -> None:
+        for msg in messages:
+            frame = msg.pack(self.packer)
+            for link in self.links:
+                link.send(frame)
+            if self.tlog:
+                self.tlog.write(self._timestamp_us(), frame)
+
+    def _send_events(self) -> None:
+        for event in self.vehicle.take_events():
+            self._statustext_id = self._statustext_id % 65535 + 1
+            self.send(statustext(event.severity, event.text, self._statustext_id))
+
+    # -- input ------------------------------------------------------------------------------
+    def _on_hil(self) -> None:
+        for msg in self.hil.receive():
+            kind = msg.get_type()
+            if kind == "ODOMETRY":
+                self._control_step(msg.time_usec, state_from_odometry(msg))
+            elif kind == "HIL_STATE_QUATERNION":
+                self._control_step(msg.time_usec, state_from_hil_state_quaternion(msg, self.config.home))
+
+    def _control_step(self, time_us: int, state) -> None:
+        if state is None:
+            return              # unusable sample (non-finite): wait for the next one
+        restarted = self.vehicle.time_us is not None and time_us < self.vehicle.time_us
+        thrust = self.vehicle.on_sensors(time_us, state)
+        self._last_sensor_wall = time.monotonic()
+        mode = mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | (
+            mav.MAV_MODE_FLAG_SAFETY_ARMED if self.vehicle.armed else 0)
+        self.hil.send(mav.MAVLink_hil_actuator_controls_message(
+            time_us, actuator_controls(thrust, self._Tmax_N), mode, LOCKSTEP_FLAG))
+        if restarted:
+            self.scheduler.reset()
+        self.send(self.scheduler.due(time_us))
+        self._send_events()
+
+    def _on_gcs(self, link: UdpLink) -> None:
+        for msg in link.receive():
+            if self.tlog:
+                self.tlog.write(self._timestamp_us(), bytes(msg.get_msgbuf()))
+            self.send(self.handlers.handle(msg))
+        self._send_events()
+
+    # -- wall-clock housekeeping --------------------------------------------------------------
+    def _housekeeping(self) -> None:
+        now = time.monotonic()
+        silent = self._last_sensor_wall is None or now - self._last_sensor_wall > self.config.sensor_timeout_s
+        if silent:
+            if self._last_sensor_wall is not None:
+                self.vehicle.sensors_lost()
+            if now - self._last_fallback_wall >= FALLBACK_PERIOD_S:
+                self._last_fallback_wall = now
+                self.hil.heartbeat()
+                self.send(self.telemetry.heartbeat() + self.telemetry.sys_status())
+            self._send_events()
+        if self.tlog and now - self._last_flush_wall >= 0.5:
+            self.tlog.flush()
+            self._last_flush_wall = now
+
+    def run(self) -> None:
+        sockets = {self.hil.sock: None, **{link.sock: link for link in self.links}}
+        self.hil.heartbeat()
+        try:
+            while self.running:
+                ready, _, _ = select.select(list(sockets), [], [], 0.2)
+                for sock in ready:
+                    link = sockets[sock]
+                    if link is None:
+                        self._on_hil()
+                    else:
+                        self._on_gcs(link)
+                self._housekeeping()
+        finally:
+            self.close()
+
+    def close(self) -> None:
+        self.hil.close()
+        for link in self.links:
+            link.close()
+        if self.tlog:
+            self.tlog.close()
