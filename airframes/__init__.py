@@ -81,6 +81,15 @@ class Paper:
 
 @dataclass(frozen=True, slots=True)
 class Aero:
+    """Aerodynamic coefficients of the simulator (``docs/aerodynamics.md``); 0 = effect absent.
+
+    h_m: rotor plane height above the centre of gravity, m;
+    k_f_rad_s_m: blade flapping angle per m/s of rotor in-plane airspeed, rad s/m;
+    k_beta_Nm_rad: flapping hub stiffness, N m/rad;
+    k_H_s_m: rotor drag (H-force) per newton of thrust per m/s, s/m;
+    c_D_N_s2_m2: parasitic body drag coefficient, D = -c_D |v| v, N s^2/m^2.
+    """
+
     h_m: float = 0.0
     k_f_rad_s_m: float = 0.0
     k_beta_Nm_rad: float = 0.0
