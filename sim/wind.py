@@ -27,7 +27,7 @@ class Wind:
     """Wind statistics, used when the ``wind`` effect is on.
 
     The defaults are a light breeze for verification runs, not a measured
-    climate: 2.2 m/s mean from the south-south-west (blowing towards north-east)
+    climate: a 2.2 m/s mean blowing towards north-north-east (from SSW),
     with gusts of 0.5 m/s (horizontal) and 0.25 m/s (vertical) standard deviation
     and a 2 s correlation time.
 
