@@ -4,7 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
 
-.PHONY: test venv clean
+.PHONY: sitl test venv clean
 
 venv: $(STAMP)
 
@@ -14,6 +14,10 @@ $(STAMP): pyproject.toml
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet -e '.[test]'
 	touch $@
+
+# The main job: simulator + autopilot with the defaults (Ctrl-C stops both).
+sitl: $(STAMP)
+	$(BIN)/sectorpilot sitl
 
 test: $(STAMP)
 	$(BIN)/python -m pytest

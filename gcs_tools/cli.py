@@ -10,9 +10,9 @@ from __future__ import annotations
 import argparse
 import sys
 
-from . import verify_cmd
+from . import sitl_cmd, verify_cmd
 
-SUBCOMMANDS = (verify_cmd,)
+SUBCOMMANDS = (sitl_cmd, verify_cmd)
 
 
 class UsageError(Exception):

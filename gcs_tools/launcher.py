@@ -1,0 +1,220 @@
+"""Start, watch and stop the two SITL processes (``python -m sim`` and ``python -m autopilot``).
+
+Used by ``sectorpilot sitl`` and by the ``sitl`` test fixture. Ports follow PX4
+SITL: the simulator on 4560, the vehicle sending to 14550 (ground station) and
+14540 (API clients) from 18570 and 14580; instance I adds I to each. Any port
+can be given explicitly (0 = let the system pick, for the local ones).
+"""
+
+from __future__ import annotations
+
+import os
+import queue
+import re
+import subprocess
+import sys
+import threading
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+READY_TIMEOUT_S = 60.0
+
+
+class LaunchError(RuntimeError):
+    """A child did not start (its last output is in the message)."""
+
+
+@dataclass
+class SitlOptions:
+    airframe: str = "starmac"
+    speed: str = "1"
+    instance: int = 0
+    home: str = "47.397742,8.545594,488"
+    gcs: list[str] = field(default_factory=list)        # extra HOST:PORT targets
+    log_dir: Path | None = Path("logs")
+    effects: str = "none"
+    seed: int = 0
+    flight: str | None = None
+    start_ned: str | None = None
+    start_hovering: bool = False
+    state_message: str = "odometry"
+    record: Path | None = None
+    hil_port: int | None = None
+    gcs_port: int | None = None
+    api_port: int | None = None
+    gcs_local_port: int | None = None
+    api_local_port: int | None = None
+    pin_cpu: str = "auto"                               # auto | none | N
+
+    def port(self, explicit: int | None, base: int) -> int:
+        return base + self.instance if explicit is None else explicit
+
+
+@dataclass
+class Endpoints:
+    hil_port: int
+    gcs_local: tuple[str, int]
+    gcs_remote: tuple[str, int]
+    api_local: tuple[str, int]
+    api_remote: tuple[str, int]
+    extra: list[tuple[str, int]]
+    tlog: Path | None
+    sysid: int
+
+    @property
+    def api_url(self) -> str:
+        """What MAVSDK connects to (it listens where the vehicle sends)."""
+        return f"udpin://0.0.0.0:{self.api_remote[1]}"
+
+    @property
+    def gcs_url(self) -> str:
+        """What pymavlink, MAVProxy and QGroundControl connect to."""
+        return f"udpin:127.0.0.1:{self.gcs_remote[1]}"
+
+
+class _Child:
+    """A child process whose stdout lines are forwarded (and kept for start-up checks)."""
+
+    def __init__(self, name: str, argv: list[str], echo: bool):
+        self.name = name
+        self.proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                                     stdin=subprocess.DEVNULL, text=True, bufsize=1)
+        self.lines: queue.Queue[str] = queue.Queue()
+        self.tail: list[str] = []
+        self._echo = echo
+        threading.Thread(target=self._pump, daemon=True).start()
+
+    def _pump(self) -> None:
+        for line in self.proc.stdout:
+            line = line.rstrip("\n")
+            self.tail = (self.tail + [line])[-20:]
+            self.lines.put(line)
+            if self._echo:
+                print(line, flush=True)
+
+    def wait_for(self, pattern: str, timeout_s: float) -> re.Match:
+        deadline = time.monotonic() + timeout_s
+        regex = re.compile(pattern)
+        while True:
+            remaining = deadline - time.monotonic()
+            if remaining <= 0 or (self.proc.poll() is not None and self.lines.empty()):
+                raise LaunchError(f"{self.name} did not start: " + (" | ".join(self.tail[-5:]) or "no output"))
+            try:
+                line = self.lines.get(timeout=min(remaining, 0.2))
+            except queue.Empty:
+                continue
+            match = regex.search(line)
+            if match:
+                return match
+
+    def stop(self, timeout_s: float = 5.0) -> None:
+        if self.proc.poll() is None:
+            self.proc.terminate()
+            try:
+                self.proc.wait(timeout_s)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait()
+
+
+def _pin(options: SitlOptions) -> list[str]:
+    """taskset prefix: in lockstep the two processes alternate, so one core avoids
+    cross-core wake-ups (see docs/sitl.md); `auto` pins only at --speed max."""
+    choice = options.pin_cpu
+    if choice == "none" or (choice == "auto" and options.speed != "max"):
+        return []
+    cpus = sorted(os.sched_getaffinity(0))
+    cpu = cpus[-1] if choice == "auto" else int(choice)
+    return ["taskset", "-c", str(cpu)] if _has_taskset() else []
+
+
+def _has_taskset() -> bool:
+    from shutil import which
+    return which("taskset") is not None
+
+
+class Sitl:
+    """Both processes; ``start()`` returns when the vehicle's links are up."""
+
+    def __init__(self, options: SitlOptions, echo: bool = False):
+        self.options = options
+        self.echo = echo
+        self.sim: _Child | None = None
+        self.autopilot: _Child | None = None
+        self.endpoints: Endpoints | None = None
+
+    def start(self) -> Endpoints:
+        o = self.options
+        prefix = _pin(o)
+        sim_argv = [*prefix, sys.executable, "-m", "sim", "--airframe", o.airframe,
+                    "--hil-port", str(o.port(o.hil_port, 4560)), "--speed", o.speed,
+                    "--effects", o.effects, "--seed", str(o.seed), "--home", o.home,
+                    "--state-message", o.state_message]
+        start_ned, hovering = o.start_ned, o.start_hovering
+        if o.flight:
+            from autopilot.flights import load_flight
+            flight = load_flight(o.flight)
+            start_ned = start_ned or ",".join(repr(v) for v in flight.start_ned_m)
+            hovering = True
+            sim_argv += ["--start-yaw", repr(float(__import__("math").degrees(flight.start_yaw_rad)))]
+        if start_ned:
+            sim_argv += ["--start-ned", start_ned]
+        if hovering:
+            sim_argv.append("--start-hovering")
+        if o.record:
+            sim_argv += ["--record", str(o.record)]
+        try:
+            self.sim = _Child("simulator", sim_argv, self.echo)
+            hil_port = int(self.sim.wait_for(r"sim: listening on udp [\d.]+:(\d+)", READY_TIMEOUT_S).group(1))
+            ap_argv = [*prefix, sys.executable, "-m", "autopilot", "--airframe", o.airframe,
+                       "--instance", str(o.instance), "--hil", f"127.0.0.1:{hil_port}", "--home", o.home,
+                       "--gcs-port", str(o.port(o.gcs_port, 14550)),
+                       "--api-port", str(o.port(o.api_port, 14540)),
+                       "--gcs-local-port", str(o.port(o.gcs_local_port, 18570)),
+                       "--api-local-port", str(o.port(o.api_local_port, 14580))]
+            ap_argv += [a for target in o.gcs for a in ("--link", target)]
+            if o.log_dir:
+                ap_argv += ["--log-dir", str(o.log_dir)]
+            if o.flight:
+                ap_argv += ["--flight", o.flight]
+            self.autopilot = _Child("autopilot", ap_argv, self.echo)
+            self.endpoints = self._read_endpoints(hil_port)
+        except BaseException:
+            self.stop()
+            raise
+        return self.endpoints
+
+    def _read_endpoints(self, hil_port: int) -> Endpoints:
+        ap = self.autopilot
+        sysid = int(ap.wait_for(r"autopilot: .*, system (\d+),", READY_TIMEOUT_S).group(1))
+        links = {}
+        expected = 2 + len(self.options.gcs)
+        while len(links) < expected:
+            m = ap.wait_for(r"autopilot: link (\w+) local ([\d.]+):(\d+) remote ([\d.]+):(\d+)", READY_TIMEOUT_S)
+            links[m.group(1)] = ((m.group(2), int(m.group(3))), (m.group(4), int(m.group(5))))
+        tlog = None
+        if self.options.log_dir:
+            tlog = Path(ap.wait_for(r"autopilot: log (.+)$", READY_TIMEOUT_S).group(1))
+        extra = [remote for name, (_, remote) in links.items() if name.startswith("extra")]
+        return Endpoints(hil_port=hil_port, gcs_local=links["gcs"][0], gcs_remote=links["gcs"][1],
+                         api_local=links["api"][0], api_remote=links["api"][1], extra=extra,
+                         tlog=tlog, sysid=sysid)
+
+    def poll(self) -> str | None:
+        """The name and status of a child that has exited, if any."""
+        for child in (self.sim, self.autopilot):
+            if child is not None and child.proc.poll() is not None:
+                return f"the {child.name} exited with status {child.proc.returncode}"
+        return None
+
+    def stop(self) -> None:
+        for child in (self.autopilot, self.sim):
+            if child is not None:
+                child.stop()
+
+    def __enter__(self) -> Endpoints:
+        return self.start()
+
+    def __exit__(self, *exc) -> None:
+        self.stop()

@@ -1,0 +1,73 @@
+"""The vehicle's logic between the MAVLink adapter and the control law (no sockets)."""
+
+import numpy as np
+import pytest
+
+from airframes import load_airframe
+from autopilot.core import PositionSetpoint, Status, VehicleState
+from autopilot.flights import load_flight
+from autopilot.params import ParamStore
+from autopilot.vehicle import SEVERITY_WARNING, Vehicle
+
+
+def state(z=0.0):
+    return VehicleState(np.array([0.0, 0.0, z]), np.zeros(3), np.zeros(3), np.zeros(3))
+
+
+@pytest.fixture
+def vehicle():
+    return Vehicle(ParamStore(load_airframe("starmac")))
+
+
+def test_disarmed_vehicle_commands_nothing_and_refuses_to_arm_without_sensors(vehicle):
+    assert vehicle.arm() is not None and not vehicle.armed
+    assert vehicle.on_sensors(0, state()) is None
+    assert vehicle.arm() is None and vehicle.armed
+
+
+def test_duplicate_sample_gets_the_cached_answer_without_a_new_step(vehicle):
+    vehicle.on_sensors(0, state())
+    vehicle.arm()
+    vehicle.set_setpoint(PositionSetpoint(np.array([0.0, 0.0, -1.0]), 0.0))
+    first = vehicle.on_sensors(20000, state())
+    samples = vehicle.monitor.loops[0].samples
+    again = vehicle.on_sensors(20000, state(z=-5.0))
+    assert again is first and vehicle.monitor.loops[0].samples == samples
+
+
+def test_time_going_backwards_disarms(vehicle):
+    vehicle.on_sensors(0, state())
+    vehicle.arm()
+    vehicle.on_sensors(20000, state())
+    assert vehicle.on_sensors(0, state()) is None
+    assert not vehicle.armed
+    assert any(e.severity == SEVERITY_WARNING and "restarted" in e.text for e in vehicle.take_events())
+
+
+def test_sensors_lost_is_reported_once_and_blocks_arming(vehicle):
+    vehicle.on_sensors(0, state())
+    vehicle.sensors_lost()
+    vehicle.sensors_lost()
+    assert [e.text for e in vehicle.take_events()].count("Simulator link lost: sensors unhealthy") == 1
+    assert vehicle.arm() is not None
+
+
+def test_scripted_flight_starts_armed_at_hover_thrust():
+    v = Vehicle(ParamStore(load_airframe("starmac")), load_flight("paper"))
+    thrust = v.on_sensors(0, state(z=-1.0))
+    assert v.armed
+    np.testing.assert_allclose(thrust, v.config.hover_thrust_N / 4, rtol=1e-9)
+
+
+def test_violation_and_recovery_are_announced(vehicle):
+    vehicle.on_sensors(0, state())
+    vehicle.arm()
+    vehicle.sector_reports()
+    est = vehicle.monitor.loops[3]
+    est.yx, est.xx = -10.0, 1.0            # a = -10: k_zeta = 1.5 > 0.1 violates
+    assert vehicle.sector_reports()[3].status is Status.VIOLATED
+    est.yx = 1.0
+    vehicle.sector_reports()
+    texts = [e.text for e in vehicle.take_events()]
+    assert any("position (k_zeta) violated" in t for t in texts)
+    assert any("position (k_zeta) recovered" in t for t in texts)
