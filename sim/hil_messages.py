@@ -1,0 +1,261 @@
+"""The MAVLink 2 frames of the HIL link (``docs/hil-link.md``), without sockets.
+
+Encoding: :class:`HilEncoder` turns one :class:`sim.Measurement` into the
+datagram of a lockstep step (HIL_SENSOR, the state message, HIL_GPS at 5 Hz).
+Decoding: :func:`decode_datagram` splits a received datagram into frames,
+checks their CRC and returns the HIL_ACTUATOR_CONTROLS answers in it.
+
+Frames are packed directly with the pymavlink message classes' own struct
+layouts and CRC_EXTRA (``pymavlink.dialects.v20.common``); the bytes are
+identical to ``msg.pack(mav)`` (tests check it), at about a third of the cost,
+because no message objects are built on the hot path.
+"""
+
+from __future__ import annotations
+
+import math
+import struct
+from dataclasses import dataclass
+
+from pymavlink.dialects.v20 import common as mavlink
+
+from .attitude import ned_to_body
+from .measurement import Measurement
+
+__all__ = ["SYSTEM_ID", "COMPONENT_ID", "STATE_MESSAGES", "GPS_PERIOD_US", "FIELDS_UPDATED",
+           "EARTH_FIELD_NED_GAUSS", "EARTH_RADIUS_M", "STANDARD_GRAVITY_M_S2", "Home", "FrameWriter", "HilEncoder",
+           "geodetic_from_ned", "isa_baro", "decode_datagram", "clamp_controls"]
+
+SYSTEM_ID = 1
+COMPONENT_ID = mavlink.MAV_COMP_ID_SYSTEM_CONTROL
+STATE_MESSAGES = ("odometry", "hil_state_quaternion")
+GPS_PERIOD_US = 200_000
+FIELDS_UPDATED = 0b111 | 0b111000 | 0b111000000 | 0b1101000000000
+"""accel | gyro | mag | baro (abs_pressure, pressure_alt, temperature) = 7167."""
+
+EARTH_FIELD_NED_GAUSS = (0.214, 0.011, 0.430)
+"""Fixed earth magnetic field, NED: about the WMM field at Zurich (0.48 G, inclination 63.5 deg,
+declination 3 deg). The same for every ``--home``."""
+
+EARTH_RADIUS_M = 6371000.0
+"""Sphere radius of the flat-earth conversion (PX4's ``CONSTANTS_RADIUS_OF_EARTH``)."""
+
+STANDARD_GRAVITY_M_S2 = 9.80665
+"""The g of the unit mG (HIL_STATE_QUATERNION accelerations)."""
+
+GPS_EPH = GPS_EPV = 100
+"""HDOP and VDOP x 100 (1.0); PX4 reads the same numbers as accuracy in cm (1 m)."""
+GPS_SATELLITES = 10
+
+_NAN21 = (math.nan,) * 21
+_MARKER_V2 = 0xFD
+_MARKER_V2_BYTE = bytes((_MARKER_V2,))
+_CRC = struct.Struct("<H")
+_ACTUATOR = mavlink.MAVLink_hil_actuator_controls_message
+_CRC_EXTRA = {msg_id: cls.crc_extra for msg_id, cls in mavlink.mavlink_map.items()}
+_SIGNATURE_LEN = 13
+
+
+@dataclass(frozen=True, slots=True)
+class Home:
+    """Geodetic position of the NED origin: latitude and longitude in degrees, altitude m AMSL."""
+
+    lat_deg: float = 47.397742
+    lon_deg: float = 8.545594
+    alt_m: float = 488.0
+
+
+def geodetic_from_ned(home: Home, north_m: float, east_m: float, down_m: float):
+    """``(lat_deg, lon_deg, alt_m AMSL)`` of an NED position, flat earth (equirectangular)
+    on a sphere of :data:`EARTH_RADIUS_M` about ``home``."""
+    lat = home.lat_deg + math.degrees(north_m / EARTH_RADIUS_M)
+    lon = home.lon_deg + math.degrees(east_m / (EARTH_RADIUS_M * math.cos(math.radians(home.lat_deg))))
+    return lat, lon, home.alt_m - down_m
+
+
+def isa_baro(alt_m: float):
+    """``(pressure_hPa, temperature_degC)`` of the ISA troposphere at ``alt_m`` AMSL
+    (pressure 0 above 44.3 km, where the troposphere formula ends)."""
+    base = max(1.0 - 2.25577e-5 * alt_m, 0.0)
+    return 1013.25 * base ** 5.25588, 15.0 - 0.0065 * alt_m
+
+
+def _int(value: float, lo: int, hi: int) -> int:
+    """``value`` rounded and saturated to an integer field's range."""
+    return min(max(round(value), lo), hi)
+
+
+def _i16(value: float) -> int:
+    return _int(value, -32768, 32767)
+
+
+def _i32(value: float) -> int:
+    return _int(value, -2147483648, 2147483647)
+
+
+class FrameWriter:
+    """Packs MAVLink 2 frames (unsigned) from one system/component, counting ``seq``."""
+
+    def __init__(self, system_id: int = SYSTEM_ID, component_id: int = COMPONENT_ID):
+        self.system_id, self.component_id, self.seq = system_id, component_id, 0
+        self._layouts = {}
+
+    def frame(self, msg_class, *wire_fields) -> bytes:
+        """One frame of ``msg_class`` whose fields are given in wire order
+        (``msg_class.ordered_fieldnames``, arrays flattened); trailing zero bytes of
+        the payload are dropped, as MAVLink 2 requires."""
+        layout = self._layouts.get(msg_class) or self._layout(msg_class)
+        pack, ids_and_msg_id, crc_extra = layout
+        payload = pack(*wire_fields).rstrip(b"\0") or b"\0"
+        body = bytes((len(payload), 0, 0, self.seq)) + ids_and_msg_id + payload
+        self.seq = (self.seq + 1) & 0xFF
+        return _MARKER_V2_BYTE + body + _CRC.pack(_mcrf4xx(crc_extra, _mcrf4xx(body, 0xFFFF)))
+
+    def _layout(self, msg_class):
+        """``(pack, sysid compid msgid bytes, CRC_EXTRA byte)`` of ``msg_class``, cached."""
+        layout = (msg_class.unpacker.pack,
+                  bytes((self.system_id, self.component_id)) + msg_class.id.to_bytes(3, "little"),
+                  bytes((msg_class.crc_extra,)))
+        self._layouts[msg_class] = layout
+        return layout
+
+
+def _x25crc(data: bytes, crc: int) -> int:
+    """CRC-16/MCRF4XX of ``data`` from ``crc`` in pure Python (pymavlink's fallback)."""
+    acc = mavlink.x25crc()
+    acc.crc = crc
+    acc.accumulate(data)
+    return acc.crc
+
+
+_mcrf4xx = mavlink.mcrf4xx or _x25crc
+"""``(data, crc) -> crc``: fastcrc's CRC-16/MCRF4XX when installed (a pymavlink dependency)."""
+
+
+def _crc16(data: bytes, crc_extra: int) -> int:
+    """MAVLink's CRC of ``data`` (a frame without its marker and CRC) and CRC_EXTRA."""
+    return _mcrf4xx(bytes((crc_extra,)), _mcrf4xx(data, 0xFFFF))
+
+
+class HilEncoder:
+    """Encodes the datagram of each lockstep step from one :class:`sim.Measurement`.
+
+    Parameters
+    ----------
+    home : Home
+        Geodetic position of the NED origin (GPS, HIL_STATE_QUATERNION, baro).
+    state_message : str
+        ``"odometry"`` or ``"hil_state_quaternion"`` (:data:`STATE_MESSAGES`).
+    writer : FrameWriter
+        Source ids and sequence counter of the frames.
+    """
+
+    def __init__(self, home: Home = Home(), state_message: str = "odometry",
+                 writer: FrameWriter | None = None):
+        if state_message not in STATE_MESSAGES:
+            raise ValueError(f"state message must be one of {', '.join(STATE_MESSAGES)}, "
+                             f"got {state_message!r}")
+        self.home, self.state_message = home, state_message
+        self.writer = writer or FrameWriter()
+        self._state = self.odometry if state_message == "odometry" else self.hil_state_quaternion
+        self._gps_slot = -1
+
+    def datagram(self, time_usec: int, m: Measurement, wind_ned_m_s=(0.0, 0.0, 0.0)) -> bytes:
+        """HIL_SENSOR + the state message, + HIL_GPS at the first step of each
+        :data:`GPS_PERIOD_US` slot of sim time (so at t = 0, 0.2 s, ...)."""
+        data = self.hil_sensor(time_usec, m) + self._state(time_usec, m, wind_ned_m_s)
+        slot = time_usec // GPS_PERIOD_US
+        if slot != self._gps_slot:
+            self._gps_slot = slot
+            data += self.hil_gps(time_usec, m)
+        return data
+
+    def hil_sensor(self, time_usec: int, m: Measurement) -> bytes:
+        """HIL_SENSOR id 0: specific force and gyro (body FRD), mag, ISA baro."""
+        mag = ned_to_body(*m.quaternion_wxyz, *EARTH_FIELD_NED_GAUSS)
+        alt_m = self.home.alt_m - m.position_ned_m[2]
+        pressure_hPa, temperature_degC = isa_baro(alt_m)
+        return self.writer.frame(mavlink.MAVLink_hil_sensor_message, time_usec,
+                                 *m.specific_force_frd_m_s2, *m.body_rate_frd_rad_s, *mag,
+                                 pressure_hPa, 0.0, alt_m, temperature_degC, FIELDS_UPDATED, 0)
+
+    def odometry(self, time_usec: int, m: Measurement, wind_ned_m_s=None) -> bytes:
+        """ODOMETRY: pose in MAV_FRAME_LOCAL_NED, velocity NED (child frame LOCAL_NED),
+        body rates, covariances unknown (NaN), estimator MOCAP."""
+        return self.writer.frame(mavlink.MAVLink_odometry_message, time_usec,
+                                 *m.position_ned_m, *m.quaternion_wxyz, *m.velocity_ned_m_s,
+                                 *m.body_rate_frd_rad_s, *_NAN21, *_NAN21,
+                                 mavlink.MAV_FRAME_LOCAL_NED, mavlink.MAV_FRAME_LOCAL_NED, 0,
+                                 mavlink.MAV_ESTIMATOR_TYPE_MOCAP, 0)
+
+    def hil_state_quaternion(self, time_usec: int, m: Measurement,
+                             wind_ned_m_s=(0.0, 0.0, 0.0)) -> bytes:
+        """HIL_STATE_QUATERNION: degE7 / mm position, cm/s NED velocity, airspeed
+        ``|v - wind|``, specific force in mG."""
+        lat, lon, alt_m = geodetic_from_ned(self.home, *m.position_ned_m)
+        vn, ve, vd = m.velocity_ned_m_s
+        airspeed_cm_s = _int(100.0 * math.dist((vn, ve, vd), wind_ned_m_s), 0, 65535)
+        f = 1000.0 / STANDARD_GRAVITY_M_S2
+        fx, fy, fz = m.specific_force_frd_m_s2
+        return self.writer.frame(mavlink.MAVLink_hil_state_quaternion_message, time_usec,
+                                 *m.quaternion_wxyz, *m.body_rate_frd_rad_s,
+                                 _i32(lat * 1e7), _i32(lon * 1e7), _i32(alt_m * 1000.0),
+                                 _i16(vn * 100.0), _i16(ve * 100.0), _i16(vd * 100.0),
+                                 airspeed_cm_s, airspeed_cm_s, _i16(fx * f), _i16(fy * f),
+                                 _i16(fz * f))
+
+    def hil_gps(self, time_usec: int, m: Measurement) -> bytes:
+        """HIL_GPS id 0: 3D fix, degE7 / mm MSL, cm/s NED velocity and ground speed,
+        course over ground (unknown below 1 cm/s)."""
+        lat, lon, alt_m = geodetic_from_ned(self.home, *m.position_ned_m)
+        vn, ve, vd = m.velocity_ned_m_s
+        vel_cm_s = _int(100.0 * math.hypot(vn, ve), 0, 65534)
+        cog_cdeg = 65535 if vel_cm_s == 0 else round(100.0 * math.degrees(math.atan2(ve, vn))) % 36000
+        return self.writer.frame(mavlink.MAVLink_hil_gps_message, time_usec,
+                                 _i32(lat * 1e7), _i32(lon * 1e7), _i32(alt_m * 1000.0),
+                                 GPS_EPH, GPS_EPV, vel_cm_s, _i16(vn * 100.0), _i16(ve * 100.0),
+                                 _i16(vd * 100.0), cog_cdeg, 3, GPS_SATELLITES, 0, 0)
+
+
+def decode_datagram(data: bytes):
+    """Split a datagram into MAVLink 2 frames: ``(valid, answers)``.
+
+    ``valid`` is True if at least one frame is a message of the common dialect
+    with a correct CRC; ``answers`` lists ``(time_usec, controls[0..3])`` of its
+    valid HIL_ACTUATOR_CONTROLS frames. Frames of unknown messages are skipped
+    (their CRC cannot be checked), signatures are not verified. Scanning stops at
+    the first byte that does not start a MAVLink 2 frame, at unknown incompat
+    flags, or at a frame that runs past the end. Never raises on any bytes.
+    """
+    valid, answers, i, n = False, [], 0, len(data)
+    while i + 12 <= n and data[i] == _MARKER_V2:
+        length, incompat = data[i + 1], data[i + 2]
+        if incompat & ~mavlink.MAVLINK_IFLAG_SIGNED:
+            break
+        crc_at = i + 10 + length
+        end = crc_at + 2 + (_SIGNATURE_LEN if incompat else 0)
+        if end > n:
+            break
+        msg_id = data[i + 7] | data[i + 8] << 8 | data[i + 9] << 16
+        crc_extra = _CRC_EXTRA.get(msg_id)
+        if crc_extra is not None and _crc16(data[i + 1:crc_at], crc_extra) == \
+                data[crc_at] | data[crc_at + 1] << 8:
+            valid = True
+            if msg_id == _ACTUATOR.id:
+                answers.append(_actuator_answer(data[i + 10:crc_at]))
+        i = end
+    return valid, answers
+
+
+def _actuator_answer(payload: bytes):
+    """``(time_usec, controls[0..3])`` of a HIL_ACTUATOR_CONTROLS payload (zero-filled)."""
+    size = _ACTUATOR.unpacker.size
+    fields = _ACTUATOR.unpacker.unpack(payload[:size].ljust(size, b"\0"))
+    return fields[0], fields[2:6]
+
+
+def clamp_controls(controls):
+    """``(clamped, changed)``: each control saturated to [0, 1], NaN -> 0."""
+    if all(0.0 <= c <= 1.0 for c in controls):
+        return tuple(controls), False
+    return tuple(min(max(c, 0.0), 1.0) if c == c else 0.0 for c in controls), True
