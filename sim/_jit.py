@@ -28,7 +28,7 @@ import numpy as np
 __all__ = ["NUMBA", "kernel", "vector", "from_numpy", "to_list", "zeros"]
 
 _KERNEL_MODULES = ("attitude", "rotor", "aero", "dynamics", "ground", "integrate", "physics",
-                   "measurement", "digital", "state", "params", "_jit")
+                   "period", "measurement", "digital", "state", "params", "_jit")
 _HERE = Path(__file__).resolve().parent
 
 

@@ -17,12 +17,19 @@ import numpy as np
 
 from airframes import G_M_S2
 
-from ._jit import kernel, vector, zeros
+from ._jit import kernel, vector
 from .attitude import quaternion_from_euler
 from .measurement import (N_SIGNALS, N_Y, Y_BODY_RATE, Y_EULER, Y_POSITION, Y_SPECIFIC_FORCE,
                           Y_VELOCITY, YE, YQ)
 
-__all__ = ["DigitalEffects", "DelayLine", "corrupt", "quantize_thrust", "jitter_steps"]
+__all__ = ["DigitalEffects", "DelayLine", "digital_params", "corrupt_into", "quantize_thrust",
+           "jitter_steps", "N_D"]
+
+# the kernel's digital-effect vector d (see digital_params)
+D_NOISE_ON, D_QUANTIZE_ON, D_BITS = 0, 1, 2
+D_STD = 3                              # noise std of signal i at D_STD + i
+D_STEP = D_STD + N_SIGNALS             # quantization step of signal i at D_STEP + i
+N_D = D_STEP + N_SIGNALS
 
 
 @dataclass(frozen=True, slots=True)
@@ -62,7 +69,8 @@ class DigitalEffects:
             if not (math.isfinite(value) and value >= 0):
                 raise ValueError(f"DigitalEffects.{name} must be finite and >= 0, got {value!r}")
         if not isinstance(self.delay_samples, int):
-            raise ValueError(f"DigitalEffects.delay_samples must be an int, got {self.delay_samples!r}")
+            raise ValueError("DigitalEffects.delay_samples must be an int, "
+                             f"got {self.delay_samples!r}")
         if not (isinstance(self.quantization_bits, int) and 2 <= self.quantization_bits <= 52):
             raise ValueError("DigitalEffects.quantization_bits must be an int in [2, 52], "
                              f"got {self.quantization_bits!r}")
@@ -70,24 +78,35 @@ class DigitalEffects:
             raise ValueError("DigitalEffects.jitter_max_fraction must be below 1, "
                              f"got {self.jitter_max_fraction!r}")
 
-    def noise_std(self):
-        """Standard deviation of each measured signal (kernel vector of ``N_SIGNALS``)."""
+    def noise_std(self) -> np.ndarray:
+        """Standard deviation of each measured signal (``N_SIGNALS`` values)."""
         return _per_signal(self.noise_position_m, self.noise_velocity_m_s, self.noise_attitude_rad,
                            self.noise_body_rate_rad_s, self.noise_specific_force_m_s2)
 
-    def quantization_step(self):
-        """Quantization step of each measured signal (kernel vector of ``N_SIGNALS``)."""
+    def quantization_step(self) -> np.ndarray:
+        """Quantization step of each measured signal (``N_SIGNALS`` values)."""
         scale = 2.0 ** -(self.quantization_bits - 1)
         return _per_signal(self.range_position_m * scale, self.range_velocity_m_s * scale,
                            self.range_attitude_rad * scale, self.range_body_rate_rad_s * scale,
                            self.range_specific_force_m_s2 * scale)
 
 
-def _per_signal(position, velocity, attitude, body_rate, specific_force):
+def _per_signal(position, velocity, attitude, body_rate, specific_force) -> np.ndarray:
     v = np.empty(N_SIGNALS)
     v[Y_POSITION], v[Y_VELOCITY], v[Y_EULER] = position, velocity, attitude
     v[Y_BODY_RATE], v[Y_SPECIFIC_FORCE] = body_rate, specific_force
-    return vector(v)
+    return v
+
+
+def digital_params(digital: DigitalEffects, effects: frozenset):
+    """The kernel vector ``d`` of the measurement effects that are switched on."""
+    d = np.zeros(N_D)
+    d[D_NOISE_ON] = 1.0 if "noise" in effects else 0.0
+    d[D_QUANTIZE_ON] = 1.0 if "quantization" in effects else 0.0
+    d[D_BITS] = digital.quantization_bits
+    d[D_STD:D_STD + N_SIGNALS] = digital.noise_std()
+    d[D_STEP:D_STEP + N_SIGNALS] = digital.quantization_step()
+    return vector(d)
 
 
 @kernel
@@ -107,31 +126,31 @@ def _quantize(v, step, half_codes, wraps):
 
 
 @kernel
-def corrupt(y, normal, std, step, half_codes, noise_on, quantize_on):
-    """The measured signal vector: ``y`` plus ``std normal`` if ``noise_on`` (roll
-    and yaw re-wrapped), then quantized if ``quantize_on``; the quaternion is
-    re-derived from the measured Euler angles."""
-    m = zeros(N_Y)
+def corrupt_into(y, normal, d):
+    """Write the measured signal vector into ``y[N_Y:]`` from the exact one in ``y[:N_Y]``:
+    plus ``std normal`` with noise on (roll and yaw re-wrapped), then quantized with
+    quantization on; the quaternion is re-derived from the measured Euler angles."""
+    noise_on, quantize_on = d[D_NOISE_ON] != 0.0, d[D_QUANTIZE_ON] != 0.0
+    half_codes = 2.0 ** (d[D_BITS] - 1.0)
     for i in range(N_SIGNALS):
-        m[i] = y[i] + std[i] * normal[i] if noise_on else y[i]
-    if noise_on:
-        m[YE] = _wrap_pi(m[YE])
-        m[YE + 2] = _wrap_pi(m[YE + 2])
-    if quantize_on:
-        for i in range(N_SIGNALS):
-            wraps = i == YE or i == YE + 2
-            m[i] = _quantize(m[i], step[i], half_codes, wraps)
-    m[YQ], m[YQ + 1], m[YQ + 2], m[YQ + 3] = quaternion_from_euler(m[YE], m[YE + 1], m[YE + 2])
-    return m
+        v = y[i] + d[D_STD + i] * normal[i] if noise_on else y[i]
+        if noise_on and (i == YE or i == YE + 2):
+            v = _wrap_pi(v)
+        if quantize_on:
+            v = _quantize(v, d[D_STEP + i], half_codes, i == YE or i == YE + 2)
+        y[N_Y + i] = v
+    o = N_Y + YQ
+    y[o], y[o + 1], y[o + 2], y[o + 3] = quaternion_from_euler(y[N_Y + YE], y[N_Y + YE + 1],
+                                                               y[N_Y + YE + 2])
 
 
 @kernel
-def quantize_thrust(cmd, Tmax_N, bits):
-    """In place: thrust commands on an unsigned grid of ``bits`` over ``[0, Tmax]``
-    (round half up, saturating)."""
+def quantize_thrust(cmd, start, Tmax_N, bits):
+    """In place: the 4 thrust commands at ``cmd[start:]`` on an unsigned grid of
+    ``bits`` over ``[0, Tmax]`` (round half up, saturating)."""
     top = 2.0 ** bits - 1.0
     step = Tmax_N / top
-    for i in range(len(cmd)):
+    for i in range(start, start + 4):
         cmd[i] = min(max(float(math.floor(cmd[i] / step + 0.5)), 0.0), top) * step
 
 

@@ -22,12 +22,20 @@ from .params import (P_DELTA, P_DRAG, P_FLAPPING, P_G, P_IXX, P_IYY, P_IZZ, P_KT
 from .rotor import thrust_rate, wrench_eq14
 from .state import (N_ROTORS, N_X, PD, PE, PN, QW, QX, QY, QZ, T1, VD, VE, VN, WX, WY, WZ)
 
-__all__ = ["derivative", "specific_force"]
+__all__ = ["derivative", "derivative_into", "specific_force"]
 
 
 @kernel
 def derivative(t, x, u, p):
     """Time derivative of the state vector ``x`` under the inputs ``u`` (airborne)."""
+    xdot = zeros(N_X)
+    derivative_into(t, x, u, p, xdot)
+    return xdot
+
+
+@kernel
+def derivative_into(t, x, u, p, xdot):
+    """:func:`derivative`, written into ``xdot`` (no allocation: the integrator's form)."""
     qw, qx, qy, qz = x[QW], x[QX], x[QY], x[QZ]
     wx, wy, wz = x[WX], x[WY], x[WZ]
     n_air, e_air, d_air = x[VN] - u[U_WIND_N], x[VE] - u[U_WIND_E], x[VD] - u[U_WIND_D]
@@ -41,7 +49,6 @@ def derivative(t, x, u, p):
     dn, de, dd = body_drag(n_air, e_air, d_air, p)
     m = p[P_M]
     Ixx, Iyy, Izz = p[P_IXX], p[P_IYY], p[P_IZZ]
-    xdot = zeros(N_X)
     xdot[PN], xdot[PE], xdot[PD] = x[VN], x[VE], x[VD]
     xdot[VN] = (fn + dn) / m
     xdot[VE] = (fe + de) / m
@@ -56,7 +63,6 @@ def derivative(t, x, u, p):
     tau, Tmax = p[P_TAU], p[P_TMAX]
     for i in range(N_ROTORS):
         xdot[T1 + i] = thrust_rate(x[T1 + i], u[U_CMD + i], tau, Tmax)
-    return xdot
 
 
 @kernel

@@ -13,30 +13,32 @@ from __future__ import annotations
 
 import math
 
-from ._jit import kernel, zeros
+from ._jit import kernel
 from .attitude import euler_from_quaternion
-from .dynamics import derivative
+from .dynamics import derivative_into
 from .params import P_TAU, P_TMAX, U_CMD
 from .rotor import thrust_rate
 from .state import N_ROTORS, N_X, PD, QW, QX, QY, QZ, T1, VD, VN, WX, WZ
 
-__all__ = ["landed_derivative", "lifts_off", "touch_down"]
+__all__ = ["landed_derivative_into", "lifts_off", "touch_down"]
 
 
 @kernel
-def landed_derivative(t, x, u, p):
-    """Time derivative while landed: only the rotor lag (eq. 17) evolves."""
-    xdot = zeros(N_X)
+def landed_derivative_into(t, x, u, p, xdot):
+    """Time derivative while landed, into ``xdot``: only the rotor lag (eq. 17) evolves."""
+    for i in range(N_X):
+        xdot[i] = 0.0
     tau, Tmax = p[P_TAU], p[P_TMAX]
     for i in range(N_ROTORS):
         xdot[T1 + i] = thrust_rate(x[T1 + i], u[U_CMD + i], tau, Tmax)
-    return xdot
 
 
 @kernel
-def lifts_off(t, x, u, p):
-    """True if the free-flight dynamics accelerate the landed vehicle upwards."""
-    return derivative(t, x, u, p)[VD] < 0.0
+def lifts_off(t, x, u, p, scratch):
+    """True if the free-flight dynamics accelerate the landed vehicle upwards
+    (``scratch``: a state-sized work vector)."""
+    derivative_into(t, x, u, p, scratch)
+    return scratch[VD] < 0.0
 
 
 @kernel

@@ -1,6 +1,6 @@
 """What the simulator reports: :class:`Measurement` and :class:`Imu`, and the signal vector.
 
-A measurement is built from the signal vector ``y`` of :func:`observe`:
+A measurement is built from the signal vector ``y`` of :func:`observe_into`:
 ``[position NED (3), velocity NED (3), euler (3), body rate FRD (3),
 specific force FRD (3), quaternion (4)]``. The digital effects (:mod:`sim.digital`)
 act on the first ``N_SIGNALS`` elements; the quaternion follows the Euler angles.
@@ -13,10 +13,10 @@ from dataclasses import dataclass
 from ._jit import kernel, zeros
 from .attitude import euler_from_quaternion
 from .dynamics import specific_force
-from .params import N_U, P_WIND_N, U_CMD, U_WIND_N
+from .params import C_HELD, N_U, P_WIND_N, U_CMD, U_WIND_N
 from .state import N_ROTORS, PN, QW, QX, QY, QZ, VN, WX
 
-__all__ = ["Measurement", "Imu", "observe", "N_Y", "N_SIGNALS", "Y_POSITION", "Y_VELOCITY",
+__all__ = ["Measurement", "Imu", "observe_into", "N_Y", "N_SIGNALS", "Y_POSITION", "Y_VELOCITY",
            "Y_EULER", "Y_BODY_RATE", "Y_SPECIFIC_FORCE", "Y_QUATERNION"]
 
 YP, YV, YE, YW, YF, YQ = 0, 3, 6, 9, 12, 15
@@ -31,15 +31,15 @@ Y_QUATERNION = slice(YQ, YQ + 4)
 
 
 @kernel
-def observe(t, x, cmd, gust, p, landed):
-    """The exact signal vector ``y`` of the state ``x`` with the thrust commands
-    ``cmd`` held and the wind ``mean + gust`` (see :func:`sim.physics.run_physics`)."""
+def observe_into(t, x, cmd, gust, p, landed, y):
+    """Write the exact signal vector of the state ``x`` into ``y[:N_Y]``, with the
+    held thrust commands of ``cmd`` and the wind ``mean + gust`` (as in
+    :func:`sim.physics.run_physics`)."""
     u = zeros(N_U)
     for i in range(N_ROTORS):
-        u[U_CMD + i] = cmd[i]
+        u[U_CMD + i] = cmd[C_HELD + i]
     for i in range(3):
         u[U_WIND_N + i] = p[P_WIND_N + i] + gust[i]
-    y = zeros(N_Y)
     for i in range(3):
         y[YP + i] = x[PN + i]
         y[YV + i] = x[VN + i]
@@ -48,7 +48,6 @@ def observe(t, x, cmd, gust, p, landed):
         y[YQ + i] = x[QW + i]
     y[YE], y[YE + 1], y[YE + 2] = euler_from_quaternion(x[QW], x[QX], x[QY], x[QZ])
     y[YF], y[YF + 1], y[YF + 2] = specific_force(t, x, u, p, landed)
-    return y
 
 
 @dataclass(frozen=True, slots=True)

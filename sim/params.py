@@ -1,9 +1,11 @@
 """The kernel's parameter vector ``p`` and input vector ``u``: layout and construction.
 
 ``p`` holds the airframe (Table I), its ``[aero]`` coefficients, the aerodynamic
-effect switches and the wind model's discrete-time coefficients, as one flat
-float vector so that the compiled kernel needs no objects. ``u`` holds what is
-held constant over one physics step: the four thrust commands and the wind.
+effect switches, the physics step and the wind model's discrete-time
+coefficients, as one flat float vector so that the compiled kernel needs no
+objects. ``u`` holds what is constant over one physics step: the four thrust
+commands and the wind. The command vector of a control period holds the
+command held so far and the new one (``C_HELD``, ``C_NEW``).
 """
 
 from __future__ import annotations
@@ -15,7 +17,8 @@ from airframes import G_M_S2, Airframe
 from ._jit import vector
 from .wind import Wind
 
-__all__ = ["make_params", "N_P", "N_U", "U_CMD", "U_WIND_N", "U_WIND_E", "U_WIND_D"]
+__all__ = ["make_params", "N_P", "N_U", "U_CMD", "U_WIND_N", "U_WIND_E", "U_WIND_D",
+           "C_HELD", "C_NEW", "N_C"]
 
 # p: airframe
 P_M, P_G, P_IXX, P_IYY, P_IZZ = 0, 1, 2, 3, 4
@@ -26,12 +29,17 @@ P_FLAPPING, P_DRAG = 14, 15
 # p: wind, mean NED and first-order gust filter g[k+1] = a g[k] + b_i n[k]
 P_WIND_N, P_WIND_E, P_WIND_D = 16, 17, 18
 P_GUST_A, P_GUST_BN, P_GUST_BE, P_GUST_BD = 19, 20, 21, 22
-N_P = 23
+P_DT = 23                      # physics step, s
+N_P = 24
 
 # u: thrust command of rotor i (1-based) at U_CMD + i - 1, then the wind (NED, m/s)
 U_CMD = 0
 U_WIND_N, U_WIND_E, U_WIND_D = 4, 5, 6
 N_U = 7
+
+# command vector of a control period: rotor i (1-based) at C_HELD + i - 1 and C_NEW + i - 1
+C_HELD, C_NEW = 0, 4
+N_C = 8
 
 
 def make_params(airframe: Airframe, effects: frozenset, wind: Wind, dt_s: float):
@@ -57,6 +65,7 @@ def make_params(airframe: Airframe, effects: frozenset, wind: Wind, dt_s: float)
     p[P_KH], p[P_CD] = aero.k_H_s_m, aero.c_D_N_s2_m2
     p[P_FLAPPING] = 1.0 if "flapping" in effects else 0.0
     p[P_DRAG] = 1.0 if "drag" in effects else 0.0
+    p[P_DT] = dt_s
     if "wind" in effects:
         p[P_WIND_N], p[P_WIND_E], p[P_WIND_D] = wind.mean_ned_m_s
         a = math.exp(-dt_s / wind.gust_tau_s)

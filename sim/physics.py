@@ -5,22 +5,22 @@ from __future__ import annotations
 import math
 
 from ._jit import kernel, zeros
-from .dynamics import derivative
-from .ground import landed_derivative, lifts_off, touch_down
-from .integrate import rk4_stepper
-from .params import (N_U, P_GUST_A, P_GUST_BD, P_GUST_BE, P_GUST_BN, P_WIND_D, P_WIND_E,
-                     P_WIND_N, U_CMD, U_WIND_D, U_WIND_E, U_WIND_N)
+from .dynamics import derivative_into
+from .ground import landed_derivative_into, lifts_off, touch_down
+from .integrate import rk4_stepper, rk4_workspace
+from .params import (C_HELD, C_NEW, N_U, P_DT, P_GUST_A, P_GUST_BD, P_GUST_BE, P_GUST_BN,
+                     P_WIND_D, P_WIND_E, P_WIND_N, U_CMD, U_WIND_D, U_WIND_E, U_WIND_N)
 from .state import N_ROTORS, N_X, PD, QW, QX, QY, QZ
 
 __all__ = ["run_physics"]
 
-_flight_step = rk4_stepper(derivative)
-_landed_step = rk4_stepper(landed_derivative)
+_flight_step = rk4_stepper(derivative_into)
+_landed_step = rk4_stepper(landed_derivative_into)
 
 
 @kernel
-def run_physics(x, landed, cmd_before, cmd_after, n_late, n_steps, t0, dt, p, gust, noise):
-    """Advance the state ``n_steps`` physics steps of ``dt``, in place.
+def run_physics(x, landed, cmd, n_late, n_steps, t0, p, gust, noise):
+    """Advance the state ``n_steps`` physics steps of ``p[P_DT]``, in place.
 
     Parameters
     ----------
@@ -28,11 +28,11 @@ def run_physics(x, landed, cmd_before, cmd_after, n_late, n_steps, t0, dt, p, gu
         State vector, updated in place.
     landed : bool
         Ground contact at the start.
-    cmd_before, cmd_after : kernel vectors of 4 thrust commands, N
-        ``cmd_before`` is held for the first ``n_late`` steps (sample-time jitter),
-        ``cmd_after`` for the rest.
-    t0, dt : float
-        Time of the first step and the step, s.
+    cmd : kernel vector of ``N_C`` thrust commands, N
+        The held command (``C_HELD``) acts for the first ``n_late`` steps
+        (sample-time jitter), the new one (``C_NEW``) for the rest.
+    t0 : float
+        Time of the first step, s.
     p : kernel vector
         Parameters (:mod:`sim.params`).
     gust : kernel vector of 3
@@ -45,23 +45,23 @@ def run_physics(x, landed, cmd_before, cmd_after, n_late, n_steps, t0, dt, p, gu
     bool : ground contact at the end.
     """
     u = zeros(N_U)
+    work = rk4_workspace(N_X)
+    dt = p[P_DT]
     for k in range(n_steps):
-        cmd = cmd_before if k < n_late else cmd_after
+        c = C_HELD if k < n_late else C_NEW
         for i in range(N_ROTORS):
-            u[U_CMD + i] = cmd[i]
+            u[U_CMD + i] = cmd[c + i]
         u[U_WIND_N] = p[P_WIND_N] + gust[0]
         u[U_WIND_E] = p[P_WIND_E] + gust[1]
         u[U_WIND_D] = p[P_WIND_D] + gust[2]
         t = t0 + k * dt
-        if landed and lifts_off(t, x, u, p):
+        if landed and lifts_off(t, x, u, p, work[0]):
             landed = False
         if landed:
-            x_next = _landed_step(t, x, u, dt, p)
+            _landed_step(t, x, u, dt, p, work)
         else:
-            x_next = _flight_step(t, x, u, dt, p)
-            _normalise_quaternion(x_next)
-        for i in range(N_X):
-            x[i] = x_next[i]
+            _flight_step(t, x, u, dt, p, work)
+            _normalise_quaternion(x)
         if not landed and x[PD] > 0.0:
             touch_down(x)
             landed = True

@@ -6,8 +6,9 @@ Typical lockstep use, once per control period ``Ts``::
     m = sim.measure()
     sim.advance(thrust_cmd_N, Ts)       # commands held for Ts, physics at 1 kHz
 
-The physics runs in :func:`sim.physics.run_physics`; this class owns time (a
-whole number of physics steps), the random streams and the digital effects.
+Each ``advance`` is one compiled call, :func:`sim.period.run_period` (physics,
+then sampling). This class owns time (a whole number of physics steps), the
+random streams, the delay line and the argument checks.
 """
 
 from __future__ import annotations
@@ -20,11 +21,11 @@ from airframes import G_M_S2, Airframe, load_airframe
 
 from ._jit import from_numpy, to_list, vector
 from .attitude import quaternion_from_euler
-from .digital import DelayLine, DigitalEffects, corrupt, jitter_steps, quantize_thrust
+from .digital import DelayLine, DigitalEffects, digital_params, jitter_steps
 from .effects import parse_effects
-from .measurement import N_SIGNALS, Imu, Measurement, observe
-from .params import P_WIND_N, make_params
-from .physics import run_physics
+from .measurement import N_SIGNALS, N_Y, Imu, Measurement
+from .params import C_HELD, C_NEW, N_C, P_WIND_N, make_params
+from .period import run_period, sample_into
 from .state import N_ROTORS, PD, QUATERNION, State
 from .streams import NormalStream
 from .wind import Wind, initial_gust
@@ -70,10 +71,13 @@ class Simulator:
         self.physics_dt_s = 1.0 / self.physics_rate_hz
         self.digital, self.wind = digital, wind
         self._p = make_params(self.airframe, self.effects, wind, self.physics_dt_s)
-        self._noise_std = digital.noise_std()
-        self._quant_step = digital.quantization_step()
+        self._d = digital_params(digital, self.effects)
+        self._wind_on, self._noise_on = "wind" in self.effects, "noise" in self.effects
+        self._jitter_on = "jitter" in self.effects
+        self._corrupted = bool(self.effects & {"noise", "quantization"})
         self._no_noise = vector([0.0] * N_SIGNALS)
         self._calm = {}                       # n_steps -> zero gust noise, when wind is off
+        self._y = vector([0.0] * (2 * N_Y))   # exact, then measured signal vector
         self._seed, self._position, self._yaw, self._hovering = seed, None, None, None
         self.reset(seed, initial_position_ned_m, initial_yaw_rad, start_hovering)
 
@@ -89,7 +93,7 @@ class Simulator:
         self._hovering = self._hovering if start_hovering is None else bool(start_hovering)
         wind_ss, noise_ss, jitter_ss = np.random.SeedSequence(self._seed).spawn(3)
         wind_rng = np.random.default_rng(wind_ss)
-        gust = initial_gust(self.wind, wind_rng) if "wind" in self.effects else [0.0] * 3
+        gust = initial_gust(self.wind, wind_rng) if self._wind_on else [0.0] * 3
         self._gust = vector(gust)
         self._wind_noise = NormalStream(wind_rng)
         self._noise = NormalStream(np.random.default_rng(noise_ss))
@@ -126,11 +130,11 @@ class Simulator:
                              "exactly on it (down = 0) when landed")
         x[QUATERNION] /= np.linalg.norm(x[QUATERNION])
         self._x, self._landed = vector(x), state.landed
-        self._cmd = vector(state.thrust_N)
-        truth, measured = self._samples()
-        self._truth = truth
+        self._cmd = vector(state.thrust_N * (N_C // N_ROTORS))
+        sample_into(self.time_s, self._x, self._cmd, self._gust, self._p, self._landed,
+                    self._normal(), self._d, self._y)
         n_delay = self.digital.delay_samples if "delay" in self.effects else 0
-        self._delay = DelayLine(n_delay, measured)
+        self._delay = DelayLine(n_delay, self._record())
 
     # ---- stepping ----------------------------------------------------------------------
 
@@ -140,33 +144,19 @@ class Simulator:
         ``duration_s`` must be a whole number of physics steps. Commands are
         saturated to ``[0, Tmax]`` by the rotor model (eq. 17).
         """
-        cmd = self._command(thrust_cmd_N)
-        n = self._steps_in(duration_s)
-        n_late = 0
-        if "jitter" in self.effects:
-            n_late = jitter_steps(n, self.digital.jitter_max_fraction, self._jitter_rng)
-        if "wind" in self.effects:
-            noise = from_numpy(self._wind_noise.take(3 * n))
-        else:
-            noise = self._calm.get(n)
-            if noise is None:
-                noise = self._calm[n] = vector([0.0] * (3 * n))
-        self._landed = bool(run_physics(self._x, self._landed, self._cmd, cmd, n_late, n,
-                                        self.time_s, self.physics_dt_s, self._p, self._gust,
-                                        noise))
-        self._cmd = cmd
-        self._steps += n
-        self._truth, measured = self._samples()
-        self._delay.push(measured)
-
-    def _command(self, thrust_cmd_N):
         cmd = list(map(float, thrust_cmd_N))
         if len(cmd) != N_ROTORS or not all(map(math.isfinite, cmd)):
             raise ValueError(f"thrust_cmd_N must be {N_ROTORS} finite values, got {thrust_cmd_N!r}")
-        cmd = vector(cmd)
-        if "quantization" in self.effects:
-            quantize_thrust(cmd, self.airframe.physical.Tmax_N, self.digital.quantization_bits)
-        return cmd
+        n = self._steps_in(duration_s)
+        self._cmd[C_NEW:C_NEW + N_ROTORS] = cmd
+        n_late = 0
+        if self._jitter_on:
+            n_late = jitter_steps(n, self.digital.jitter_max_fraction, self._jitter_rng)
+        self._landed = bool(run_period(self._x, self._landed, self._cmd, n_late, n, self.time_s,
+                                       self._p, self._d, self._gust, self._gust_noise(n),
+                                       self._normal(), self._y))
+        self._steps += n
+        self._delay.push(self._record())
 
     def _steps_in(self, duration_s: float) -> int:
         n = round(duration_s * self.physics_rate_hz)
@@ -175,20 +165,26 @@ class Simulator:
                              f"physics steps of {self.physics_dt_s:g} s")
         return n
 
+    def _gust_noise(self, n: int):
+        """Standard normals driving the gusts over ``n`` steps (zeros without wind)."""
+        if self._wind_on:
+            return from_numpy(self._wind_noise.take(3 * n))
+        calm = self._calm.get(n)
+        if calm is None:
+            calm = self._calm[n] = vector([0.0] * (3 * n))
+        return calm
+
+    def _normal(self):
+        """Standard normals for the measurement noise of one sample (zeros without noise)."""
+        return from_numpy(self._noise.take(N_SIGNALS)) if self._noise_on else self._no_noise
+
     # ---- outputs -----------------------------------------------------------------------
 
-    def _samples(self):
-        """(truth, measured) samples ``(y, landed)`` of the current state, ``y`` a list."""
-        y = observe(self.time_s, self._x, self._cmd, self._gust, self._p, self._landed)
-        truth = (to_list(y), self._landed)
-        noise_on, quantize_on = "noise" in self.effects, "quantization" in self.effects
-        if not (noise_on or quantize_on):
-            return truth, truth
-        normal = (from_numpy(self._noise.take(N_SIGNALS)) if noise_on
-                  else self._no_noise)
-        m = corrupt(y, normal, self._noise_std, self._quant_step,
-                    2.0 ** (self.digital.quantization_bits - 1), noise_on, quantize_on)
-        return truth, (to_list(m), self._landed)
+    def _record(self):
+        """Keep the exact sample of the signal vector ``_y``; return the measured one."""
+        y = to_list(self._y)
+        self._truth = (y[:N_Y], self._landed)
+        return (y[N_Y:], self._landed) if self._corrupted else self._truth
 
     def measure(self) -> Measurement:
         """The measurement delivered now, with the digital effects applied."""
@@ -210,16 +206,17 @@ class Simulator:
 
     @property
     def landed(self) -> bool:
+        """Ground contact now (also in every :class:`Measurement`)."""
         return self._landed
 
     @property
     def wind_ned_m_s(self) -> tuple[float, float, float]:
         """The wind (mean plus gust) acting over the next physics step; zero without ``wind``."""
-        if "wind" not in self.effects:
+        if not self._wind_on:
             return (0.0, 0.0, 0.0)
         return tuple(float(self._p[P_WIND_N + i] + self._gust[i]) for i in range(3))
 
     @property
     def thrust_command_N(self) -> tuple[float, ...]:
         """The command held now (after quantization, before the rotor saturation)."""
-        return tuple(float(c) for c in self._cmd)
+        return tuple(float(c) for c in self._cmd[C_HELD:C_HELD + N_ROTORS])

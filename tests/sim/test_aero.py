@@ -10,8 +10,7 @@ import pytest
 from sim import State, derivative
 from sim._jit import to_list, vector
 from sim.aero import body_drag, rotor_wrench
-from sim.params import N_U, U_CMD, U_WIND_N, make_params
-from sim.state import BODY_RATE, VELOCITY
+from sim.params import make_params
 from sim.wind import Wind
 
 from .helpers import hover_thrust_N
@@ -61,7 +60,8 @@ def test_no_flapping_when_moving_with_the_wind(airframe):
     T = hover_thrust_N(airframe)
     x = vector(State((0, 0, -5.0), velocity_ned_m_s=(2.0, -1.0, 0.5), thrust_N=(T,) * 4).pack())
     u = [T] * 4 + [2.0, -1.0, 0.5]
-    with_aero = derivative(0.0, x, vector(u), make_params(airframe, frozenset({"flapping", "drag", "wind"}), Wind(), 1e-3))
+    aero = make_params(airframe, frozenset({"flapping", "drag", "wind"}), Wind(), 1e-3)
+    with_aero = derivative(0.0, x, vector(u), aero)
     without = derivative(0.0, x, vector(u), make_params(airframe, frozenset(), Wind(), 1e-3))
     assert np.allclose(to_list(with_aero), to_list(without), rtol=0, atol=1e-12)
 

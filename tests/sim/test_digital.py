@@ -70,7 +70,8 @@ def test_motor_commands_are_quantized_over_0_Tmax(hummingbird):
     bits = 8
     Tmax = hummingbird.physical.Tmax_N
     step = Tmax / (2**bits - 1)
-    sim = Simulator(hummingbird, effects="quantization", digital=DigitalEffects(quantization_bits=bits))
+    sim = Simulator(hummingbird, effects="quantization",
+                    digital=DigitalEffects(quantization_bits=bits))
     for request in (0.123, 1.0, 2.71828, 3.69):
         sim.advance((request, request / 2, 0.0, -1.0), 0.01)
         held = np.array(sim.thrust_command_N)

@@ -5,7 +5,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import pytest
 
 from sim import Simulator, State, Wind
 from sim.attitude import body_to_ned, quaternion_from_euler
