@@ -20,11 +20,24 @@ def test_paper_flight_without_effects_is_stable_and_satisfies_all_four_loops(nam
     assert max(np.array(result.trace.zeta_ned_m)[:, 0]) > 1.9     # it did visit north 2 m
 
 
-@pytest.mark.parametrize("name", ["starmac", "hummingbird"])
-def test_paper_flight_with_all_effects_is_stable(name):
-    result = run_verification(load_airframe(name), load_flight("paper"), effects=parse_effects("all"))
+@pytest.mark.parametrize("name,effects", [
+    ("starmac", "all"),
+    ("hummingbird", "flapping,drag,wind,noise,quantization,jitter"),   # all but delay, see below
+])
+def test_paper_flight_with_effects_is_stable(name, effects):
+    result = run_verification(load_airframe(name), load_flight("paper"), effects=parse_effects(effects))
     assert result.stable
-    assert result.tracking()["final_m"] < 0.5
+    assert result.sim_time_s == pytest.approx(201.0, abs=1e-6)
+    # a PD law has a steady offset in wind: drag / (k_vI k_zeta), under 2 m for the default wind
+    assert result.tracking()["final_m"] < 2.0
+
+
+def test_a_one_sample_measurement_delay_destabilises_the_hummingbird_but_not_the_starmac():
+    """k_yw Ts = 0.54 leaves the Hummingbird's inner loop about 30 degrees of phase for an
+    extra 10 ms; the STARMAC's k_yw Ts = 0.21 leaves plenty (docs/verification.md)."""
+    delay = parse_effects("delay")
+    assert run_verification(load_airframe("starmac"), load_flight("paper"), effects=delay).stable
+    assert not run_verification(load_airframe("hummingbird"), load_flight("paper"), effects=delay).stable
 
 
 def test_hifreq_flight_violates_k_zeta_while_the_vehicle_stays_stable():
