@@ -23,8 +23,9 @@ from .attitude import ned_to_body
 from .measurement import Measurement
 
 __all__ = ["SYSTEM_ID", "COMPONENT_ID", "STATE_MESSAGES", "GPS_PERIOD_US", "FIELDS_UPDATED",
-           "EARTH_FIELD_NED_GAUSS", "EARTH_RADIUS_M", "STANDARD_GRAVITY_M_S2", "Home", "FrameWriter", "HilEncoder",
-           "geodetic_from_ned", "isa_baro", "decode_datagram", "clamp_controls"]
+           "EARTH_FIELD_NED_GAUSS", "EARTH_RADIUS_M", "STANDARD_GRAVITY_M_S2", "Home",
+           "FrameWriter", "HilEncoder", "geodetic_from_ned", "isa_baro", "decode_datagram",
+           "clamp_controls"]
 
 SYSTEM_ID = 1
 COMPONENT_ID = mavlink.MAV_COMP_ID_SYSTEM_CONTROL
@@ -37,8 +38,9 @@ EARTH_FIELD_NED_GAUSS = (0.214, 0.011, 0.430)
 """Fixed earth magnetic field, NED: about the WMM field at Zurich (0.48 G, inclination 63.5 deg,
 declination 3 deg). The same for every ``--home``."""
 
-EARTH_RADIUS_M = 6371000.0
-"""Sphere radius of the flat-earth conversion (PX4's ``CONSTANTS_RADIUS_OF_EARTH``)."""
+EARTH_RADIUS_M = 6378137.0
+"""Sphere radius of the flat-earth conversion: the WGS-84 semi-major axis, as the
+autopilot's inverse conversion uses (``autopilot/mavlink/translate.py``)."""
 
 STANDARD_GRAVITY_M_S2 = 9.80665
 """The g of the unit mG (HIL_STATE_QUATERNION accelerations)."""
@@ -47,11 +49,18 @@ GPS_EPH = GPS_EPV = 100
 """HDOP and VDOP x 100 (1.0); PX4 reads the same numbers as accuracy in cm (1 m)."""
 GPS_SATELLITES = 10
 
-_NAN21 = (math.nan,) * 21
+_ODOMETRY = mavlink.MAVLink_odometry_message
+_ODOMETRY_HEAD = struct.Struct("<Q13f")
+_ODOMETRY_TAIL = struct.pack("<42fBBBBb", *(math.nan,) * 42, mavlink.MAV_FRAME_LOCAL_NED,
+                             mavlink.MAV_FRAME_LOCAL_NED, 0, mavlink.MAV_ESTIMATOR_TYPE_MOCAP, 0)
+"""ODOMETRY after the body rates: covariances unknown (NaN), frame_id and child_frame_id
+LOCAL_NED, reset_counter 0, estimator MOCAP, quality 0 (unset)."""
 _MARKER_V2 = 0xFD
 _MARKER_V2_BYTE = bytes((_MARKER_V2,))
 _CRC = struct.Struct("<H")
 _ACTUATOR = mavlink.MAVLink_hil_actuator_controls_message
+_ACTUATOR_HEAD = struct.Struct("<Q8x4f")
+"""The start of HIL_ACTUATOR_CONTROLS on the wire: time_usec, (flags), controls[0..3]."""
 _CRC_EXTRA = {msg_id: cls.crc_extra for msg_id, cls in mavlink.mavlink_map.items()}
 _SIGNATURE_LEN = 13
 
@@ -102,11 +111,15 @@ class FrameWriter:
 
     def frame(self, msg_class, *wire_fields) -> bytes:
         """One frame of ``msg_class`` whose fields are given in wire order
-        (``msg_class.ordered_fieldnames``, arrays flattened); trailing zero bytes of
-        the payload are dropped, as MAVLink 2 requires."""
-        layout = self._layouts.get(msg_class) or self._layout(msg_class)
-        pack, ids_and_msg_id, crc_extra = layout
-        payload = pack(*wire_fields).rstrip(b"\0") or b"\0"
+        (``msg_class.ordered_fieldnames``, arrays flattened)."""
+        pack = (self._layouts.get(msg_class) or self._layout(msg_class))[0]
+        return self.frame_payload(msg_class, pack(*wire_fields))
+
+    def frame_payload(self, msg_class, payload: bytes) -> bytes:
+        """One frame of ``msg_class`` around its packed ``payload``; trailing zero
+        bytes are dropped, as MAVLink 2 requires."""
+        _, ids_and_msg_id, crc_extra = self._layouts.get(msg_class) or self._layout(msg_class)
+        payload = payload.rstrip(b"\0") or b"\0"
         body = bytes((len(payload), 0, 0, self.seq)) + ids_and_msg_id + payload
         self.seq = (self.seq + 1) & 0xFF
         return _MARKER_V2_BYTE + body + _CRC.pack(_mcrf4xx(crc_extra, _mcrf4xx(body, 0xFFFF)))
@@ -182,11 +195,9 @@ class HilEncoder:
     def odometry(self, time_usec: int, m: Measurement, wind_ned_m_s=None) -> bytes:
         """ODOMETRY: pose in MAV_FRAME_LOCAL_NED, velocity NED (child frame LOCAL_NED),
         body rates, covariances unknown (NaN), estimator MOCAP."""
-        return self.writer.frame(mavlink.MAVLink_odometry_message, time_usec,
-                                 *m.position_ned_m, *m.quaternion_wxyz, *m.velocity_ned_m_s,
-                                 *m.body_rate_frd_rad_s, *_NAN21, *_NAN21,
-                                 mavlink.MAV_FRAME_LOCAL_NED, mavlink.MAV_FRAME_LOCAL_NED, 0,
-                                 mavlink.MAV_ESTIMATOR_TYPE_MOCAP, 0)
+        head = _ODOMETRY_HEAD.pack(time_usec, *m.position_ned_m, *m.quaternion_wxyz,
+                                   *m.velocity_ned_m_s, *m.body_rate_frd_rad_s)
+        return self.writer.frame_payload(_ODOMETRY, head + _ODOMETRY_TAIL)
 
     def hil_state_quaternion(self, time_usec: int, m: Measurement,
                              wind_ned_m_s=(0.0, 0.0, 0.0)) -> bytes:
@@ -242,20 +253,23 @@ def decode_datagram(data: bytes):
                 data[crc_at] | data[crc_at + 1] << 8:
             valid = True
             if msg_id == _ACTUATOR.id:
-                answers.append(_actuator_answer(data[i + 10:crc_at]))
+                answers.append(_actuator_answer(data, i + 10, length))
         i = end
     return valid, answers
 
 
-def _actuator_answer(payload: bytes):
-    """``(time_usec, controls[0..3])`` of a HIL_ACTUATOR_CONTROLS payload (zero-filled)."""
-    size = _ACTUATOR.unpacker.size
-    fields = _ACTUATOR.unpacker.unpack(payload[:size].ljust(size, b"\0"))
-    return fields[0], fields[2:6]
+def _actuator_answer(data: bytes, start: int, length: int):
+    """``(time_usec, controls[0..3])`` of the HIL_ACTUATOR_CONTROLS payload of ``length``
+    bytes at ``data[start:]`` (zero-filled if MAVLink 2 truncated it)."""
+    if length < _ACTUATOR_HEAD.size:
+        data, start = data[start:start + length].ljust(_ACTUATOR_HEAD.size, b"\0"), 0
+    time_usec, *controls = _ACTUATOR_HEAD.unpack_from(data, start)
+    return time_usec, tuple(controls)
 
 
 def clamp_controls(controls):
-    """``(clamped, changed)``: each control saturated to [0, 1], NaN -> 0."""
-    if all(0.0 <= c <= 1.0 for c in controls):
-        return tuple(controls), False
+    """``(clamped, changed)``: each of the 4 controls saturated to [0, 1], NaN -> 0."""
+    c0, c1, c2, c3 = controls
+    if 0.0 <= c0 <= 1.0 and 0.0 <= c1 <= 1.0 and 0.0 <= c2 <= 1.0 and 0.0 <= c3 <= 1.0:
+        return controls, False
     return tuple(min(max(c, 0.0), 1.0) if c == c else 0.0 for c in controls), True

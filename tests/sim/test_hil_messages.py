@@ -53,6 +53,16 @@ def _wire_fields(msg):
     return values
 
 
+def test_odometry_with_its_prebuilt_tail_matches_pymavlink():
+    m = measurement((1.0, 2.0, -3.0), (0.1, -0.2, 0.3), (0.1, -0.2, 0.3), (0.01, 0.02, 0.03))
+    mav = mavlink.MAVLink(None, SYSTEM_ID, COMPONENT_ID)
+    expected = mav.odometry_encode(
+        5, mavlink.MAV_FRAME_LOCAL_NED, mavlink.MAV_FRAME_LOCAL_NED, *m.position_ned_m,
+        list(m.quaternion_wxyz), *m.velocity_ned_m_s, *m.body_rate_frd_rad_s,
+        [math.nan] * 21, [math.nan] * 21, 0, mavlink.MAV_ESTIMATOR_TYPE_MOCAP, 0).pack(mav)
+    assert HilEncoder(HOME).odometry(5, m) == expected
+
+
 def test_hil_sensor_carries_the_imu_mag_and_isa_baro():
     m = measurement((0.0, 0.0, -12.0), euler=(0.0, 0.0, math.pi / 2), rate=(0.1, -0.2, 0.3),
                     force=(0.5, -0.25, -9.75))
