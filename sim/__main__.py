@@ -1,0 +1,215 @@
+"""``python -m sim``: the simulator process, PX4's HIL contract over UDP in lockstep.
+
+See ``docs/hil-link.md`` for the protocol. Bad arguments exit with status 2 and
+one line on stderr, a port that cannot be bound with status 1; SIGINT / SIGTERM
+exit 0.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import math
+import signal
+import sys
+from time import monotonic
+
+from airframes import AirframeError, load_airframe
+
+from .effects import EFFECTS, parse_effects
+from .hil_link import HilLink, run_lockstep
+from .hil_messages import STATE_MESSAGES, HilEncoder, Home
+from .pacing import Pacer
+from .simulator import Simulator
+
+RECORD_COLUMNS = "t,north,east,down,vn,ve,vd,roll,pitch,yaw,p,q,r,landed"
+RECORD_FLUSH_S = 1.0
+
+
+class _UsageError(Exception):
+    """Bad input: reported in one line, exit status 2."""
+
+
+class _Stopped(Exception):
+    """SIGINT or SIGTERM."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):
+        raise _UsageError(message)
+
+
+def _floats(text: str, n: int, what: str) -> tuple[float, ...]:
+    try:
+        values = tuple(float(v) for v in text.split(","))
+    except ValueError:
+        values = ()
+    if len(values) != n or not all(map(math.isfinite, values)):
+        raise argparse.ArgumentTypeError(f"expected {what} ({n} finite numbers separated by "
+                                         f"commas), got {text!r}")
+    return values
+
+
+def _ned(text: str):
+    north, east, down = _floats(text, 3, "N,E,D in m")
+    if down > 0.0:
+        raise argparse.ArgumentTypeError(f"D must be <= 0 (the ground is at D = 0), got {text!r}")
+    return north, east, down
+
+
+def _home(text: str) -> Home:
+    lat, lon, alt = _floats(text, 3, "LAT,LON,ALT in deg, deg, m AMSL")
+    if not (-90.0 < lat < 90.0 and -180.0 <= lon <= 180.0):
+        raise argparse.ArgumentTypeError(f"latitude must be in (-90, 90) and longitude in "
+                                         f"[-180, 180], got {text!r}")
+    return Home(lat, lon, alt)
+
+
+def _number(text: str, check, what: str, kind=float):
+    try:
+        value = kind(text)
+    except ValueError:
+        value = None
+    if value is None or not check(value):
+        raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}")
+    return value
+
+
+def _speed(text: str) -> float:
+    if text.strip().lower() == "max":
+        return math.inf
+    return _number(text, lambda v: math.isfinite(v) and v > 0, "a positive factor or 'max'")
+
+
+def _effects(text: str) -> frozenset:
+    try:
+        return parse_effects(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = _Parser(prog="python -m sim", description="Quadrotor simulator speaking PX4's HIL "
+                "contract (HIL_SENSOR, ODOMETRY / HIL_STATE_QUATERNION, HIL_GPS -> "
+                "HIL_ACTUATOR_CONTROLS) over UDP in lockstep; see docs/hil-link.md.")
+    p.add_argument("--airframe", required=True, help="starmac, hummingbird or a TOML file")
+    p.add_argument("--hil-host", default="127.0.0.1", help="address to bind (default %(default)s)")
+    p.add_argument("--hil-port", type=lambda t: _number(t, lambda v: 0 <= v <= 65535,
+                                                        "a port 0..65535", int),
+                   default=4560, help="UDP port to bind, 0 = ephemeral (default %(default)s)")
+    p.add_argument("--speed", type=_speed, default=1.0,
+                   help="sim time <= N x wall time, or 'max' (default 1)")
+    p.add_argument("--effects", type=_effects, default=frozenset(),
+                   help=f"all, none or a list of {','.join(EFFECTS)} (default none)")
+    p.add_argument("--seed", type=lambda t: _number(t, lambda v: v >= 0, "an integer >= 0", int),
+                   default=0, help="seed of the wind, noise and jitter streams (default 0)")
+    p.add_argument("--physics-rate", type=lambda t: _number(
+        t, lambda v: math.isfinite(v) and v > 0, "a positive rate in Hz"),
+                   default=1000.0, metavar="HZ", help="RK4 rate (default %(default)g)")
+    p.add_argument("--start-ned", type=_ned, default=(0.0, 0.0, 0.0), metavar="N,E,D",
+                   help="initial NED position in m, D <= 0 (default 0,0,0: landed)")
+    p.add_argument("--start-yaw", type=lambda t: _number(t, math.isfinite, "degrees"),
+                   default=0.0, metavar="DEG", help="initial yaw (default 0)")
+    p.add_argument("--start-hovering", action="store_true",
+                   help="start airborne with every rotor at m g / 4")
+    p.add_argument("--state-message", choices=STATE_MESSAGES, default="odometry",
+                   help="vehicle state message (default %(default)s)")
+    p.add_argument("--home", type=_home, default=Home(), metavar="LAT,LON,ALT",
+                   help="geodetic NED origin, deg, deg, m AMSL (default 47.397742,8.545594,488)")
+    p.add_argument("--record", metavar="PATH.csv", help="CSV of the true state after each step")
+    return p
+
+
+def _simulator(args) -> Simulator:
+    """The simulator of the arguments, checked for a lockstep step of whole
+    microseconds and whole physics steps."""
+    try:
+        airframe = load_airframe(args.airframe)
+    except AirframeError as exc:
+        raise _UsageError(f"--airframe: {exc}") from None
+    Ts_us = airframe.control.Ts_s * 1e6
+    if abs(Ts_us - round(Ts_us)) > 1e-6:
+        raise _UsageError(f"control sample time {airframe.control.Ts_s!r} s is not a whole "
+                          "number of microseconds")
+    steps = airframe.control.Ts_s * args.physics_rate
+    if round(steps) < 1 or abs(steps - round(steps)) > 1e-6:
+        raise _UsageError(f"--physics-rate {args.physics_rate:g} Hz does not give a whole number "
+                          f"of physics steps per control period ({airframe.control.Ts_s:g} s)")
+    try:
+        return Simulator(airframe, effects=args.effects, seed=args.seed,
+                         physics_rate_hz=args.physics_rate, initial_position_ned_m=args.start_ned,
+                         initial_yaw_rad=math.radians(args.start_yaw),
+                         start_hovering=args.start_hovering)
+    except ValueError as exc:
+        raise _UsageError(str(exc)) from None
+
+
+class CsvRecorder:
+    """``--record``: one row of the true state per step (columns :data:`RECORD_COLUMNS`,
+    floats as ``repr``), flushed at least every :data:`RECORD_FLUSH_S` wall seconds
+    while steps run, and at every re-send while the autopilot is silent."""
+
+    def __init__(self, path: str):
+        try:
+            self._file = open(path, "w", encoding="ascii", newline="")
+        except OSError as exc:
+            raise _UsageError(f"--record: cannot open {path}: {exc.strerror}") from None
+        self._file.write(RECORD_COLUMNS + "\n")
+        self._flushed_s = monotonic()
+
+    def record(self, time_usec: int, sim: Simulator) -> None:
+        m = sim.truth()
+        row = (time_usec / 1e6, *m.position_ned_m, *m.velocity_ned_m_s, *m.euler_rad,
+               *m.body_rate_frd_rad_s)
+        self._file.write(f"{','.join(map(repr, row))},{int(m.landed)}\n")
+        if monotonic() - self._flushed_s >= RECORD_FLUSH_S:
+            self.flush()
+
+    def flush(self) -> None:
+        self._file.flush()
+        self._flushed_s = monotonic()
+
+    def close(self) -> None:
+        self._file.close()
+
+
+def _serve(args) -> int:
+    sim = _simulator(args)
+    with contextlib.ExitStack() as resources:
+        recorder = None
+        if args.record:
+            recorder = CsvRecorder(args.record)
+            resources.callback(recorder.close)
+        try:
+            link = HilLink(args.hil_host, args.hil_port)
+        except OSError as exc:
+            print(f"sim: error: cannot bind udp {args.hil_host}:{args.hil_port}: {exc}",
+                  file=sys.stderr)
+            return 1
+        resources.callback(link.close)
+        host, port = link.address
+        print(f"sim: listening on udp {host}:{port}", flush=True)
+        pacer = None if math.isinf(args.speed) else Pacer(args.speed)
+        run_lockstep(sim, link, HilEncoder(args.home, args.state_message), pacer, recorder)
+
+
+def _stop(signum, frame):
+    raise _Stopped()
+
+
+def main(argv=None) -> int:
+    """Run the simulator; the exit status (0 after SIGINT / SIGTERM, 2 on bad input,
+    1 if the port cannot be bound)."""
+    signal.signal(signal.SIGINT, _stop)
+    signal.signal(signal.SIGTERM, _stop)
+    try:
+        return _serve(_parser().parse_args(argv))
+    except _UsageError as exc:
+        print(f"sim: error: {exc}", file=sys.stderr)
+        return 2
+    except _Stopped:
+        return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,348 @@
+"""``python -m sim`` end to end: the HIL link in lockstep against a tiny autopilot peer.
+
+The peer is plain pymavlink on a UDP socket. Every sim process binds an
+ephemeral port on 127.0.0.1 and is killed at teardown, even on failure. The
+processes run with ``SECTORPILOT_NO_NUMBA=1``: the link does not depend on how
+the physics kernel runs, and the plain-Python kernel starts in a fraction of
+the time of loading numba's cache.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import os
+import select
+import signal
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from pymavlink.dialects.v20 import common as mavlink
+
+from airframes import G_M_S2, load_airframe
+from sim.hil_messages import EARTH_RADIUS_M
+from sim.pacing import MAX_LAG_S, Pacer
+
+REPO = Path(__file__).resolve().parents[2]
+HUMMINGBIRD = load_airframe("hummingbird")
+TS_US = round(HUMMINGBIRD.control.Ts_s * 1e6)
+HOVER = HUMMINGBIRD.physical.m_kg * G_M_S2 / (4 * HUMMINGBIRD.physical.Tmax_N)
+HOVERING_AT_1M = ("--start-hovering", "--start-ned", "0,0,-1")
+
+
+class Peer:
+    """The autopilot's end: sends HEARTBEAT / HIL_ACTUATOR_CONTROLS, parses the sim's datagrams."""
+
+    def __init__(self, sim_port: int):
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.sock.bind(("127.0.0.1", 0))
+        self.sim = ("127.0.0.1", sim_port)
+        self.mav = mavlink.MAVLink(None, 1, mavlink.MAV_COMP_ID_AUTOPILOT1)
+        self.last_answer = None
+
+    def close(self) -> None:
+        self.sock.close()
+
+    def send_raw(self, data: bytes) -> None:
+        self.sock.sendto(data, self.sim)
+
+    def heartbeat(self) -> None:
+        self.send_raw(self.mav.heartbeat_encode(
+            mavlink.MAV_TYPE_QUADROTOR, mavlink.MAV_AUTOPILOT_GENERIC, 129, 0,
+            mavlink.MAV_STATE_ACTIVE).pack(self.mav))
+
+    def answer(self, time_usec: int, controls) -> None:
+        controls = list(controls) + [0.0] * (16 - len(controls))
+        self.send_raw(self.mav.hil_actuator_controls_encode(time_usec, controls, 129, 1)
+                      .pack(self.mav))
+        self.last_answer = (time_usec, controls)
+
+    def receive(self, timeout_s: float = 5.0) -> dict:
+        """The next datagram's messages by type (a fresh parser per datagram)."""
+        self.sock.settimeout(timeout_s)
+        data, _ = self.sock.recvfrom(65535)
+        parser = mavlink.MAVLink(None)
+        messages = parser.parse_buffer(data) or []
+        return {m.get_type(): m for m in messages}
+
+    def fly(self, n_steps: int, controls) -> dict:
+        """Answer ``n_steps`` new steps with ``controls`` (re-answering duplicates as the
+        autopilot does); return the datagram of the step after them."""
+        answered = 0
+        while True:
+            msgs = self.receive()
+            t = msgs["HIL_SENSOR"].time_usec
+            if self.last_answer and t == self.last_answer[0]:
+                self.answer(*self.last_answer)
+                continue
+            if answered == n_steps:
+                return msgs
+            self.answer(t, controls)
+            answered += 1
+
+
+class SimProcess:
+    """A running ``python -m sim``; ``port`` from its first stdout line."""
+
+    def __init__(self, *args: str):
+        env = dict(os.environ, SECTORPILOT_NO_NUMBA="1", PYTHONPATH=str(REPO))
+        self.proc = subprocess.Popen(
+            [sys.executable, "-m", "sim", "--hil-port", "0", *args], cwd=REPO, env=env,
+            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        ready, _, _ = select.select([self.proc.stdout], [], [], 30.0)
+        line = self.proc.stdout.readline() if ready else ""
+        assert line.startswith("sim: listening on udp 127.0.0.1:"), (line, self.stop())
+        self.port = int(line.rsplit(":", 1)[1])
+
+    def stop(self, sig=signal.SIGTERM):
+        """Signal the process; ``(returncode, stderr)``."""
+        if self.proc.poll() is None:
+            self.proc.send_signal(sig)
+        try:
+            _, err = self.proc.communicate(timeout=10)
+        except subprocess.TimeoutExpired:
+            self.proc.kill()
+            _, err = self.proc.communicate()
+        return self.proc.returncode, err
+
+
+@pytest.fixture
+def launch():
+    """``launch(*args) -> (sim, peer)``; everything started is stopped at teardown."""
+    started = []
+
+    def _launch(*args):
+        sim = SimProcess("--airframe", "hummingbird", "--speed", "max", *args)
+        peer = Peer(sim.port)
+        started.append((sim, peer))
+        return sim, peer
+
+    yield _launch
+    for sim, peer in started:
+        peer.close()
+        if sim.proc.poll() is None:
+            sim.proc.kill()
+        sim.proc.communicate()
+
+
+def test_silent_until_the_autopilot_speaks_then_sends_t0(launch):
+    sim, peer = launch(*HOVERING_AT_1M)
+    with pytest.raises(socket.timeout):
+        peer.receive(timeout_s=0.3)
+    peer.heartbeat()
+    msgs = peer.receive()
+    assert set(msgs) == {"HIL_SENSOR", "ODOMETRY", "HIL_GPS"}
+    sensor, odom, gps = msgs["HIL_SENSOR"], msgs["ODOMETRY"], msgs["HIL_GPS"]
+    assert sensor.time_usec == odom.time_usec == gps.time_usec == 0
+    assert sensor.get_srcSystem() == 1
+    assert sensor.get_srcComponent() == mavlink.MAV_COMP_ID_SYSTEM_CONTROL
+    assert sensor.zacc == pytest.approx(-G_M_S2, abs=1e-5) and sensor.fields_updated == 7167
+    assert (odom.frame_id, odom.child_frame_id) == (mavlink.MAV_FRAME_LOCAL_NED,) * 2
+    assert (odom.x, odom.y, odom.z) == (0.0, 0.0, -1.0)
+    assert odom.q == [1.0, 0.0, 0.0, 0.0] and math.isnan(odom.pose_covariance[0])
+    assert gps.fix_type == 3 and gps.alt == 489000
+    rc, err = sim.stop()
+    assert rc == 0 and "autopilot connected from udp 127.0.0.1:" in err
+
+
+def test_lockstep_resends_ignores_stale_answers_and_advances_by_ts(launch):
+    sim, peer = launch(*HOVERING_AT_1M)
+    peer.heartbeat()
+    assert peer.receive()["HIL_SENSOR"].time_usec == 0
+    start = time.monotonic()
+    assert peer.receive()["HIL_SENSOR"].time_usec == 0          # no answer: re-sent
+    assert time.monotonic() - start > 0.05
+    peer.answer(123, [HOVER] * 4)                               # stale: ignored
+    assert peer.receive()["HIL_SENSOR"].time_usec == 0
+    peer.answer(0, [HOVER] * 4)
+    msgs = peer.fly(0, [HOVER] * 4)                             # the next new step
+    assert msgs["HIL_SENSOR"].time_usec == msgs["ODOMETRY"].time_usec == TS_US
+    assert "HIL_GPS" not in msgs
+    msgs = peer.fly(19, [HOVER] * 4)
+    assert msgs["HIL_SENSOR"].time_usec == 200_000 and "HIL_GPS" in msgs
+
+
+def _cpu_s(pid: int) -> float:
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def test_a_silent_autopilot_gets_slow_resends_without_spinning(launch):
+    sim, peer = launch()
+    peer.heartbeat()
+    peer.receive()
+    cpu_s, start, times = _cpu_s(sim.proc.pid), time.monotonic(), []
+    while time.monotonic() - start < 0.6:
+        try:
+            times.append(peer.receive(timeout_s=0.2)["HIL_SENSOR"].time_usec)
+        except socket.timeout:
+            pass
+    assert times == [0] * len(times) and 3 <= len(times) <= 7
+    assert _cpu_s(sim.proc.pid) - cpu_s < 0.1
+    peer.answer(0, [0.0] * 4)
+    assert peer.fly(0, [0.0] * 4)["HIL_SENSOR"].time_usec == TS_US
+
+
+def test_hover_thrust_holds_the_hover(launch):
+    sim, peer = launch(*HOVERING_AT_1M)
+    peer.heartbeat()
+    odom = peer.fly(300, [HOVER] * 4)["ODOMETRY"]
+    assert odom.time_usec == 300 * TS_US
+    assert odom.z == pytest.approx(-1.0, abs=1e-3)
+    assert max(abs(v) for v in (odom.vx, odom.vy, odom.vz)) < 1e-3
+
+
+def test_zero_thrust_falls(launch):
+    sim, peer = launch(*HOVERING_AT_1M)
+    peer.heartbeat()
+    z = [peer.fly(10, [0.0] * 4)["ODOMETRY"].z for _ in range(3)]
+    assert -1.0 < z[0] < z[1] < z[2]
+
+
+def test_hil_state_quaternion_reports_home_plus_ned(launch):
+    sim, peer = launch("--state-message", "hil_state_quaternion", "--start-hovering",
+                       "--start-ned", "10,-20,-5", "--home", "47.0,8.0,400")
+    peer.heartbeat()
+    msgs = peer.receive()
+    assert set(msgs) == {"HIL_SENSOR", "HIL_STATE_QUATERNION", "HIL_GPS"}
+    hsq, gps = msgs["HIL_STATE_QUATERNION"], msgs["HIL_GPS"]
+    lat = round((47.0 + math.degrees(10.0 / EARTH_RADIUS_M)) * 1e7)
+    lon = round((8.0 + math.degrees(-20.0 / (EARTH_RADIUS_M * math.cos(math.radians(47.0)))))
+                * 1e7)
+    assert (hsq.lat, hsq.lon, hsq.alt) == (gps.lat, gps.lon, gps.alt) == (lat, lon, 405000)
+    assert hsq.attitude_quaternion == [1.0, 0.0, 0.0, 0.0]
+    assert hsq.zacc == round(-G_M_S2 / 9.80665 * 1000)
+    peer.answer(0, [0.0] * 4)
+    assert peer.fly(30, [0.0] * 4)["HIL_STATE_QUATERNION"].vz > 0
+
+
+def test_record_has_one_true_state_row_per_step(launch, tmp_path):
+    path = tmp_path / "flight.csv"
+    sim, peer = launch(*HOVERING_AT_1M, "--record", str(path))
+    peer.heartbeat()
+    peer.fly(50, [HOVER] * 4)
+    rc, err = sim.stop()
+    assert rc == 0 and "Traceback" not in err
+    with path.open() as f:
+        rows = list(csv.reader(f))
+    assert rows[0] == "t,north,east,down,vn,ve,vd,roll,pitch,yaw,p,q,r,landed".split(",")
+    assert len(rows) == 51
+    assert [float(r[0]) for r in rows[1:]] == [k / 100 for k in range(1, 51)]
+    assert all(float(r[3]) == pytest.approx(-1.0, abs=1e-5) and r[13] == "0" for r in rows[1:])
+
+
+def test_record_is_flushed_while_the_autopilot_is_silent(launch, tmp_path):
+    path = tmp_path / "flight.csv"
+    sim, peer = launch("--record", str(path))
+    peer.heartbeat()
+    peer.fly(10, [0.0] * 4)
+    time.sleep(0.3)
+    assert len(path.read_text().splitlines()) == 11
+    assert sim.proc.poll() is None
+
+
+def test_a_restarted_autopilot_on_a_new_port_takes_over(launch):
+    sim, first = launch(*HOVERING_AT_1M)
+    first.heartbeat()
+    first.fly(10, [HOVER] * 4)
+    first.close()
+    second = Peer(sim.port)
+    try:
+        second.heartbeat()
+        assert second.receive()["HIL_SENSOR"].time_usec == 10 * TS_US
+        second.answer(10 * TS_US, [HOVER] * 4)
+        assert second.fly(5, [HOVER] * 4)["HIL_SENSOR"].time_usec == 16 * TS_US
+    finally:
+        second.close()
+    rc, err = sim.stop()
+    assert rc == 0 and "(restart)" in err
+
+
+def test_garbage_and_nan_controls_do_not_crash_it(launch):
+    sim, peer = launch(*HOVERING_AT_1M)
+    peer.heartbeat()
+    assert peer.receive()["HIL_SENSOR"].time_usec == 0
+    good = peer.mav.hil_actuator_controls_encode(0, [HOVER] * 16, 129, 1).pack(peer.mav)
+    stranger = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    try:
+        for junk in (b"", b"\xfd", b"hello", bytes(range(256)), good[:-1] + b"\0",
+                     good[:20], b"\xfd\xff" + bytes(300)):
+            peer.send_raw(junk)
+            stranger.sendto(junk, ("127.0.0.1", sim.port))
+    finally:
+        stranger.close()
+    peer.answer(0, [math.nan, math.inf, -1.0, 2.0])
+    msgs = peer.fly(3, [math.nan] * 4)
+    assert msgs["HIL_SENSOR"].time_usec == 4 * TS_US
+    rc, err = sim.stop()
+    assert rc == 0 and err.count("clamped controls") == 1 and "Traceback" not in err
+
+
+@pytest.mark.parametrize("sig, connected", [(signal.SIGTERM, True), (signal.SIGINT, True),
+                                             (signal.SIGTERM, False)])
+def test_signals_exit_0_without_traceback(launch, sig, connected):
+    sim, peer = launch()
+    if connected:
+        peer.heartbeat()
+        peer.fly(5, [0.0] * 4)
+    rc, err = sim.stop(sig)
+    assert rc == 0 and "Traceback" not in err
+
+
+def test_speed_factor_paces_sim_time(launch):
+    sim, peer = launch(*HOVERING_AT_1M, "--speed", "2")
+    peer.heartbeat()
+    peer.receive()
+    start = time.monotonic()
+    peer.answer(0, [HOVER] * 4)
+    peer.fly(49, [HOVER] * 4)                           # 0.5 s of sim time
+    assert time.monotonic() - start >= 0.25 - 0.02
+
+
+@pytest.mark.parametrize("args", [
+    ("--airframe", "nosuch"),
+    ("--airframe", "starmac", "--effects", "flapping,bogus"),
+    ("--airframe", "starmac", "--start-ned", "1,2"),
+    ("--airframe", "starmac", "--start-ned", "a,b,c"),
+    ("--airframe", "starmac", "--speed", "-3"),
+    ("--airframe", "starmac", "--state-message", "hil_state"),
+    ("--effects", "none"),
+])
+def test_bad_arguments_exit_2_with_one_line(args):
+    env = dict(os.environ, SECTORPILOT_NO_NUMBA="1", PYTHONPATH=str(REPO))
+    done = subprocess.run([sys.executable, "-m", "sim", *args], cwd=REPO, env=env,
+                          capture_output=True, text=True, timeout=30)
+    assert done.returncode == 2 and done.stdout == ""
+    assert done.stderr.startswith("sim: error: ") and done.stderr.count("\n") == 1
+
+
+class FakeClock:
+    def __init__(self):
+        self.now_s, self.slept = 0.0, []
+
+    def __call__(self):
+        return self.now_s
+
+    def sleep(self, dt_s):
+        self.slept.append(dt_s)
+        self.now_s += dt_s
+
+
+def test_pacer_sleeps_only_when_ahead_and_forgets_long_stalls():
+    clock = FakeClock()
+    pacer = Pacer(2.0, clock=clock, sleep=clock.sleep)
+    pacer.start(0.0)
+    pacer.pace(1.0)                                     # 1 s of sim at 2x: due at 0.5 s
+    assert clock.slept == [pytest.approx(0.5)]
+    clock.now_s += 0.1                                  # behind by 0.1 s: no sleep
+    pacer.pace(1.02)
+    assert len(clock.slept) == 1
+    clock.now_s += 10.0                                 # a stall: baseline moves
+    pacer.pace(1.04)
+    pacer.pace(1.06)
+    assert clock.slept[1:] == [pytest.approx(0.01)]
+    assert MAX_LAG_S < 10.0
