@@ -1,0 +1,5 @@
+"""``python -m gcs_tools`` is the ``sectorpilot`` command."""
+
+from .cli import main
+
+raise SystemExit(main())

@@ -1,0 +1,49 @@
+"""Fixtures for tests that run the two SITL processes on free ports."""
+
+from __future__ import annotations
+
+import socket
+import time
+
+import pytest
+
+from gcs_tools.launcher import Sitl, SitlOptions
+
+
+def free_udp_port() -> int:
+    """A UDP port nobody holds right now on 127.0.0.1 (never the well-known ones)."""
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def sitl_options(**overrides) -> SitlOptions:
+    """Options with every port free and chosen by the test."""
+    base = dict(speed="max", log_dir=None, hil_port=0, gcs_port=free_udp_port(),
+                api_port=free_udp_port(), gcs_local_port=0, api_local_port=0)
+    base.update(overrides)
+    return SitlOptions(**base)
+
+
+@pytest.fixture
+def start_sitl():
+    """Start a SITL with the given options; every one started is stopped at teardown."""
+    started: list[Sitl] = []
+
+    def start(**overrides):
+        sitl = Sitl(sitl_options(**overrides))
+        started.append(sitl)
+        return sitl, sitl.start()
+    yield start
+    for sitl in started:
+        sitl.stop()
+
+
+def recv(conn, kind: str, timeout_s: float = 20.0, condition=lambda m: True):
+    """The next message of this type satisfying ``condition`` (pymavlink mavutil connection)."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        msg = conn.recv_match(type=kind, blocking=True, timeout=0.5)
+        if msg is not None and condition(msg):
+            return msg
+    raise AssertionError(f"no {kind} within {timeout_s} s")

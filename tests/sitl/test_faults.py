@@ -1,0 +1,114 @@
+"""Faults: either process killed and restarted; the other keeps running, the vehicle disarmed."""
+
+from __future__ import annotations
+
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+from pymavlink import mavutil
+
+from gcs_tools.launcher import _Child
+
+from .conftest import free_udp_port, recv
+from .test_lockstep import arm, connect, fly_to
+
+
+def start_sim(port: int) -> _Child:
+    child = _Child("simulator", [sys.executable, "-m", "sim", "--airframe", "hummingbird", "--hil-port",
+                                 str(port), "--speed", "max"], echo=False)
+    child.wait_for(r"sim: listening on udp", 60)
+    return child
+
+
+def start_autopilot(hil_port: int, gcs_port: int) -> _Child:
+    child = _Child("autopilot", [sys.executable, "-m", "autopilot", "--airframe", "hummingbird", "--hil",
+                                 f"127.0.0.1:{hil_port}", "--gcs-port", str(gcs_port), "--api-port",
+                                 str(free_udp_port()), "--gcs-local-port", "0", "--api-local-port", "0"],
+                   echo=False)
+    child.wait_for(r"autopilot: link api", 60)
+    return child
+
+
+@pytest.fixture
+def children():
+    started: list[_Child] = []
+    yield started
+    for child in started:
+        child.stop()
+
+
+def heartbeat_armed(conn) -> bool:
+    hb = recv(conn, "HEARTBEAT", condition=lambda m: m.get_srcComponent() == 1)
+    return bool(hb.base_mode & mavutil.mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
+
+
+def no_traceback(child: _Child) -> bool:
+    return not any("Traceback" in line for line in child.tail)
+
+
+def test_killing_and_restarting_either_process_leaves_both_running_and_the_vehicle_disarmed(children):
+    hil_port, gcs_port = free_udp_port(), free_udp_port()
+    sim = start_sim(hil_port)
+    autopilot = start_autopilot(hil_port, gcs_port)
+    children += [sim, autopilot]
+    conn = connect(gcs_port)
+    arm(conn)
+    fly_to(conn, np.array([0.0, 0.0, -1.0]))
+
+    # the simulator dies: the autopilot reports its sensors unhealthy and refuses to arm
+    sim.proc.kill()
+    sim.proc.wait()
+    recv(conn, "STATUSTEXT", timeout_s=10, condition=lambda m: "sensors unhealthy" in m.text)
+    status = recv(conn, "SYS_STATUS", timeout_s=10)
+    assert status.onboard_control_sensors_health & mavutil.mavlink.MAV_SYS_STATUS_PREARM_CHECK == 0
+
+    # it comes back on the same port: time went backwards, the autopilot resets disarmed
+    sim = start_sim(hil_port)
+    children.append(sim)
+    recv(conn, "STATUSTEXT", timeout_s=20, condition=lambda m: "restarted" in m.text)
+    assert not heartbeat_armed(conn)
+    assert autopilot.proc.poll() is None and no_traceback(autopilot)
+    arm(conn)                                            # healthy again
+
+    # the autopilot dies and comes back: the simulator follows the new address
+    autopilot.proc.send_signal(signal.SIGKILL)
+    autopilot.proc.wait()
+    autopilot = start_autopilot(hil_port, gcs_port)
+    children.append(autopilot)
+    conn = connect(gcs_port)
+    assert not heartbeat_armed(conn)
+    status = recv(conn, "SYS_STATUS", timeout_s=20,
+                  condition=lambda m: m.onboard_control_sensors_health & mavutil.mavlink.MAV_SYS_STATUS_PREARM_CHECK)
+    assert sim.proc.poll() is None and no_traceback(sim)
+    assert autopilot.proc.poll() is None and no_traceback(autopilot)
+
+
+def test_sigterm_stops_both_processes_of_the_launcher_cleanly(tmp_path):
+    gcs, api = free_udp_port(), free_udp_port()
+    proc = subprocess.Popen([sys.executable, "-m", "gcs_tools", "sitl", "--speed", "max", "--hil-port", "0",
+                             "--gcs-port", str(gcs), "--api-port", str(api), "--gcs-local-port", "0",
+                             "--api-local-port", "0", "--log-dir", str(tmp_path)],
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        lines = []
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline:
+            line = proc.stdout.readline()
+            lines.append(line)
+            if "is up" in line:
+                break
+        assert any("is up" in line for line in lines), lines
+        proc.send_signal(signal.SIGTERM)
+        out, _ = proc.communicate(timeout=20)
+        assert proc.returncode == 0
+        assert "Traceback" not in out
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    # no child left behind
+    leftover = subprocess.run(["pgrep", "-f", f"--gcs-port {gcs}"], capture_output=True, text=True)
+    assert leftover.stdout.strip() == ""
