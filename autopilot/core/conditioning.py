@@ -29,12 +29,12 @@ class RateLimiter:
         self.value = np.array(value, dtype=float)
 
     def update(self, target: np.ndarray) -> np.ndarray:
-        delta = np.asarray(target, dtype=float) - self.value
-        distance = math.sqrt(float(delta @ delta))
-        if distance <= self.step_max:
+        delta = target - self.value
+        distance_sq = float(delta @ delta)
+        if distance_sq <= self.step_max * self.step_max:
             self.value = np.array(target, dtype=float)
         else:
-            self.value = self.value + delta * (self.step_max / distance)
+            self.value = self.value + delta * (self.step_max / math.sqrt(distance_sq))
         return self.value
 
 
@@ -48,20 +48,25 @@ class SecondOrderFilter:
     def __init__(self, w_f_rad_s: float, Ts_s: float, initial: np.ndarray | float):
         A = np.array([[0.0, 1.0], [-w_f_rad_s**2, -2.0 * w_f_rad_s]])
         B = np.array([[0.0], [w_f_rad_s**2]])
-        Ad, Bd, *_ = cont2discrete((A, B, np.eye(2), np.zeros((2, 1))), Ts_s, method="zoh")
-        (self._a00, self._a01), (self._a10, self._a11) = Ad
-        self._b0, self._b1 = Bd[:, 0]
+        self._Ad, Bd, *_ = cont2discrete((A, B, np.eye(2), np.zeros((2, 1))), Ts_s, method="zoh")
+        self._Bd = Bd[:, 0]
         self.reset(initial)
 
+    @property
+    def value(self) -> np.ndarray:
+        return self._state[0]
+
+    @property
+    def rate(self) -> np.ndarray:
+        return self._state[1]
+
     def reset(self, value: np.ndarray | float) -> None:
-        self.value = np.array(value, dtype=float)
-        self.rate = np.zeros_like(self.value)
+        value = np.asarray(value, dtype=float)
+        self._state = np.stack([value, np.zeros_like(value)])     # [value; rate]
 
     def update(self, u: np.ndarray | float) -> np.ndarray:
-        value = self._a00 * self.value + self._a01 * self.rate + self._b0 * u
-        self.rate = self._a10 * self.value + self._a11 * self.rate + self._b1 * u
-        self.value = value
-        return value
+        self._state = self._Ad @ self._state + np.multiply.outer(self._Bd, u)
+        return self._state[0]
 
 
 class YawFilter:

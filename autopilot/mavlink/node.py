@@ -17,6 +17,7 @@ from pathlib import Path
 
 from ..vehicle import Vehicle
 from .dialect import mavlink as mav
+from .fastpath import FrameDecoder
 from .handlers import GcsHandlers
 from .links import Address, TlogWriter, UdpLink
 from .telemetry import Scheduler, VehicleTelemetry, statustext
@@ -51,8 +52,11 @@ class HilLink:
         self.sock.setblocking(False)
         self.sock.bind(("127.0.0.1" if sim_address[0] in ("127.0.0.1", "localhost") else "0.0.0.0", 0))
         self.packer = mav.MAVLink(None, srcSystem=sysid, srcComponent=compid)
-        self.parser = mav.MAVLink(None)
-        self.parser.robust_parsing = True
+        fallback = mav.MAVLink(None)
+        fallback.robust_parsing = True
+        self.decoder = FrameDecoder(
+            [mav.MAVLink_odometry_message, mav.MAVLink_hil_state_quaternion_message], fallback,
+            lazy=[mav.MAVLink_hil_sensor_message, mav.MAVLink_hil_gps_message])
 
     def send(self, msg) -> None:
         try:
@@ -73,12 +77,7 @@ class HilLink:
                 return messages
             except OSError:
                 continue
-            try:
-                messages.extend(m for m in self.parser.parse_buffer(data) or []
-                                if not isinstance(m, mav.MAVLink_bad_data))
-            except Exception:   # malformed input must never stop the autopilot
-                self.parser = mav.MAVLink(None)
-                self.parser.robust_parsing = True
+            messages.extend(self.decoder.decode(data))
 
     def close(self) -> None:
         self.sock.close()

@@ -1,0 +1,108 @@
+"""Two-process lockstep speed at --speed max (run by hand, not a test).
+
+    .venv/bin/python benchmarks/bench_sitl.py [--repeat 3] [--effects all] [--pin-cpu auto|none]
+
+Flies the `paper` flight (201 s) through `python -m sim` and `python -m autopilot`
+over UDP for both airframes and prints simulated seconds per wall second, then
+the per-step cost split measured in one process: physics, MAVLink encode +
+decode of one exchange, control (controller + monitor), and the remainder
+(transport, scheduling, telemetry) by difference.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import statistics
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from airframes import load_airframe
+from autopilot.core import FlightController, PositionSetpoint, VehicleState
+from autopilot.mavlink.dialect import mavlink as mav
+from autopilot.params import ParamStore
+from gcs_tools.launcher import Sitl, SitlOptions
+from sim import Simulator, parse_effects
+
+FLIGHT_S = 201.0
+
+
+def last_time(record: Path) -> float:
+    try:
+        with open(record, "rb") as f:
+            f.seek(max(0, record.stat().st_size - 400))
+            tail = f.read().decode().strip().splitlines()
+        return float(tail[-1].split(",")[0]) if len(tail) > 1 else 0.0
+    except (OSError, ValueError, IndexError):
+        return 0.0
+
+
+def lockstep_ratio(name: str, effects: str, pin: str) -> float:
+    with tempfile.TemporaryDirectory() as tmp:
+        record = Path(tmp) / "t.csv"
+        options = SitlOptions(airframe=name, speed="max", flight="paper", effects=effects, record=record,
+                              log_dir=None, hil_port=0, gcs_port=0, api_port=0, gcs_local_port=0,
+                              api_local_port=0, pin_cpu=pin)
+        with Sitl(options):
+            while last_time(record) < 1.0:
+                time.sleep(0.01)
+            t0, s0 = time.perf_counter(), last_time(record)
+            while (s := last_time(record)) < FLIGHT_S - 1:
+                time.sleep(0.05)
+            return (s - s0) / (time.perf_counter() - t0)
+
+
+def per_step(f, n: int = 3000) -> float:
+    t0 = time.perf_counter()
+    for _ in range(n):
+        f()
+    return (time.perf_counter() - t0) / n * 1e6
+
+
+def split(name: str, effects: frozenset) -> dict[str, float]:
+    af = load_airframe(name)
+    params = ParamStore(af)
+    config = params.controller_config()
+    sim = Simulator(af, effects=effects, initial_position_ned_m=(0, 0, -1), start_hovering=True)
+    fc, monitor = FlightController(config, (0, 0, -1)), params.stability_monitor()
+    state = VehicleState(np.array([0, 0, -1.0]), np.zeros(3), np.zeros(3), np.zeros(3))
+    setpoint = PositionSetpoint(np.array([1.0, 0.0, -1.0]), 0.3)
+    out = fc.step(state, setpoint)
+    packer, parser = mav.MAVLink(None, 1, 1), mav.MAVLink(None)
+    odo = mav.MAVLink_odometry_message(0, 1, 1, 0, 0, -1, [1, 0, 0, 0], 0, 0, 0, 0, 0, 0,
+                                       [float("nan")] * 21, [float("nan")] * 21)
+    imu = mav.MAVLink_hil_sensor_message(0, 0, 0, -9.8, 0, 0, 0, 0.2, 0, 0.4, 950, 0, 500, 15, 7167)
+    act = mav.MAVLink_hil_actuator_controls_message(0, [0.3] * 16, 129, 1)
+
+    def codec():
+        parser.parse_buffer(odo.pack(packer) + imu.pack(packer))
+        parser.parse_buffer(act.pack(packer))
+    return {"physics": per_step(lambda: sim.advance(out.thrust_cmd_N, config.Ts_s)),
+            "encode+decode": per_step(codec),
+            "control": per_step(lambda: monitor.update(fc.step(state, setpoint).signals))}
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--repeat", type=int, default=3)
+    p.add_argument("--effects", default="none")
+    p.add_argument("--pin-cpu", default="auto")
+    args = p.parse_args()
+    print(f"two-process lockstep, paper flight, --speed max, effects {args.effects}, pin {args.pin_cpu}")
+    for name in ("starmac", "hummingbird"):
+        ratios = [lockstep_ratio(name, args.effects, args.pin_cpu) for _ in range(args.repeat)]
+        ratio = statistics.median(ratios)
+        Ts = load_airframe(name).control.Ts_s
+        step_us = Ts * 1e6 / ratio
+        parts = split(name, parse_effects(args.effects))
+        rest = step_us - sum(parts.values())
+        print(f"{name:12s} {ratio:6.1f}x real time (median of {args.repeat}: "
+              + ", ".join(f"{r:.1f}" for r in ratios) + f"); {step_us:.0f} us per step = "
+              + ", ".join(f"{k} {v:.0f}" for k, v in parts.items()) + f", transport and the rest {rest:.0f}")
+
+
+if __name__ == "__main__":
+    main()
