@@ -17,18 +17,19 @@ STATUS_KEYS = {Status.SATISFIED: "satisfied", Status.VIOLATED: "violated",
                Status.INSUFFICIENT_EXCITATION: "insufficient_excitation"}
 
 
-def _num(value: float | None, width: int = 9, fmt: str = ".4g") -> str:
-    return f"{'-' if value is None else format(value, fmt):>{width}}"
+def _num(value: float | None, width: int = 10, fmt: str = ".4g") -> str:
+    """Right-aligned in ``width`` with at least one space before it."""
+    return " " + f"{'-' if value is None else format(value, fmt):>{width - 1}}"
 
 
 def table_ii(result: VerificationResult) -> str:
     """The reproduced Table II next to the paper's, one loop a row."""
-    head = (f"{'loop':<26}{'k':>9}{'a paper':>9}{'a':>9}{'-1/a':>9}{'margin':>9}"
+    head = (f"{'loop':<26}{'k':>10}{'a paper':>10}{'a':>10}{'-1/a':>10}{'margin':>10}"
             f"{'a window':>10}  verdict")
     rows = [head, "-" * len(head)]
     for r in result.reports:
         rows.append(f"{LOOP_LABELS[r.loop]:<26}{_num(r.k)}{_num(paper_a(result.airframe, r.loop))}"
-                    f"{_num(r.a)}{_num(r.bound)}{_num(r.margin)}{_num(r.a_windowed, 10)}  "
+                    f"{_num(r.a)}{_num(r.bound)}{_num(r.margin)}{_num(r.a_windowed)}  "
                     f"{STATUS_KEYS[r.status].replace('_', ' ')}")
     return "\n".join(rows)
 
