@@ -6,6 +6,7 @@ import pytest
 
 from airframes import load_airframe
 from autopilot.params import ParamError, ParamStore
+from autopilot.params.definitions import GCS_ONLY
 from autopilot.params.doc import render_markdown
 from autopilot.core import ControllerConfig
 
@@ -32,8 +33,19 @@ def test_every_parameter_reaches_the_controller_or_the_monitor():
     config_fields = set(ControllerConfig.field_names())
     monitor_fields = {"eps_yw", "eps_eta", "eps_vI", "eps_zeta", "window_s"}
     telemetry_fields = {"sector_rate_hz"}
+    guard_fields = {"gain_guard"}               # ParamProtocol: calls the guard only when 1
+    navigation_fields = {                       # the navigator, through ParamStore.by_target
+        "takeoff_alt_m", "rtl_return_alt_m", "acceptance_radius_m", "land_speed_m_s",
+        "takeoff_speed_m_s", "cruise_speed_m_s", "xy_vel_max_m_s"}
+    commander_fields = {"disarm_land_s", "disarm_preflight_s", "offboard_loss_s"}   # the vehicle
+    consumed = (config_fields | monitor_fields | telemetry_fields | guard_fields
+                | navigation_fields | commander_fields)
     for d in store.definitions:
-        assert d.target in config_fields | monitor_fields | telemetry_fields, d.name
+        assert d.target in consumed | {GCS_ONLY}, d.name
+        if d.target == GCS_ONLY:
+            assert d.description.endswith("no effect"), d.name
+    effective = [d.target for d in store.definitions if d.target != GCS_ONLY]
+    assert len(effective) == len(set(effective)), "by_target needs one parameter per target"
 
 
 def test_set_changes_the_controller_config():

@@ -14,6 +14,11 @@ EPS_MIN_DEFAULTS = {"yw": 1e-8, "eta": 1e-8, "vI": 1e-4, "zeta": 1e-4}
 SECTOR_WINDOW_S = 10.0
 """Time constant of the windowed (forgetting) sector estimate."""
 
+GCS_ONLY = "gcs_only"
+"""Target of the parameters that exist only so that ground stations find them (no effect)."""
+
+_NO_EFFECT = "accepted for ground-station compatibility, no effect"
+
 
 def param_definitions(airframe: Airframe) -> tuple[ParamDef, ...]:
     """The parameter table for this airframe (defaults from its file)."""
@@ -59,4 +64,49 @@ def param_definitions(airframe: Airframe) -> tuple[ParamDef, ...]:
         ParamDef("SEC_RATE_HZ", float, 5.0, 0.0, 50.0, "Hz", "Rate of SECTOR_STABILITY_STATUS (one "
                  "per loop) and its NAMED_VALUE_FLOAT mirror, in simulation time; 0 stops them",
                  "Telemetry", "sector_rate_hz"),
+        ParamDef("SEC_GAIN_GUARD", int, 1, 0, 1, "", "1: a gain change that the measured sector "
+                 "coefficient says would violate Corollary 1 is refused; 0: gains are set unchecked",
+                 "Monitor", "gain_guard"),
+    ) + _px4_compatibility()
+
+
+def _px4_compatibility() -> tuple[ParamDef, ...]:
+    """PX4 names that MAVSDK and QGroundControl read or set (same units and defaults as PX4)."""
+    g = "PX4 compatibility"
+    return (
+        # Navigation: read by the navigator through ParamStore.by_target
+        ParamDef("MIS_TAKEOFF_ALT", float, 2.5, 0.5, 100.0, "m", "Takeoff altitude above home when "
+                 "NAV_TAKEOFF gives none (MAVSDK set_takeoff_altitude)", g, "takeoff_alt_m"),
+        ParamDef("RTL_RETURN_ALT", float, 30.0, 0.0, 150.0, "m", "Return altitude above home: climb "
+                 "to it before flying home", g, "rtl_return_alt_m"),
+        ParamDef("NAV_ACC_RAD", float, 2.0, 0.05, 200.0, "m", "Default acceptance radius of a "
+                 "waypoint (when its param2 is 0)", g, "acceptance_radius_m"),
+        ParamDef("MPC_LAND_SPEED", float, 0.7, 0.1, 5.0, "m/s", "Descent speed when landing", g,
+                 "land_speed_m_s"),
+        ParamDef("MPC_TKO_SPEED", float, 1.5, 0.1, 5.0, "m/s", "Climb speed during takeoff", g,
+                 "takeoff_speed_m_s"),
+        ParamDef("MPC_XY_CRUISE", float, 5.0, 0.1, 20.0, "m/s", "Horizontal speed between "
+                 "waypoints unless DO_CHANGE_SPEED says otherwise", g, "cruise_speed_m_s"),
+        ParamDef("MPC_XY_VEL_MAX", float, 12.0, 0.1, 20.0, "m/s", "Upper limit of any requested "
+                 "horizontal speed (QGC offers change-speed when it exists)", g, "xy_vel_max_m_s"),
+        # Commander: auto-disarm and offboard loss, applied by the vehicle
+        ParamDef("COM_DISARM_LAND", float, 2.0, -1.0, 20.0, "s", "Disarm this long after landing "
+                 "is detected; negative: never", g, "disarm_land_s"),
+        ParamDef("COM_DISARM_PRFLT", float, 10.0, -1.0, 20.0, "s", "Disarm this long after arming "
+                 "if no takeoff follows; negative: never", g, "disarm_preflight_s"),
+        ParamDef("COM_OF_LOSS_T", float, 1.0, 0.0, 60.0, "s", "Offboard setpoints older than this "
+                 "are lost: switch to Hold", g, "offboard_loss_s"),
+        # Setup-page shim (gcs-expectations 5.9): QGC's PX4 pages look these up
+        ParamDef("SYS_AUTOSTART", int, 4001, 1, 999_999, "", "Airframe id (4001: PX4 generic "
+                 f"quadrotor); {_NO_EFFECT}", g, GCS_ONLY),
+        ParamDef("SYS_AUTOCONFIG", int, 0, 0, 2, "", f"Reset-to-airframe-defaults request; {_NO_EFFECT}",
+                 g, GCS_ONLY),
+        ParamDef("SYS_HAS_MAG", int, 0, 0, 1, "", "0: no magnetometer (QGC then does not require "
+                 f"CAL_MAG0_ID); {_NO_EFFECT}", g, GCS_ONLY),
+        ParamDef("CAL_GYRO0_ID", int, 1, 0, 2**31 - 1, "", "Gyroscope device id, non-zero: "
+                 f"calibrated; {_NO_EFFECT}", g, GCS_ONLY),
+        ParamDef("CAL_ACC0_ID", int, 1, 0, 2**31 - 1, "", "Accelerometer device id, non-zero: "
+                 f"calibrated; {_NO_EFFECT}", g, GCS_ONLY),
+        ParamDef("COM_RC_IN_MODE", int, 1, 0, 4, "", "1: no RC needed (QGC's Radio page is then "
+                 f"complete); {_NO_EFFECT}", g, GCS_ONLY),
     )
