@@ -103,7 +103,7 @@ def test_committed_module_matches_regeneration(tmp_path):
 def test_generation_validates_the_xml(tmp_path):
     """mavgen's XSD validation is really on: a bad field type is rejected."""
     gen = _gen_module()
-    for name in ("common.xml", "standard.xml", "minimal.xml"):
+    for name in ("development.xml", "common.xml", "standard.xml", "minimal.xml"):
         (tmp_path / name).symlink_to(DEFINITIONS / name)
     bad = (DEFINITIONS / "sectorpilot.xml").read_text().replace(
         'type="float" name="margin"', 'type="float32" name="margin"')
@@ -142,7 +142,7 @@ def test_message_id_instance_field_and_xml_metadata():
     assert MSG.fieldunits_by_name == {"time_boot_ms": "ms"}
 
     root = ET.fromstring(dialect.xml_text())               # the packaged XML (MAVSDK uses this)
-    assert [i.text for i in root.iter("include")] == ["common.xml"]
+    assert [i.text for i in root.iter("include")] == ["development.xml"]
     (msg,) = root.iter("message")
     assert msg.get("id") == str(dialect.MSG_ID)
     fields = {f.get("name"): f for f in msg.iter("field")}
@@ -305,7 +305,7 @@ def test_pinned_include_files_are_unmodified():
 
     table = dict(re.findall(r"^\| (\w+\.xml) \| ([0-9a-f]{64}) \|$",
                             (DEFINITIONS / "README.md").read_text(), re.M))
-    assert set(table) == {"common.xml", "standard.xml", "minimal.xml"}
+    assert set(table) == {"development.xml", "common.xml", "standard.xml", "minimal.xml"}
     for name, digest in table.items():
         assert hashlib.sha256((DEFINITIONS / name).read_bytes()).hexdigest() == digest, name
 

@@ -13,11 +13,11 @@
   Compatibility: new fields go after an <extensions/> tag only. Changing, renaming
   or reordering existing fields changes CRC_EXTRA and breaks every deployed receiver.
 
-  common.xml, standard.xml and minimal.xml next to this file are pinned copies from
+  development.xml, common.xml, standard.xml and minimal.xml next to this file are pinned copies from
   pymavlink 2.4.50 (see README.md); mavgen resolves <include> relative to this file.
 -->
 <mavlink>
-  <include>common.xml</include>
+  <include>development.xml</include>
   <enums>
     <enum name="SECTOR_LOOP">
       <description>Nested control loop (Table II of Kottenstette and Porter) whose sector-stability condition (Corollary 1) is reported. x is the plant input (the loop controller's output) and y the measured plant output, taken relative to its value when the monitor started (y(0) = 0).</description>
