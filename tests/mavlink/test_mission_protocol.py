@@ -1,0 +1,365 @@
+"""MissionProtocol: upload, download, retries and time-outs, validation, clear, current."""
+
+import math
+
+import pytest
+
+from autopilot.mavlink.dialect import mavlink as mav
+from autopilot.mavlink.mission_protocol import MissionProtocol, item_from_int
+from autopilot.navigator import mission_items as mi
+
+GCS = (245, 190)            # MAVSDK
+QGC = (255, 190)
+LAT, LON = 473977420, 85455940
+
+
+def wire(msg, src=GCS):
+    """The message as the other side receives it: packed by its sender and parsed again."""
+    packer = mav.MAVLink(None, srcSystem=src[0], srcComponent=src[1])
+    parser = mav.MAVLink(None)
+    parser.robust_parsing = True
+    return parser.parse_char(msg.pack(packer))
+
+
+class Vehicle:
+    """The callbacks, recording what the protocol hands over."""
+
+    def __init__(self, items=(), refusal=None):
+        self.items, self.missions, self.current, self.refusal = list(items), [], [], refusal
+
+    def on_mission(self, items):
+        if self.refusal:
+            return self.refusal
+        self.items = items
+        self.missions.append(items)
+        return None
+
+    def set_current(self, seq):
+        self.current.append(seq)
+        return self.refusal
+
+
+def make(vehicle=None, **kwargs):
+    vehicle = vehicle or Vehicle()
+    protocol = MissionProtocol(1, 1, vehicle.on_mission, lambda: vehicle.items, vehicle.set_current,
+                               **kwargs)
+    return protocol, vehicle
+
+
+def send(protocol, msg, now_s=0.0, src=GCS):
+    """Deliver msg from src; our answers as src receives them."""
+    return [wire(m, (1, 1)) for m in protocol.handle(wire(msg, src), now_s)]
+
+
+def item_int(seq, command=16, frame=3, x=LAT, y=LON, z=10.0, p=(0.0, 1.0, 0.0, math.nan),
+             mission_type=0, target=(1, 1)):
+    return mav.MAVLink_mission_item_int_message(target[0], target[1], seq, frame, command,
+                                                int(seq == 0), 1, *p, x, y, z, mission_type)
+
+
+def count(n, mission_type=0, target=(1, 1)):
+    return mav.MAVLink_mission_count_message(target[0], target[1], n, mission_type)
+
+
+def mavsdk_mission_py():
+    """The 25 MAVLink items of MAVSDK 4.1.0's asyncio mission.py (mavsdk-contract §8.5)."""
+    def waypoint(k):
+        return dict(command=16, frame=3, x=LAT + 1000 * k, y=LON + 1000 * k, z=10.0,
+                    p=(0.0, 1.0, 0.0, math.nan))
+    speed = dict(command=178, frame=2, x=0, y=0, z=math.nan, p=(1.0, 5.0, -1.0, 0.0))
+    gimbal = lambda command: dict(command=command, frame=2, x=0, y=0, z=0.0, p=(-45.0, 0.0, 0.0, 0.0))
+    specs = [waypoint(0), speed, gimbal(1001), gimbal(1000)]
+    for k, camera in enumerate((2000, 2500, 2501, 2000, 2001), start=1):
+        specs += [waypoint(k), speed, gimbal(1000), dict(command=camera, frame=2, x=0, y=0, z=0.0,
+                                                         p=(0.0, 0.0, 0.0, 0.0))]
+    specs.append(gimbal(1001))
+    return [item_int(seq, **spec) for seq, spec in enumerate(specs)]
+
+
+def upload(protocol, items, src=GCS, now_s=0.0):
+    """A well-behaved client: answer every request with the item asked for; the last answers."""
+    answers = send(protocol, count(len(items)), now_s, src)
+    requested = []
+    while answers and answers[0].get_type() == "MISSION_REQUEST_INT":
+        requested.append(answers[0])
+        answers = send(protocol, items[answers[0].seq], now_s, src)
+    return requested, answers
+
+
+def download(protocol, src=QGC):
+    (n,) = send(protocol, mav.MAVLink_mission_request_list_message(1, 1, 0), src=src)
+    assert (n.get_type(), n.target_system, n.target_component) == ("MISSION_COUNT", *src)
+    items = [send(protocol, mav.MAVLink_mission_request_int_message(1, 1, seq, 0), src=src)[0]
+             for seq in range(n.count)]
+    assert send(protocol, mav.MAVLink_mission_ack_message(1, 1, 0, 0), src=src) == []
+    return items
+
+
+def types(answers):
+    return [m.get_type() for m in answers]
+
+
+def ack(answers):
+    (a,) = [m for m in answers if m.get_type() == "MISSION_ACK"]
+    return a.type
+
+
+WIRE_FIELDS = ("seq", "frame", "command", "autocontinue", "param1", "param2", "param3", "param4",
+               "x", "y", "z", "mission_type")
+
+
+def same(a, b):
+    """Equal MISSION_ITEM_INT content, NaN equal to NaN."""
+    return all(getattr(a, f) == getattr(b, f) or (isinstance(getattr(a, f), float)
+               and math.isnan(getattr(a, f)) and math.isnan(getattr(b, f))) for f in WIRE_FIELDS)
+
+
+# -- upload --------------------------------------------------------------------------------
+def test_mavsdk_25_item_mission_is_requested_in_order_and_accepted():
+    protocol, vehicle = make()
+    items = mavsdk_mission_py()
+    requested, final = upload(protocol, items)
+    assert [r.seq for r in requested] == list(range(25))
+    assert {(r.target_system, r.target_component, r.mission_type) for r in requested} == {(*GCS, 0)}
+    (a,) = final
+    assert (a.get_type(), a.type, a.mission_type, a.target_system, a.target_component) == (
+        "MISSION_ACK", mav.MAV_MISSION_ACCEPTED, 0, *GCS)
+    (mission,) = vehicle.missions
+    assert [(i.command, i.frame) for i in mission[:4]] == [(16, 3), (178, 2), (1001, 2), (1000, 2)]
+    assert [i.seq for i in mission] == list(range(25)) and not protocol.uploading
+
+
+def test_download_round_trip_equals_upload():
+    protocol, _ = make()
+    items = mavsdk_mission_py()
+    upload(protocol, items)
+    downloaded = download(protocol)
+    assert types(downloaded) == ["MISSION_ITEM_INT"] * 25
+    assert all(same(d, wire(u)) for d, u in zip(downloaded, items))
+    assert {(d.target_system, d.target_component) for d in downloaded} == {QGC}
+
+
+def test_legacy_mission_item_is_accepted_and_downloaded_as_int():
+    protocol, vehicle = make()
+    legacy = [mav.MAVLink_mission_item_message(1, 1, 0, 3, 16, 1, 1, 0, 1, 0, 0, 47.397742,
+                                               8.545594, 10.0, 0)]
+    _, final = upload(protocol, legacy)
+    assert ack(final) == mav.MAV_MISSION_ACCEPTED
+    (item,) = download(protocol)
+    sent = wire(legacy[0])                  # float32 degrees: about 1 m of resolution
+    assert (item.x, item.y) == (round(sent.x * 1e7), round(sent.y * 1e7))
+    assert abs(item.x - 473977420) < 20 and vehicle.items[0].x == item.x
+
+
+def test_local_frame_items_are_stored_in_metres_and_round_trip():
+    protocol, vehicle = make()
+    local = item_int(0, frame=mi.FRAME_LOCAL_NED, x=123_456, y=-20_000, z=-5.0)
+    upload(protocol, [local])
+    assert (vehicle.items[0].x, vehicle.items[0].y) == (12.3456, -2.0)
+    assert same(download(protocol)[0], wire(local))
+
+
+def test_mavproxy_home_row_is_stored_as_item_zero():
+    """MAVProxy `wp load` sends WPL line 0 (ArduPilot's home) as seq 0: PX4 keeps it as item 0."""
+    protocol, vehicle = make()
+    home = item_int(0, frame=0, z=488.0, p=(0.0, 0.0, 0.0, 0.0))
+    _, final = upload(protocol, [home, item_int(1)])
+    assert ack(final) == mav.MAV_MISSION_ACCEPTED
+    assert [(i.seq, i.frame, i.z) for i in vehicle.items] == [(0, 0, 488.0), (1, 3, 10.0)]
+
+
+def test_out_of_order_item_is_re_requested_and_not_stored():
+    protocol, vehicle = make()
+    items = [item_int(s) for s in range(3)]
+    send(protocol, count(3))
+    send(protocol, items[0])
+    (again,) = send(protocol, items[2])
+    assert (again.get_type(), again.seq) == ("MISSION_REQUEST_INT", 1)
+    send(protocol, items[1])
+    assert ack(send(protocol, items[2])) == mav.MAV_MISSION_ACCEPTED
+    assert [i.seq for i in vehicle.items] == [0, 1, 2]
+
+
+def test_retransmitted_item_is_not_stored_twice():
+    protocol, vehicle = make()
+    items = [item_int(s) for s in range(2)]
+    send(protocol, count(2))
+    send(protocol, items[0])
+    (again,) = send(protocol, items[0])        # our request for 1 was lost: MAVSDK resends 0
+    assert again.seq == 1
+    assert ack(send(protocol, items[1])) == mav.MAV_MISSION_ACCEPTED
+    assert len(vehicle.items) == 2
+
+
+def test_too_many_wrong_items_end_with_invalid_sequence_and_keep_the_old_mission():
+    old = [item_from_int(wire(item_int(0)))]
+    protocol, vehicle = make(Vehicle(old))
+    send(protocol, count(3))
+    answers = [send(protocol, item_int(2)) for _ in range(6)]
+    assert [types(a) for a in answers[:5]] == [["MISSION_REQUEST_INT"]] * 5
+    assert ack(answers[5]) == mav.MAV_MISSION_INVALID_SEQUENCE
+    assert vehicle.items == old and vehicle.missions == [] and not protocol.uploading
+
+
+def test_silence_is_re_requested_then_cancelled():
+    protocol, vehicle = make()
+    send(protocol, count(2), now_s=10.0)
+    assert protocol.poll(10.4) == []
+    re_requests = []
+    for k in range(1, 6):
+        (r,) = protocol.poll(10.0 + 0.5 * k)
+        re_requests.append((r.get_type(), r.seq, r.target_system))
+    assert re_requests == [("MISSION_REQUEST_INT", 0, 245)] * 5
+    (cancel,) = [wire(m, (1, 1)) for m in protocol.poll(13.0)]
+    assert (cancel.type, cancel.target_system, cancel.target_component) == (
+        mav.MAV_MISSION_OPERATION_CANCELLED, *GCS)
+    assert protocol.poll(20.0) == [] and vehicle.missions == []
+
+
+def test_progress_restarts_the_retry_budget():
+    protocol, _ = make()
+    items = [item_int(s) for s in range(2)]
+    send(protocol, count(2), now_s=0.0)
+    for k in range(1, 6):
+        assert types(protocol.poll(0.5 * k)) == ["MISSION_REQUEST_INT"]
+    send(protocol, items[0], now_s=2.6)
+    assert [m.seq for m in protocol.poll(3.1)] == [1]
+    assert ack(send(protocol, items[1], now_s=3.2)) == mav.MAV_MISSION_ACCEPTED
+
+
+@pytest.mark.parametrize("bad,result", [
+    (item_int(1, command=31010), mav.MAV_MISSION_UNSUPPORTED),
+    (item_int(1, frame=10), mav.MAV_MISSION_UNSUPPORTED_FRAME),            # GLOBAL_TERRAIN_ALT
+    (item_int(1, x=950_000_000), mav.MAV_MISSION_INVALID_PARAM5_X),
+    (item_int(1, z=math.nan), mav.MAV_MISSION_INVALID_PARAM7),
+    (item_int(1, command=19, p=(-1.0, 0.0, 0.0, 0.0)), mav.MAV_MISSION_INVALID_PARAM1),
+    (mav.MAVLink_mission_item_message(1, 1, 1, 3, 16, 0, 1, 0, 0, 0, 0, math.nan, 8.5, 10.0, 0),
+     mav.MAV_MISSION_INVALID_PARAM5_X),
+    (mav.MAVLink_mission_item_message(1, 1, 1, 3, 16, 0, 1, 0, 0, 0, 0, 47.3, math.inf, 10.0, 0),
+     mav.MAV_MISSION_INVALID_PARAM6_Y),
+    (mav.MAVLink_mission_item_message(1, 1, 1, 1, 16, 0, 1, 0, 0, 0, 0, 1e6, 0.0, -5.0, 0),
+     mav.MAV_MISSION_INVALID_PARAM5_X),                    # local x does not fit MISSION_ITEM_INT
+])
+def test_invalid_item_is_refused_with_its_result_and_ends_the_upload(bad, result):
+    old = [item_from_int(wire(item_int(0)))]
+    protocol, vehicle = make(Vehicle(old))
+    send(protocol, count(3))
+    send(protocol, item_int(0))
+    answers = send(protocol, bad)
+    assert ack(answers) == result and not protocol.uploading
+    assert send(protocol, item_int(2)) == [] and protocol.poll(10.0) == []
+    assert vehicle.items == old and vehicle.missions == []
+
+
+def test_new_count_restarts_the_upload():
+    protocol, vehicle = make()
+    send(protocol, count(3))
+    send(protocol, item_int(0, z=99.0))
+    (restart,) = send(protocol, count(1), src=QGC)
+    assert (restart.seq, restart.target_system) == (0, QGC[0])
+    assert send(protocol, item_int(1)) == []             # the old client's items are ignored
+    assert ack(send(protocol, item_int(0), src=QGC)) == mav.MAV_MISSION_ACCEPTED
+    assert [i.z for i in vehicle.items] == [10.0]
+
+
+def test_count_zero_clears_and_too_many_items_is_no_space():
+    protocol, vehicle = make(Vehicle([item_from_int(wire(item_int(0)))]))
+    assert ack(send(protocol, count(mi.MAX_ITEMS + 1))) == mav.MAV_MISSION_NO_SPACE
+    assert not protocol.uploading and len(vehicle.items) == 1
+    assert ack(send(protocol, count(0))) == mav.MAV_MISSION_ACCEPTED
+    assert vehicle.missions == [[]]
+
+
+def test_lost_final_ack_is_repeated_for_the_retransmitted_last_item():
+    protocol, vehicle = make()
+    items = [item_int(s) for s in range(2)]
+    upload(protocol, items)
+    assert ack(send(protocol, items[1])) == mav.MAV_MISSION_ACCEPTED
+    assert len(vehicle.missions) == 1
+
+
+def test_gcs_cancel_ends_the_upload():
+    protocol, vehicle = make()
+    send(protocol, count(2))
+    assert send(protocol, mav.MAVLink_mission_ack_message(1, 1, mav.MAV_MISSION_OPERATION_CANCELLED, 0)) == []
+    assert not protocol.uploading and protocol.poll(5.0) == [] and vehicle.missions == []
+
+
+def test_refused_mission_is_denied_with_a_statustext():
+    protocol, vehicle = make(Vehicle(refusal="mission running"))
+    _, final = upload(protocol, [item_int(0)])
+    assert ack(final) == mav.MAV_MISSION_DENIED
+    assert "mission running" in [m.text for m in final if m.get_type() == "STATUSTEXT"][0]
+
+
+@pytest.mark.parametrize("target", [(2, 1), (1, 2)])
+def test_messages_for_another_system_or_component_are_ignored(target):
+    protocol, _ = make()
+    assert send(protocol, count(2, target=target)) == [] and not protocol.uploading
+    assert send(protocol, mav.MAVLink_mission_request_list_message(*target, 0)) == []
+
+
+# -- download, clear, current ---------------------------------------------------------------
+def test_download_answers_both_request_forms_with_item_int_and_refuses_bad_seq():
+    protocol, _ = make()
+    upload(protocol, [item_int(0), item_int(1)])
+    (legacy,) = send(protocol, mav.MAVLink_mission_request_message(1, 1, 1, 0))
+    assert (legacy.get_type(), legacy.seq) == ("MISSION_ITEM_INT", 1)
+    (bad,) = send(protocol, mav.MAVLink_mission_request_int_message(1, 1, 2, 0))
+    assert (bad.get_type(), bad.type) == ("MISSION_ACK", mav.MAV_MISSION_INVALID_SEQUENCE)
+
+
+def test_empty_mission_downloads_as_count_zero():
+    protocol, _ = make()
+    assert download(protocol) == []
+
+
+@pytest.mark.parametrize("mission_type", [0, 255])
+def test_clear_all_clears_and_acks(mission_type):
+    protocol, vehicle = make(Vehicle([item_from_int(wire(item_int(0)))]))
+    send(protocol, count(2))
+    answers = send(protocol, mav.MAVLink_mission_clear_all_message(1, 1, mission_type))
+    assert ack(answers) == mav.MAV_MISSION_ACCEPTED and answers[0].mission_type == mission_type
+    assert vehicle.missions == [[]] and not protocol.uploading
+
+
+def test_set_current_calls_back_and_answers_mission_current():
+    vehicle = Vehicle([item_from_int(wire(item_int(s))) for s in range(3)])
+    protocol, _ = make(vehicle, mission_state=lambda: mav.MISSION_STATE_ACTIVE)
+    (current,) = send(protocol, mav.MAVLink_mission_set_current_message(1, 1, 2))
+    assert (current.get_type(), current.seq, current.total, current.mission_state) == (
+        "MISSION_CURRENT", 2, 3, mav.MISSION_STATE_ACTIVE)
+    assert vehicle.current == [2]
+    (text,) = send(protocol, mav.MAVLink_mission_set_current_message(1, 1, 3))
+    assert text.get_type() == "STATUSTEXT" and vehicle.current == [2]
+    vehicle.refusal = "not in mission mode"
+    (text,) = send(protocol, mav.MAVLink_mission_set_current_message(1, 1, 1))
+    assert "not in mission mode" in text.text
+
+
+@pytest.mark.parametrize("mission_type", [1, 2])
+def test_fence_and_rally_are_empty(mission_type):
+    protocol, _ = make()
+    (n,) = send(protocol, mav.MAVLink_mission_request_list_message(1, 1, mission_type))
+    assert (n.get_type(), n.count, n.mission_type) == ("MISSION_COUNT", 0, mission_type)
+    empty = send(protocol, count(0, mission_type))
+    assert (ack(empty), empty[0].mission_type) == (mav.MAV_MISSION_ACCEPTED, mission_type)
+    assert ack(send(protocol, count(3, mission_type))) == mav.MAV_MISSION_UNSUPPORTED
+    assert ack(send(protocol, mav.MAVLink_mission_clear_all_message(1, 1, mission_type))) == 0
+    assert not protocol.uploading
+
+
+# -- robustness -----------------------------------------------------------------------------
+@pytest.mark.parametrize("msg", [
+    mav.MAVLink_mission_count_message(1, 1, None, 0),
+    mav.MAVLink_mission_item_int_message(1, 1, 0, 3, 16, 1, 1, 0, 0, 0, 0, "x", None, 10.0, 0),
+    mav.MAVLink_mission_item_message(1, 1, 0, 3, 16, 1, 1, 0, 0, 0, 0, None, 8.5, 10.0, 0),
+    mav.MAVLink_mission_request_int_message(1, 1, None, 0),
+    mav.MAVLink_mission_set_current_message(1, 1, "two"),
+    mav.MAVLink_heartbeat_message(6, 8, 0, 0, 4, 3),
+])
+def test_malformed_locally_built_messages_never_raise(msg):
+    protocol, _ = make()
+    protocol.handle(wire(count(1)), 0.0)
+    assert isinstance(protocol.handle(msg, 0.0), list)
+    assert isinstance(protocol.poll(1.0), list)
