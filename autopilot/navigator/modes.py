@@ -1,0 +1,131 @@
+"""The flight modes we fly, and their numbers on the wire.
+
+Two encodings are data here, so that the MAVLink side only looks them up:
+
+* PX4's packed ``custom_mode`` (``main_mode << 16 | sub_mode << 24``, bits 0-15
+  zero), which MAVSDK, QGroundControl and MAVProxy decode for a PX4 identity
+  (mavsdk-contract 7.1, gcs-expectations 2.1);
+* the MAVLink standard modes (``MAV_STANDARD_MODE``, common.xml) for
+  AVAILABLE_MODES, CURRENT_MODE and MAV_CMD_DO_SET_STANDARD_MODE. OFFBOARD has
+  no standard mode and is listed with ``MAV_STANDARD_MODE_NON_STANDARD``.
+"""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass
+
+# PX4 main modes (px4_custom_mode.h)
+PX4_MAIN_POSCTL, PX4_MAIN_AUTO, PX4_MAIN_OFFBOARD = 3, 4, 6
+# PX4 AUTO sub modes
+PX4_SUB_TAKEOFF, PX4_SUB_LOITER, PX4_SUB_MISSION, PX4_SUB_RTL, PX4_SUB_LAND = 2, 3, 4, 5, 6
+
+# MAV_STANDARD_MODE values (common.xml)
+STANDARD_NON_STANDARD, STANDARD_POSITION_HOLD, STANDARD_ORBIT, STANDARD_CRUISE = 0, 1, 2, 3
+STANDARD_ALTITUDE_HOLD, STANDARD_SAFE_RECOVERY, STANDARD_MISSION = 4, 5, 6
+STANDARD_LAND, STANDARD_TAKEOFF = 7, 8
+
+# MAV_MODE_PROPERTY bits (development.xml), for AVAILABLE_MODES.properties
+PROPERTY_ADVANCED, PROPERTY_NOT_USER_SELECTABLE = 1, 2
+
+
+class FlightMode(enum.Enum):
+    """The modes the navigator implements."""
+
+    POSITION = "Position"
+    HOLD = "Hold"
+    TAKEOFF = "Takeoff"
+    LAND = "Land"
+    RETURN = "Return"
+    MISSION = "Mission"
+    OFFBOARD = "Offboard"
+
+
+@dataclass(frozen=True, slots=True)
+class ModeInfo:
+    """One mode as AVAILABLE_MODES lists it."""
+
+    mode: FlightMode
+    px4_main: int
+    px4_sub: int
+    standard_mode: int          # MAV_STANDARD_MODE; 0 = NON_STANDARD (custom only)
+    properties: int = 0         # MAV_MODE_PROPERTY bits
+
+    @property
+    def name(self) -> str:
+        """The human name (AVAILABLE_MODES.mode_name, STATUSTEXT)."""
+        return self.mode.value
+
+    @property
+    def custom_mode(self) -> int:
+        return px4_pack(self.px4_main, self.px4_sub)
+
+    @property
+    def is_standard(self) -> bool:
+        return self.standard_mode != STANDARD_NON_STANDARD
+
+
+MODES: tuple[ModeInfo, ...] = (
+    ModeInfo(FlightMode.POSITION, PX4_MAIN_POSCTL, 0, STANDARD_POSITION_HOLD),
+    ModeInfo(FlightMode.HOLD, PX4_MAIN_AUTO, PX4_SUB_LOITER, STANDARD_NON_STANDARD),
+    ModeInfo(FlightMode.MISSION, PX4_MAIN_AUTO, PX4_SUB_MISSION, STANDARD_MISSION),
+    ModeInfo(FlightMode.RETURN, PX4_MAIN_AUTO, PX4_SUB_RTL, STANDARD_SAFE_RECOVERY),
+    ModeInfo(FlightMode.LAND, PX4_MAIN_AUTO, PX4_SUB_LAND, STANDARD_LAND, PROPERTY_NOT_USER_SELECTABLE),
+    ModeInfo(FlightMode.TAKEOFF, PX4_MAIN_AUTO, PX4_SUB_TAKEOFF, STANDARD_TAKEOFF,
+             PROPERTY_NOT_USER_SELECTABLE),
+    ModeInfo(FlightMode.OFFBOARD, PX4_MAIN_OFFBOARD, 0, STANDARD_NON_STANDARD),
+)
+"""Every mode, in AVAILABLE_MODES order (index i is ``mode_index`` i + 1).
+
+HOLD is custom-only: MAV_STANDARD_MODE has no "hold/loiter" entry
+(POSITION_HOLD is the *manual* position mode), as in PX4, which lists Hold as
+non-standard. Takeoff and Land are not user-selectable (gcs-expectations 2.2).
+"""
+
+_BY_MODE = {info.mode: info for info in MODES}
+_BY_PX4 = {(info.px4_main, info.px4_sub): info.mode for info in MODES}
+_BY_STANDARD = {info.standard_mode: info.mode for info in MODES if info.is_standard}
+
+
+def px4_pack(main_mode: int, sub_mode: int) -> int:
+    """``main_mode << 16 | sub_mode << 24``."""
+    return (main_mode & 0xFF) << 16 | (sub_mode & 0xFF) << 24
+
+
+def px4_unpack(custom_mode: int) -> tuple[int, int]:
+    """custom_mode -> (main_mode, sub_mode)."""
+    return (custom_mode >> 16) & 0xFF, (custom_mode >> 24) & 0xFF
+
+
+def mode_info(mode: FlightMode) -> ModeInfo:
+    return _BY_MODE[mode]
+
+
+def px4_custom_mode(mode: FlightMode) -> int:
+    """The HEARTBEAT custom_mode of ``mode`` (PX4 layout)."""
+    return _BY_MODE[mode].custom_mode
+
+
+def mode_from_px4(main_mode: int, sub_mode: int) -> FlightMode | None:
+    """The mode DO_SET_MODE (param2, param3) or SET_MODE asks for; None if we do not fly it.
+
+    Non-AUTO main modes ignore the sub mode, as PX4 does (MAVSDK sends 0, others may not).
+    """
+    if main_mode != PX4_MAIN_AUTO:
+        sub_mode = 0
+    return _BY_PX4.get((int(main_mode), int(sub_mode)))
+
+
+def mode_from_custom_mode(custom_mode: int) -> FlightMode | None:
+    """The mode a packed custom_mode (SET_MODE, AVAILABLE_MODES) names; None if unknown."""
+    return mode_from_px4(*px4_unpack(int(custom_mode)))
+
+
+def standard_mode(mode: FlightMode) -> int:
+    """MAV_STANDARD_MODE of ``mode`` (0 = NON_STANDARD) for CURRENT_MODE."""
+    return _BY_MODE[mode].standard_mode
+
+
+def mode_from_standard(standard: int) -> FlightMode | None:
+    """The mode DO_SET_STANDARD_MODE asks for; None for modes we do not have (ORBIT, CRUISE, ...)."""
+    return _BY_STANDARD.get(int(standard))

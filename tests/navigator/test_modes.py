@@ -1,0 +1,69 @@
+"""Mode numbers: PX4 custom_mode both ways, MAVLink standard modes, the AVAILABLE_MODES table."""
+
+import pytest
+
+from autopilot.navigator import (MODES, FlightMode, mode_from_custom_mode, mode_from_px4,
+                                 mode_from_standard, px4_custom_mode, standard_mode)
+from autopilot.navigator.modes import PROPERTY_NOT_USER_SELECTABLE, mode_info
+
+PX4 = {  # mavsdk-contract 7.1 / gcs-expectations 2.1
+    FlightMode.POSITION: (3, 0, 0x00030000),
+    FlightMode.TAKEOFF: (4, 2, 0x02040000),
+    FlightMode.HOLD: (4, 3, 0x03040000),
+    FlightMode.MISSION: (4, 4, 0x04040000),
+    FlightMode.RETURN: (4, 5, 0x05040000),
+    FlightMode.LAND: (4, 6, 0x06040000),
+    FlightMode.OFFBOARD: (6, 0, 0x00060000),
+}
+
+
+@pytest.mark.parametrize("mode", list(FlightMode))
+def test_px4_custom_mode_round_trip(mode):
+    main, sub, packed = PX4[mode]
+    assert px4_custom_mode(mode) == packed
+    assert packed & 0xFFFF == 0
+    assert mode_from_px4(main, sub) is mode
+    assert mode_from_custom_mode(packed) is mode
+
+
+def test_modes_we_do_not_fly_are_unknown():
+    assert mode_from_px4(1, 0) is None           # MANUAL
+    assert mode_from_px4(2, 0) is None           # ALTCTL
+    assert mode_from_px4(4, 1) is None           # AUTO.READY
+    assert mode_from_px4(4, 8) is None           # AUTO.FOLLOW_TARGET
+    assert mode_from_custom_mode(0) is None
+
+
+def test_non_auto_main_modes_ignore_the_sub_mode():
+    assert mode_from_px4(6, 3) is FlightMode.OFFBOARD
+    assert mode_from_px4(3, 1) is FlightMode.POSITION
+
+
+STANDARD = {FlightMode.POSITION: 1, FlightMode.RETURN: 5, FlightMode.MISSION: 6,
+            FlightMode.LAND: 7, FlightMode.TAKEOFF: 8}
+
+
+@pytest.mark.parametrize("mode", list(FlightMode))
+def test_standard_modes(mode):
+    expected = STANDARD.get(mode, 0)
+    assert standard_mode(mode) == expected
+    assert mode_info(mode).is_standard == (expected != 0)
+    if expected:
+        assert mode_from_standard(expected) is mode
+
+
+def test_offboard_and_hold_are_custom_only_and_unknown_standard_modes_refused():
+    assert not mode_info(FlightMode.OFFBOARD).is_standard
+    assert not mode_info(FlightMode.HOLD).is_standard
+    for unflown in (0, 2, 3, 4, 99):             # NON_STANDARD, ORBIT, CRUISE, ALTITUDE_HOLD
+        assert mode_from_standard(unflown) is None
+
+
+def test_available_modes_table():
+    assert [info.mode for info in MODES] == [FlightMode.POSITION, FlightMode.HOLD, FlightMode.MISSION,
+                                             FlightMode.RETURN, FlightMode.LAND, FlightMode.TAKEOFF,
+                                             FlightMode.OFFBOARD]
+    hidden = {info.mode for info in MODES if info.properties & PROPERTY_NOT_USER_SELECTABLE}
+    assert hidden == {FlightMode.TAKEOFF, FlightMode.LAND}
+    assert {info.name for info in MODES} == {"Position", "Hold", "Mission", "Return", "Land",
+                                             "Takeoff", "Offboard"}
