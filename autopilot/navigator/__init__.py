@@ -5,3 +5,19 @@ Pure, like ``autopilot.core``: no sockets and no clock. It turns commands
 the position or velocity setpoint of each control step, which then goes
 through the paper's setpoint conditioning like any other.
 """
+
+from .config import NavigatorConfig
+from .events import (LandedState, LandedStateChanged, MissionCurrentChanged, MissionFinished,
+                     MissionItemReached, MissionState, ModeChanged, NavEvent, StatusText)
+from .modes import (MODES, FlightMode, ModeInfo, mode_from_custom_mode, mode_from_px4,
+                    mode_from_standard, px4_custom_mode, standard_mode)
+from .navigator import NavOutput, Navigator
+from .offboard import OffboardSetpoint
+
+__all__ = [
+    "MODES", "FlightMode", "LandedState", "LandedStateChanged", "MissionCurrentChanged",
+    "MissionFinished", "MissionItemReached", "MissionState", "ModeChanged", "ModeInfo",
+    "NavEvent", "NavOutput", "Navigator", "NavigatorConfig", "OffboardSetpoint", "StatusText",
+    "mode_from_custom_mode", "mode_from_px4", "mode_from_standard", "px4_custom_mode",
+    "standard_mode",
+]

@@ -1,0 +1,441 @@
+"""The Navigator: flight modes and commands in, one controller setpoint per step out.
+
+Call :meth:`Navigator.step` every control step, armed or not, with the
+simulation time and the vehicle state; fly the returned setpoint while
+armed. Commands return None when accepted, else a short reason (COMMAND_ACK
+DENIED plus STATUSTEXT on the MAVLink side). Events (mode changes, mission
+progress, landed state, texts) come out of the next ``step``.
+
+Modes, as PX4 flies them: HOLD (and POSITION, which without sticks is the
+same) holds where the vehicle is, pressed onto the ground when landed;
+TAKEOFF climbs vertically at MPC_TKO_SPEED, then HOLDs at the takeoff point;
+LAND descends on PX4's landing profile until the land detector says on the
+ground; RETURN climbs to RTL_RETURN_ALT if lower, flies home and lands;
+MISSION flies the mission; OFFBOARD follows offboard setpoints. After a
+touchdown the vehicle is disarmed after COM_DISARM_LAND, and if it never
+took off after COM_DISARM_PRFLT (``NavOutput.disarm``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..core import PositionSetpoint, VehicleState, VelocitySetpoint
+from ..mavlink.translate import geodetic_to_ned, ned_to_geodetic
+from . import offboard as offboard_frames
+from .config import NavigatorConfig
+from .events import (SEVERITY_INFO, SEVERITY_WARNING, LandedState, LandedStateChanged, MissionState,
+                     ModeChanged, NavEvent, StatusText)
+from .land_detector import LandDetector
+from .mission_items import MissionItem
+from .mission_runner import ItemPlanner, MissionRunner
+from .modes import FlightMode
+from .offboard import OffboardInput, OffboardSetpoint
+from .plans import Planner
+from .tasks import Climb, Land
+
+SPEED_NO_CHANGE, SPEED_DEFAULT = -1.0, -2.0
+"""DO_CHANGE_SPEED param2 values that do not set a speed."""
+
+
+@dataclass(frozen=True, slots=True)
+class NavOutput:
+    """One step's result.
+
+    ``speed_limit_m_s`` is the speed the setpoint rate limiter should use now:
+    MPC_XY_CRUISE or the last DO_CHANGE_SPEED in the auto modes, None in
+    OFFBOARD (the controller's own v_max). Apply ``min(speed_limit_m_s, v_max)``.
+    """
+
+    setpoint: PositionSetpoint | VelocitySetpoint
+    disarm: bool
+    speed_limit_m_s: float | None
+    events: list[NavEvent]
+
+
+class Navigator:
+    def __init__(self, config: NavigatorConfig = NavigatorConfig()):
+        self.config = config
+        self.mode = FlightMode.HOLD
+        self.home = config.home
+        self.planner = Planner(config)
+        self.mission = MissionRunner()
+        self.offboard = OffboardInput()
+        self.detector = LandDetector(config.ground_down_m, config.land_trigger_s)
+        self._items = ItemPlanner(self.planner, config.home)
+        self._events: list[NavEvent] = []
+        self._t_s = -math.inf
+        self._state: VehicleState | None = None
+        self._armed = False
+        self._tasks: list | None = None         # the plan being flown; None: build one
+        self._plan_done = False
+        self._started_task = None
+        self._target_ned_m = np.zeros(3)
+        self._psi_s_rad = 0.0
+        self._takeoff_alt_m = config.takeoff_alt_m
+        self._reposition: tuple[np.ndarray, float | None] | None = None
+        self._speed_m_s: float | None = None
+        self._armed_s = 0.0
+        self._taken_off = False
+        self._touchdown_s: float | None = None
+        self._landed_state = LandedState.ON_GROUND
+
+    # -- state -----------------------------------------------------------------------------
+    @property
+    def landed_state(self) -> LandedState:
+        """MAV_LANDED_STATE for EXTENDED_SYS_STATE."""
+        return self._landed_state
+
+    @property
+    def mission_state(self) -> MissionState:
+        return self.mission.state
+
+    @property
+    def mission_current(self) -> int:
+        return self.mission.current
+
+    @property
+    def speed_limit_m_s(self) -> float | None:
+        if self.mode is FlightMode.OFFBOARD:
+            return None
+        return self._speed_m_s if self._speed_m_s is not None else self.config.cruise_speed_m_s
+
+    @property
+    def home_ned_m(self) -> np.ndarray:
+        return self.planner.home_ned_m.copy()
+
+    # -- the control step ------------------------------------------------------------------
+    def step(self, t_s: float, state: VehicleState, armed: bool) -> NavOutput:
+        self._t_s, self._state = t_s, state
+        on_ground = self.detector.update(t_s, state)
+        if armed != self._armed:
+            self._arming_changed(armed, state)
+        self._check_offboard(t_s)
+        if armed:
+            setpoint = self._control(t_s, state, on_ground)
+            self._taken_off |= not on_ground
+        else:
+            setpoint = PositionSetpoint(np.array(state.zeta_ned_m, dtype=float), float(state.eta_rad[2]))
+        disarm = armed and self._auto_disarm(t_s, on_ground)
+        self._update_landed_state(armed, on_ground)
+        events, self._events = self._events, []
+        return NavOutput(setpoint, disarm, self.speed_limit_m_s, events)
+
+    def _control(self, t_s: float, state: VehicleState, on_ground: bool):
+        if self.mode is FlightMode.OFFBOARD:
+            setpoint = self.offboard.control(t_s, self._psi_s_rad)
+            self._psi_s_rad = setpoint.psi_s_rad
+            return setpoint
+        for _ in range(self.mission.total + 4):         # each pass either flies or moves on
+            if self._tasks is None:
+                self._tasks, self._plan_done = self._build(state, on_ground), False
+            done = True
+            if self._tasks:
+                done = self._fly_task(t_s, state, on_ground)
+                if done and len(self._tasks) > 1:
+                    self._tasks.pop(0)
+                    continue
+            if not done or self._plan_done:
+                break
+            self._plan_done, tasks = True, self._tasks
+            self._plan_finished(state, on_ground)
+            if self._tasks is tasks:
+                break
+        return PositionSetpoint(self._target_ned_m, self._psi_s_rad)
+
+    def _fly_task(self, t_s: float, state: VehicleState, on_ground: bool) -> bool:
+        task = self._tasks[0]
+        if task is not self._started_task:
+            self._started_task = task
+            if task.yaw_rad is not None:
+                self._psi_s_rad = task.yaw_rad
+        self._target_ned_m, done = task.step(t_s, state, on_ground)
+        return done
+
+    def _build(self, state: VehicleState, on_ground: bool) -> list:
+        """The plan of the current mode, from the state now."""
+        p = self.planner
+        if self.mode is FlightMode.TAKEOFF:
+            return p.climb(state, p.down_at_height(self._takeoff_alt_m))
+        if self.mode is FlightMode.LAND:
+            return p.land(state)
+        if self.mode is FlightMode.RETURN:
+            return p.return_home(state, on_ground)
+        if self.mode is FlightMode.MISSION:
+            return self._build_mission_item(state, on_ground)
+        if self._reposition is not None:
+            return p.reposition(state, on_ground, *self._reposition)
+        return p.hold(state, on_ground)
+
+    def _build_mission_item(self, state: VehicleState, on_ground: bool) -> list:
+        plan = self._items.plan(self.mission.items[self.mission.current], state, on_ground)
+        if plan.speed_m_s is not None:
+            self.set_speed(plan.speed_m_s)
+        if plan.mode is not None:
+            self._events += self.mission.item_done()
+            self._enter(plan.mode)
+        return plan.tasks
+
+    def _plan_finished(self, state: VehicleState, on_ground: bool) -> None:
+        """The last task of the plan completed (once per plan)."""
+        if self.mode is FlightMode.TAKEOFF:
+            target = self._target_ned_m.copy()
+            climbed = bool(self._tasks)
+            self._enter(FlightMode.HOLD)
+            if climbed:
+                self._reposition = (target, None)     # hold at the takeoff point, as PX4
+            else:
+                self._say(SEVERITY_INFO, "Already higher than the takeoff altitude")
+        elif self.mode is FlightMode.MISSION:
+            self._mission_item_finished(on_ground)
+        elif self.mode in (FlightMode.LAND, FlightMode.RETURN):
+            self._say(SEVERITY_INFO, "Landing complete" if self._taken_off else "Landed")
+
+    def _mission_item_finished(self, on_ground: bool) -> None:
+        self._events += self.mission.item_done()
+        if self.mission.state is not MissionState.COMPLETE:
+            self._tasks = None
+        elif not (self.mission.ended_on_ground or on_ground):
+            self._say(SEVERITY_INFO, "Mission finished, holding")
+            self._enter(FlightMode.HOLD)
+
+    # -- arming, failsafes, landed state ---------------------------------------------------
+    def _arming_changed(self, armed: bool, state: VehicleState) -> None:
+        self._armed = armed
+        self._tasks, self._reposition = None, None
+        if armed:
+            self._armed_s, self._taken_off, self._touchdown_s = self._t_s, False, None
+            self._speed_m_s = None
+            self._psi_s_rad = float(state.eta_rad[2])
+            self._target_ned_m = np.array(state.zeta_ned_m, dtype=float)
+        self._sync_mission()
+
+    def _check_offboard(self, t_s: float) -> None:
+        if self.mode is FlightMode.OFFBOARD and not self.offboard.fresh(t_s, self.config.offboard_loss_s):
+            self._say(SEVERITY_WARNING, "Offboard setpoints lost: holding")
+            self._enter(FlightMode.HOLD)
+
+    def _auto_disarm(self, t_s: float, on_ground: bool) -> bool:
+        """COM_DISARM_LAND after a touchdown, COM_DISARM_PRFLT after arming without a takeoff."""
+        if not on_ground:
+            self._touchdown_s = None
+            return False
+        if self._touchdown_s is None:
+            self._touchdown_s = t_s
+        if self._taken_off:
+            limit, since, why = self.config.disarm_land_s, self._touchdown_s, "landing"
+        else:
+            limit, since, why = self.config.disarm_preflight_s, self._armed_s, "no takeoff (preflight)"
+        if limit < 0 or t_s - since < limit:
+            return False
+        self._say(SEVERITY_INFO, f"Auto-disarm after {why}")
+        return True
+
+    def _update_landed_state(self, armed: bool, on_ground: bool) -> None:
+        task = self._tasks[0] if armed and self._tasks and self.mode is not FlightMode.OFFBOARD else None
+        if on_ground:
+            landed = LandedState.ON_GROUND
+        elif isinstance(task, Climb):
+            landed = LandedState.TAKEOFF
+        elif isinstance(task, Land):
+            landed = LandedState.LANDING
+        else:
+            landed = LandedState.IN_AIR
+        if landed is not self._landed_state:
+            self._landed_state = landed
+            self._events.append(LandedStateChanged(landed))
+
+    # -- modes -----------------------------------------------------------------------------
+    def _enter(self, mode: FlightMode) -> None:
+        """Switch to ``mode`` (a fresh plan from the next step); same mode: nothing."""
+        if mode is self.mode:
+            return
+        self.mode = mode
+        self._tasks, self._reposition = None, None
+        if mode is FlightMode.OFFBOARD:
+            self.offboard.restart()
+        self._events.append(ModeChanged(mode))
+        self._sync_mission()
+
+    def _sync_mission(self) -> None:
+        """The mission runs exactly while armed in MISSION mode."""
+        if self.mission.total == 0:
+            return
+        if self._armed and self.mode is FlightMode.MISSION:
+            if self.mission.state is not MissionState.ACTIVE:
+                self._events += self.mission.run()
+        else:
+            self._events += self.mission.pause()
+
+    def _say(self, severity: int, text: str) -> None:
+        self._events.append(StatusText(severity, text))
+
+    def _now_s(self) -> float:
+        received = self.offboard.received_s
+        return self._t_s if received is None else max(self._t_s, received)
+
+    # -- commands --------------------------------------------------------------------------
+    def set_mode(self, mode: FlightMode) -> str | None:
+        """DO_SET_MODE / SET_MODE / DO_SET_STANDARD_MODE; the current mode again is accepted."""
+        if mode is self.mode:
+            return None
+        if mode is FlightMode.OFFBOARD:
+            return self.start_offboard()
+        if mode is FlightMode.MISSION:
+            return self.start_mission()
+        if mode is FlightMode.TAKEOFF:
+            return self.takeoff()
+        self._enter(mode)
+        return None
+
+    def hold(self) -> str | None:
+        """HOLD where the vehicle is (any state, also on the ground and during a takeoff)."""
+        self._enter(FlightMode.HOLD)
+        return None
+
+    def takeoff(self, alt_m: float | None = None) -> str | None:
+        """NAV_TAKEOFF to ``alt_m`` above home (None/NaN: MIS_TAKEOFF_ALT).
+
+        Accepted disarmed too, as PX4 does (QGC sends the takeoff, then arms when it is
+        accepted): the climb starts when the vehicle is armed.
+        """
+        alt = self.config.takeoff_alt_m if alt_m is None or math.isnan(alt_m) else float(alt_m)
+        if not (math.isfinite(alt) and alt > 0.0):
+            return f"Takeoff denied: altitude {alt_m!r} m"
+        self._takeoff_alt_m = alt
+        if self.mode is FlightMode.TAKEOFF:
+            self._tasks = None
+        self._enter(FlightMode.TAKEOFF)
+        return None
+
+    def land(self) -> str | None:
+        """LAND here (NAV_LAND, Land mode)."""
+        self._enter(FlightMode.LAND)
+        return None
+
+    def return_to_launch(self) -> str | None:
+        """RETURN: climb to RTL_RETURN_ALT if lower, fly home, land, disarm (landed: stay)."""
+        self._enter(FlightMode.RETURN)
+        return None
+
+    def reposition(self, north_m: float, east_m: float, down_m: float,
+                   yaw_rad: float | None = None) -> str | None:
+        """DO_REPOSITION to a local NED point (NaN: keep the vehicle's) in HOLD, as PX4 reports.
+
+        From the ground (also during a takeoff that has not left it) the vehicle climbs
+        vertically to the target altitude first.
+        """
+        if not self._armed or self._state is None:
+            return "Reposition denied: not armed"
+        here = self._state.zeta_ned_m
+        target = np.array([float(h) if math.isnan(v) else float(v)
+                           for v, h in zip((north_m, east_m, down_m), here)])
+        yaw = None if yaw_rad is None or math.isnan(yaw_rad) else float(yaw_rad)
+        self._enter(FlightMode.HOLD)
+        self._reposition, self._tasks = (target, yaw), None
+        return None
+
+    def set_yaw(self, yaw_rad: float) -> str | None:
+        """CONDITION_YAW: face ``yaw_rad`` (absolute, NED) from now on, until a task sets its own."""
+        if not self._armed or self.detector.on_ground:
+            return "Yaw denied: not flying"
+        if self.mode is FlightMode.OFFBOARD:
+            return "Yaw denied: offboard controls yaw"
+        if not math.isfinite(yaw_rad):
+            return "Yaw denied: not finite"
+        self._psi_s_rad = math.remainder(float(yaw_rad), math.tau)
+        return None
+
+    def set_speed(self, speed_m_s: float) -> str | None:
+        """DO_CHANGE_SPEED param2: > 0 sets (capped at MPC_XY_VEL_MAX), -1 keeps, -2 restores
+        MPC_XY_CRUISE."""
+        if math.isnan(speed_m_s) or speed_m_s == SPEED_NO_CHANGE:
+            return None
+        if speed_m_s == SPEED_DEFAULT:
+            self._speed_m_s = None
+        elif speed_m_s > 0.0 and math.isfinite(speed_m_s):
+            self._speed_m_s = min(float(speed_m_s), self.config.xy_vel_max_m_s)
+        else:
+            return f"Speed denied: {speed_m_s!r} m/s"
+        return None
+
+    def set_home(self, lat_deg: float | None = None, lon_deg: float | None = None,
+                 alt_amsl_m: float | None = None) -> str | None:
+        """DO_SET_HOME: the return point and the reference of relative altitudes (None: here).
+
+        The local NED origin stays where it is (``config.home``).
+        """
+        if lat_deg is None:
+            if self._state is None:
+                return "Set home denied: no position"
+            home_ned = np.array(self._state.zeta_ned_m, dtype=float)
+            self.home = ned_to_geodetic(*home_ned, self.config.home)
+        else:
+            values = (lat_deg, lon_deg, alt_amsl_m)
+            if not all(v is not None and math.isfinite(v) for v in values):
+                return "Set home denied: position not finite"
+            self.home = (float(lat_deg), float(lon_deg), float(alt_amsl_m))
+            home_ned = np.array(geodetic_to_ned(*self.home, self.config.home))
+        self.planner.home_ned_m = home_ned
+        return None
+
+    # -- missions --------------------------------------------------------------------------
+    def set_mission(self, items: list[MissionItem]) -> str | None:
+        """A new mission (empty: cleared); flying one, MISSION restarts at its item 0."""
+        reason, events = self.mission.set_items(items)
+        if reason is not None:
+            return reason
+        self._events += events
+        if self.mode is FlightMode.MISSION:
+            if self.mission.total == 0:
+                self._enter(FlightMode.HOLD)
+            else:
+                self._tasks = None
+                self._sync_mission()
+        return None
+
+    def set_current(self, seq: int) -> str | None:
+        """MISSION_SET_CURRENT / DO_SET_MISSION_CURRENT: flying the mission, go there now."""
+        running = self._armed and self.mode is FlightMode.MISSION
+        reason, events = self.mission.set_current(seq, running)
+        self._events += events
+        if reason is None and running:
+            self._tasks = None
+        return reason
+
+    def start_mission(self, first: int | None = None) -> str | None:
+        """MISSION mode (optionally from item ``first``); resumes at the current item.
+
+        Armed on the ground, the first position item takes off by itself.
+        """
+        if self.mission.total == 0:
+            return "Mission denied: no mission"
+        if first is not None:
+            reason = self.set_current(first)
+            if reason is not None:
+                return reason
+        self._enter(FlightMode.MISSION)
+        return None
+
+    # -- offboard --------------------------------------------------------------------------
+    def offboard_setpoint(self, t_s: float, sp: OffboardSetpoint) -> str | None:
+        """A SET_POSITION_TARGET_* setpoint at simulation time ``t_s`` (body frames resolved now)."""
+        reason = offboard_frames.check(sp)
+        if reason is not None:
+            return reason
+        if sp.frame != offboard_frames.FRAME_LOCAL_NED:
+            if self._state is None:
+                return "Offboard setpoint denied: no vehicle state for a relative frame"
+            sp = offboard_frames.resolve(sp, self._state)
+        self.offboard.receive(t_s, sp)
+        return None
+
+    def start_offboard(self) -> str | None:
+        """OFFBOARD mode, only with a setpoint younger than COM_OF_LOSS_T (as PX4)."""
+        if not self.offboard.fresh(self._now_s(), self.config.offboard_loss_s):
+            return "Offboard denied: no offboard setpoints"
+        self._enter(FlightMode.OFFBOARD)
+        return None

@@ -1,0 +1,84 @@
+"""Plans: the task lists that hold, take off, land, return and reposition.
+
+A plan is a list of :mod:`tasks <autopilot.navigator.tasks>` flown in order;
+the navigator builds one when a mode starts (and the mission runner one per
+mission item) from the vehicle state at that moment. Heights are above home,
+downs are NED.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..core import VehicleState
+from .config import NavigatorConfig
+from .tasks import LAND_PUSH_M, Climb, GoTo, HoldAt, Land, landing_speed
+
+
+class Planner:
+    """Builds plans with the config's speeds and radii; ``home_ned_m`` is where RTL goes."""
+
+    def __init__(self, config: NavigatorConfig):
+        self.config = config
+        self.home_ned_m = np.array([0.0, 0.0, config.ground_down_m])
+
+    def down_at_height(self, height_m: float) -> float:
+        """The down of a height above home."""
+        return float(self.home_ned_m[2]) - height_m
+
+    def hold(self, state: VehicleState, on_ground: bool, duration_s: float = math.inf) -> list:
+        """Stay here: in the air at the current position, on the ground pressed onto it."""
+        target = np.array(state.zeta_ned_m, dtype=float)
+        if on_ground:
+            target[2] = self.config.ground_down_m + LAND_PUSH_M
+        return [HoldAt(target, duration_s)]
+
+    def climb(self, state: VehicleState, end_down_m: float) -> list:
+        """Vertical climb at the takeoff speed from here to ``end_down_m`` (none if higher)."""
+        zeta = state.zeta_ned_m
+        start = min(float(zeta[2]), self.config.ground_down_m)
+        if end_down_m >= float(zeta[2]):
+            return []
+        return [Climb(float(zeta[0]), float(zeta[1]), start, end_down_m,
+                      self.config.takeoff_speed_m_s, self.config.alt_acceptance_radius_m)]
+
+    def goto(self, target_ned_m, radius_m: float | None = None, yaw_rad: float | None = None) -> GoTo:
+        radius = radius_m if radius_m else self.config.acceptance_radius_m
+        return GoTo(target_ned_m, radius, self.config.alt_acceptance_radius_m, yaw_rad)
+
+    def land(self, state: VehicleState, north_m: float | None = None, east_m: float | None = None) -> list:
+        """Land here, or fly to (north, east) at the current altitude first and land there."""
+        zeta = state.zeta_ned_m
+        down = float(zeta[2])
+        n = float(zeta[0]) if north_m is None or math.isnan(north_m) else north_m
+        e = float(zeta[1]) if east_m is None or math.isnan(east_m) else east_m
+        tasks = []
+        if math.hypot(n - float(zeta[0]), e - float(zeta[1])) > self.config.acceptance_radius_m:
+            tasks.append(self.goto((n, e, down)))
+        return tasks + [Land(n, e, down, self.config.ground_down_m, self._landing_speed)]
+
+    def return_home(self, state: VehicleState, on_ground: bool) -> list:
+        """RTL: climb to the return altitude if lower, fly home at it, land (nothing if landed)."""
+        if on_ground:
+            return self.land(state)
+        zeta = state.zeta_ned_m
+        cruise_down = min(float(zeta[2]), self.down_at_height(self.config.rtl_return_alt_m))
+        home_n, home_e = float(self.home_ned_m[0]), float(self.home_ned_m[1])
+        tasks = []
+        if float(zeta[2]) - cruise_down > self.config.alt_acceptance_radius_m:
+            tasks.append(self.goto((zeta[0], zeta[1], cruise_down)))
+        tasks.append(self.goto((home_n, home_e, cruise_down)))
+        tasks.append(Land(home_n, home_e, cruise_down, self.config.ground_down_m, self._landing_speed))
+        return tasks
+
+    def reposition(self, state: VehicleState, on_ground: bool, target_ned_m,
+                   yaw_rad: float | None) -> list:
+        """Go to the target and hold there; from the ground, climb vertically to its altitude first."""
+        climb = self.climb(state, float(target_ned_m[2])) if on_ground else []
+        return climb + [HoldAt(target_ned_m, yaw_rad=yaw_rad)]
+
+    def _landing_speed(self, height_m: float) -> float:
+        c = self.config
+        return landing_speed(height_m, c.land_speed_m_s, c.descent_speed_m_s, c.land_alt1_m, c.land_alt2_m)
