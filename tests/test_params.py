@@ -34,12 +34,11 @@ def test_every_parameter_reaches_the_controller_or_the_monitor():
     monitor_fields = {"eps_yw", "eps_eta", "eps_vI", "eps_zeta", "window_s"}
     telemetry_fields = {"sector_rate_hz"}
     guard_fields = {"gain_guard"}               # ParamProtocol: calls the guard only when 1
-    navigation_fields = {                       # the navigator, through ParamStore.by_target
+    navigator_fields = {        # NavigatorConfig (autopilot/navigator/config.py), via by_target
         "takeoff_alt_m", "rtl_return_alt_m", "acceptance_radius_m", "land_speed_m_s",
-        "takeoff_speed_m_s", "cruise_speed_m_s", "xy_vel_max_m_s"}
-    commander_fields = {"disarm_land_s", "disarm_preflight_s", "offboard_loss_s"}   # the vehicle
-    consumed = (config_fields | monitor_fields | telemetry_fields | guard_fields
-                | navigation_fields | commander_fields)
+        "takeoff_speed_m_s", "cruise_speed_m_s", "xy_vel_max_m_s",
+        "disarm_land_s", "disarm_preflight_s", "offboard_loss_s"}
+    consumed = config_fields | monitor_fields | telemetry_fields | guard_fields | navigator_fields
     for d in store.definitions:
         assert d.target in consumed | {GCS_ONLY}, d.name
         if d.target == GCS_ONLY:

@@ -89,7 +89,7 @@ def _px4_compatibility() -> tuple[ParamDef, ...]:
                  "waypoints unless DO_CHANGE_SPEED says otherwise", g, "cruise_speed_m_s"),
         ParamDef("MPC_XY_VEL_MAX", float, 12.0, 0.1, 20.0, "m/s", "Upper limit of any requested "
                  "horizontal speed (QGC offers change-speed when it exists)", g, "xy_vel_max_m_s"),
-        # Commander: auto-disarm and offboard loss, applied by the vehicle
+        # Commander: auto-disarm and offboard loss (also read by the navigator)
         ParamDef("COM_DISARM_LAND", float, 2.0, -1.0, 20.0, "s", "Disarm this long after landing "
                  "is detected; negative: never", g, "disarm_land_s"),
         ParamDef("COM_DISARM_PRFLT", float, 10.0, -1.0, 20.0, "s", "Disarm this long after arming "
