@@ -174,20 +174,19 @@ class Navigator:
         plan = self._items.plan(self.mission.items[self.mission.current], state, on_ground)
         if plan.speed_m_s is not None:
             self.set_speed(plan.speed_m_s)
-        if plan.mode is not None:
+        if plan.mode is not None:                     # NAV_RETURN_TO_LAUNCH: RETURN mode flies it
             self._events += self.mission.item_done()
             self._enter(plan.mode)
+            return self._build(state, on_ground)
         return plan.tasks
 
     def _plan_finished(self, state: VehicleState, on_ground: bool) -> None:
         """The last task of the plan completed (once per plan)."""
         if self.mode is FlightMode.TAKEOFF:
-            target = self._target_ned_m.copy()
-            climbed = bool(self._tasks)
-            self._enter(FlightMode.HOLD)
-            if climbed:
-                self._reposition = (target, None)     # hold at the takeoff point, as PX4
+            if self._tasks:
+                self._hold_at_target()                # at the takeoff point, as PX4
             else:
+                self._enter(FlightMode.HOLD)
                 self._say(SEVERITY_INFO, "Already higher than the takeoff altitude")
         elif self.mode is FlightMode.MISSION:
             self._mission_item_finished(on_ground)
@@ -200,7 +199,13 @@ class Navigator:
             self._tasks = None
         elif not (self.mission.ended_on_ground or on_ground):
             self._say(SEVERITY_INFO, "Mission finished, holding")
-            self._enter(FlightMode.HOLD)
+            self._hold_at_target()                    # at the last item, as PX4
+
+    def _hold_at_target(self) -> None:
+        """HOLD at the target just reached (not where the vehicle happens to be)."""
+        target = self._target_ned_m.copy()
+        self._enter(FlightMode.HOLD)
+        self._reposition = (target, None)
 
     # -- arming, failsafes, landed state ---------------------------------------------------
     def _arming_changed(self, armed: bool, state: VehicleState) -> None:

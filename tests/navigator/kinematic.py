@@ -73,8 +73,11 @@ class KinematicFlight:
         self.t_s += self.dt_s
 
     def arm(self) -> None:
-        self.step()                 # the navigator has seen the vehicle
+        """Arm, and step once so that the navigator has seen it."""
+        if self.out is None:
+            self.step()             # the navigator has seen the vehicle disarmed
         self.armed = True
+        self.step()
 
     def of_type(self, cls) -> list:
         return [e for e in self.events if isinstance(e, cls)]
