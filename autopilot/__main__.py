@@ -53,6 +53,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--sysid", type=int, help="MAVLink system id (default 1+instance)")
     p.add_argument("--compid", type=int, default=1, help="MAVLink component id (default 1)")
     p.add_argument("--home", type=home, default=DEFAULT_HOME, help="LAT,LON,ALT of the local origin")
+    p.add_argument("--autopilot", choices=("px4", "generic"), default="px4",
+                   help="identity announced in HEARTBEAT (default px4, what MAVSDK and QGC expect)")
     p.add_argument("--log-dir", type=Path, help="write a .tlog of the ground-station links here")
     p.add_argument("--flight", help="fly a scripted flight from the first sample: paper, hifreq or a CSV")
     return p
@@ -82,9 +84,10 @@ def main(argv: list[str] | None = None) -> int:
         ("api", ("127.0.0.1", pick(args.api_local_port, 14580 + i)), ("127.0.0.1", pick(args.api_port, 14540 + i))),
     ] + [(f"extra{n}", ("127.0.0.1", 0), remote) for n, remote in enumerate(args.link)]
     config = NodeConfig(hil_address=args.hil or ("127.0.0.1", 4560 + i), links=links, sysid=sysid,
-                        compid=args.compid, home=args.home, log_dir=args.log_dir, instance=i)
+                        compid=args.compid, home=args.home, log_dir=args.log_dir, instance=i,
+                        identity=args.autopilot)
     try:
-        node = AutopilotNode(Vehicle(ParamStore(airframe), flight), config)
+        node = AutopilotNode(Vehicle(ParamStore(airframe), flight, sysid, args.home), config)
     except OSError as exc:
         print(f"autopilot: error: cannot open links: {exc}", file=sys.stderr)
         return 2

@@ -1,26 +1,38 @@
 """The vehicle's own logic between the MAVLink adapter and the control law.
 
-Arming, the current setpoint, a scripted flight, lockstep bookkeeping (a
-duplicate sensor sample gets the cached answer, time going backwards means the
-simulator restarted), sensor health and the sector monitor's status
-transitions. No sockets and no clock: the adapter feeds sensor samples with
-their simulation time and reads back rotor commands and events.
+Arming and pre-arm checks, the navigator (modes, missions, offboard), a
+scripted flight, lockstep bookkeeping (a duplicate sensor sample gets the
+cached answer, time going backwards means the simulator restarted), sensor
+health, the battery, gain changes guarded by Corollary 1 and the sector
+monitor's status transitions. No sockets and no clock: the adapter feeds
+sensor samples with their simulation time and reads back rotor commands,
+events and state.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+from dataclasses import dataclass, fields, replace
 
 import numpy as np
 
-from .core import (ControlOutput, FlightController, PositionSetpoint, SectorReport, Status,
-                   VehicleState, VelocitySetpoint)
+from .battery import Battery
+from .core import (ControlOutput, FlightController, Loop, PositionSetpoint, SectorReport, Status,
+                   VehicleState, corollary1)
 from .flights import Flight
+from .navigator.config import PX4_SITL_HOME, NavigatorConfig
+from .navigator.events import LandedState, NavEvent, StatusText
+from .navigator.mission_items import MissionItem
+from .navigator.modes import MODES, FlightMode, mode_info
+from .navigator.navigator import Navigator
+from .navigator.offboard import OffboardSetpoint
 from .params import ParamStore
 
-SEVERITY_INFO = 6
-SEVERITY_WARNING = 4
-SEVERITY_CRITICAL = 2
+SEVERITY_CRITICAL, SEVERITY_WARNING, SEVERITY_INFO = 2, 4, 6
+LOOP_NAMES = ("angular momentum (k_yw)", "attitude (k_eta)", "velocity (k_vI)", "position (k_zeta)")
+GAIN_LOOPS = {"ATT_K_YW": Loop.ANGULAR_MOMENTUM, "ATT_K_ETA": Loop.ATTITUDE,
+              "POS_K_VI": Loop.VELOCITY, "POS_K_ZETA": Loop.POSITION}
+FLYING = (LandedState.IN_AIR, LandedState.TAKEOFF, LandedState.LANDING)
 
 
 @dataclass(frozen=True, slots=True)
@@ -31,25 +43,31 @@ class Event:
     text: str
 
 
-LOOP_NAMES = ("angular momentum (k_yw)", "attitude (k_eta)", "velocity (k_vI)", "position (k_zeta)")
-
-
 class Vehicle:
-    def __init__(self, params: ParamStore, flight: Flight | None = None):
-        self.params = params
+    def __init__(self, params: ParamStore, flight: Flight | None = None, sysid: int = 1,
+                 home: tuple[float, float, float] = PX4_SITL_HOME):
+        self.params, self.flight, self.sysid = params, flight, sysid
         self.config = params.controller_config()
         self.controller = FlightController(self.config)
         self.monitor = params.stability_monitor()
-        self.flight = flight
+        self.navigator = Navigator(self._navigator_config(home))
+        self.battery = Battery(self.config.m_kg)
+        self.mission_items: list[MissionItem] = []
         self.armed = False
-        self.setpoint: PositionSetpoint | VelocitySetpoint | None = None
         self.time_us: int | None = None
         self.state: VehicleState | None = None
         self.output: ControlOutput | None = None
         self.sensors_healthy = False
         self.events: list[Event] = []
+        self.nav_events: list[NavEvent] = []
         self._thrust_cmd_N: np.ndarray | None = None
         self._statuses: tuple[Status, ...] | None = None
+        self._pending_config = False
+
+    def _navigator_config(self, home) -> NavigatorConfig:
+        names = {f.name for f in fields(NavigatorConfig)}
+        values = {d.target: self.params.get(d.name) for d in self.params.definitions if d.target in names}
+        return NavigatorConfig(home=tuple(home), **values)
 
     # -- lockstep ---------------------------------------------------------------------------
     def on_sensors(self, time_us: int, state: VehicleState) -> np.ndarray | None:
@@ -57,26 +75,49 @@ class Vehicle:
         (None while disarmed). A repeated time gets the same answer without a new step."""
         if self.time_us is not None and time_us == self.time_us:
             return self._thrust_cmd_N
+        dt = 0.0
         if self.time_us is not None and time_us < self.time_us:
             self._simulator_restarted()
+        elif self.time_us is not None:
+            dt = (time_us - self.time_us) * 1e-6
         first = self.time_us is None
         self.time_us, self.state = time_us, state
         self.sensors_healthy = True
+        if self._pending_config:
+            self._apply_config()
         if first and self.flight is not None:
             self._start_flight(state)
-        self._thrust_cmd_N = self._control(state) if self.armed else None
+        self._thrust_cmd_N = self._control(time_us * 1e-6, state)
+        self.battery.update(dt, None if self._thrust_cmd_N is None
+                            else float(np.sum(self._thrust_cmd_N)) / self.config.hover_thrust_N)
         return self._thrust_cmd_N
 
-    def _control(self, state: VehicleState) -> np.ndarray:
+    def _control(self, t_s: float, state: VehicleState) -> np.ndarray | None:
         if self.flight is not None:
-            zeta_s, psi_s = self.flight.setpoint(self.time_us * 1e-6)
+            if not self.armed:
+                return None
+            zeta_s, psi_s = self.flight.setpoint(t_s)
             setpoint = PositionSetpoint(zeta_s, psi_s)
         else:
-            setpoint = self.setpoint or PositionSetpoint(np.array(state.zeta_ned_m, dtype=float),
-                                                         float(state.eta_rad[2]))
+            nav = self.navigator.step(t_s, state, self.armed)
+            self.nav_events += nav.events
+            self.events += [Event(e.severity, e.text) for e in nav.events if isinstance(e, StatusText)]
+            self._limit_speed(nav.speed_limit_m_s)
+            if nav.disarm and self.armed:
+                self._disarm("Disarmed: landed")
+            if not self.armed:
+                return None
+            setpoint = nav.setpoint
         self.output = self.controller.step(state, setpoint)
         self.monitor.update(self.output.signals)
         return self.output.thrust_cmd_N
+
+    def _limit_speed(self, speed_m_s: float | None) -> None:
+        """The navigator's speed (MPC_XY_CRUISE, DO_CHANGE_SPEED) caps the rate limiter, never
+        above the paper's SP_V_MAX."""
+        v_max = self.params.get("SP_V_MAX") if speed_m_s is None else min(speed_m_s, self.params.get("SP_V_MAX"))
+        if v_max != self.controller.config.v_max_m_s:
+            self.controller.configure(self.controller.config.with_values(v_max_m_s=v_max))
 
     def _start_flight(self, state: VehicleState) -> None:
         """A scripted flight starts airborne and armed, exactly as `sectorpilot verify` does."""
@@ -87,9 +128,11 @@ class Vehicle:
 
     def _simulator_restarted(self) -> None:
         self.armed = False
-        self.setpoint = None
         self.output = None
         self.time_us = None
+        self.navigator = Navigator(self.navigator.config)
+        if self.mission_items:
+            self.navigator.set_mission(self.mission_items)
         self.events.append(Event(SEVERITY_WARNING, "Simulator restarted (time went backwards): disarmed"))
 
     def sensors_lost(self) -> None:
@@ -98,40 +141,157 @@ class Vehicle:
             self.sensors_healthy = False
             self.events.append(Event(SEVERITY_CRITICAL, "Simulator link lost: sensors unhealthy"))
 
-    # -- commands ---------------------------------------------------------------------------
+    # -- state the ground station sees -----------------------------------------------------------
+    @property
+    def armable(self) -> bool:
+        return self.sensors_healthy and self.state is not None
+
+    @property
+    def mode(self) -> FlightMode:
+        return self.navigator.mode
+
+    @property
+    def custom_mode(self) -> int:
+        return mode_info(self.navigator.mode).custom_mode
+
+    @property
+    def standard_mode(self) -> int:
+        return mode_info(self.navigator.mode).standard_mode
+
+    @property
+    def intended_custom_mode(self) -> int:
+        return self.custom_mode
+
+    @property
+    def landed_state(self) -> int:
+        return int(self.navigator.landed_state)
+
+    @property
+    def home(self) -> tuple[float, float, float]:
+        """The local NED origin (lat, lon, alt AMSL): positions are reported from it."""
+        return self.navigator.config.home
+
+    @property
+    def yaw_rad(self) -> float:
+        return float(self.state.eta_rad[2]) if self.state is not None else 0.0
+
+    @property
+    def throttle_fraction(self) -> float:
+        if self._thrust_cmd_N is None:
+            return 0.0
+        return float(np.sum(self._thrust_cmd_N)) / (4.0 * self.config.Tmax_N)
+
+    def mission_progress(self) -> tuple[int, int, int]:
+        """(current seq, number of items, MISSION_STATE) for MISSION_CURRENT."""
+        total = len(self.mission_items)
+        return (self.navigator.mission_current if total else 0), total, int(self.navigator.mission_state)
+
+    @staticmethod
+    def available_modes():
+        return MODES
+
+    # -- commands (None: accepted, else the reason it was refused) --------------------------------
+    def refuse(self, reason: str) -> None:
+        self.events.append(Event(SEVERITY_WARNING, reason))
+
     def arm(self, force: bool = False) -> str | None:
-        """Arm; returns None when armed, else the reason it was refused."""
         if self.armed:
             return None
-        if not force:
-            if not self.sensors_healthy or self.state is None:
-                return "Arming denied: sensors unhealthy (no simulator data)"
+        if not force and not self.armable:
+            return "Arming denied: sensors unhealthy (no simulator data)"
         if self.state is not None:
-            self.controller.reset(self.state, rotor_thrust_N=0.0)
-            self.setpoint = PositionSetpoint(np.array(self.state.zeta_ned_m, dtype=float),
-                                             float(self.state.eta_rad[2]))
+            on_ground = self.navigator.landed_state not in FLYING
+            self.controller.reset(self.state, rotor_thrust_N=0.0 if on_ground else self.config.hover_thrust_N / 4)
         self.monitor.reset()
         self._statuses = None
         self.armed = True
         self.events.append(Event(SEVERITY_INFO, "Armed"))
         return None
 
-    def disarm(self) -> None:
+    def disarm(self, force: bool = False) -> str | None:
+        if self.armed and not force and self.navigator.landed_state in (LandedState.IN_AIR, LandedState.LANDING):
+            return "Disarm denied: flying (use force to kill)"
+        self._disarm("Disarmed")
+        return None
+
+    def _disarm(self, text: str) -> None:
         if self.armed:
             self.armed = False
             self._thrust_cmd_N = None
-            self.events.append(Event(SEVERITY_INFO, "Disarmed"))
+            self.events.append(Event(SEVERITY_INFO, text))
 
-    def set_setpoint(self, setpoint: PositionSetpoint | VelocitySetpoint) -> None:
-        self.setpoint = setpoint
+    def set_mode(self, mode: FlightMode) -> str | None:
+        return self.navigator.set_mode(mode)
+
+    def takeoff(self, alt_rel_m: float | None) -> str | None:
+        return self.navigator.takeoff(alt_rel_m)
+
+    def land(self) -> str | None:
+        return self.navigator.land()
+
+    def return_to_launch(self) -> str | None:
+        return self.navigator.return_to_launch()
+
+    def reposition(self, north_m: float, east_m: float, down_m: float, yaw_rad: float | None) -> str | None:
+        return self.navigator.reposition(north_m, east_m, down_m, yaw_rad)
+
+    def set_yaw(self, yaw_rad: float) -> str | None:
+        return self.navigator.set_yaw(yaw_rad)
+
+    def set_speed(self, speed_m_s: float) -> str | None:
+        return self.navigator.set_speed(speed_m_s)
+
+    def set_home(self, lat_lon_alt: tuple[float, float, float] | None) -> str | None:
+        return self.navigator.set_home(*(lat_lon_alt or ()))
+
+    def start_mission(self, first: int | None = None) -> str | None:
+        return self.navigator.start_mission(first)
+
+    def set_mission_current(self, seq: int) -> str | None:
+        return self.navigator.set_current(seq)
+
+    def set_mission(self, items: list[MissionItem]) -> str | None:
+        refused = self.navigator.set_mission(items)
+        if refused is None:
+            self.mission_items = list(items)
+        return refused
+
+    def offboard_setpoint(self, sp: OffboardSetpoint) -> None:
+        t_s = (self.time_us or 0) * 1e-6
+        refused = self.navigator.offboard_setpoint(t_s, sp)
+        if refused:
+            self.refuse(refused)
+
+    # -- parameters -------------------------------------------------------------------------
+    def gain_guard(self, name: str, value: float) -> str | None:
+        """Refuse a gain that the measured sector coefficient says would violate Corollary 1."""
+        loop = GAIN_LOOPS.get(name)
+        if loop is None:
+            return None
+        a = self.monitor.loops[loop].a
+        if a is not None and corollary1(float(value), a) is Status.VIOLATED:
+            return (f"{name} {value:g} refused: a = {a:.3g} needs k < {-1.0 / a:.3g} "
+                    f"(Corollary 1); SEC_GAIN_GUARD 0 allows it")
+        return None
+
+    def on_param_change(self, name: str, value: float | int) -> None:
+        """A parameter was set: constants change at the next control step."""
+        self._pending_config = True
+
+    def _apply_config(self) -> None:
+        self._pending_config = False
+        self.config = self.params.controller_config()
+        self.controller.configure(self.config)
+        new = self._navigator_config(self.navigator.config.home)
+        self.navigator.config = new
+        self.navigator.planner.config = new
 
     # -- monitor ----------------------------------------------------------------------------
     def sector_reports(self) -> tuple[SectorReport, ...]:
         """The four loops' reports; queues a STATUSTEXT when a loop turns violated or recovers."""
         reports = self.monitor.reports(self.controller.gains)
         statuses = tuple(r.status for r in reports)
-        previous = self._statuses
-        self._statuses = statuses
+        previous, self._statuses = self._statuses, statuses
         if previous is not None:
             for r, before in zip(reports, previous):
                 if r.status is Status.VIOLATED and before is not Status.VIOLATED:
@@ -143,4 +303,8 @@ class Vehicle:
 
     def take_events(self) -> list[Event]:
         events, self.events = self.events, []
+        return events
+
+    def take_nav_events(self) -> list[NavEvent]:
+        events, self.nav_events = self.nav_events, []
         return events

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from airframes import load_airframe
-from autopilot.core import PositionSetpoint, Status, VehicleState
+from autopilot.core import Status, VehicleState
 from autopilot.flights import load_flight
 from autopilot.params import ParamStore
 from autopilot.vehicle import SEVERITY_WARNING, Vehicle
@@ -28,7 +28,7 @@ def test_disarmed_vehicle_commands_nothing_and_refuses_to_arm_without_sensors(ve
 def test_duplicate_sample_gets_the_cached_answer_without_a_new_step(vehicle):
     vehicle.on_sensors(0, state())
     vehicle.arm()
-    vehicle.set_setpoint(PositionSetpoint(np.array([0.0, 0.0, -1.0]), 0.0))
+    assert vehicle.takeoff(2.0) is None
     first = vehicle.on_sensors(20000, state())
     samples = vehicle.monitor.loops[0].samples
     again = vehicle.on_sensors(20000, state(z=-5.0))
@@ -71,3 +71,21 @@ def test_violation_and_recovery_are_announced(vehicle):
     texts = [e.text for e in vehicle.take_events()]
     assert any("position (k_zeta) violated" in t for t in texts)
     assert any("position (k_zeta) recovered" in t for t in texts)
+
+
+def test_a_gain_the_measured_sector_coefficient_forbids_is_refused(vehicle):
+    est = vehicle.monitor.loops[3]
+    est.yx, est.xx = -0.6, 1.0             # a = -0.6: k_zeta must stay below 1.67
+    assert vehicle.gain_guard("POS_K_ZETA", 1.5) is None
+    reason = vehicle.gain_guard("POS_K_ZETA", 2.0)
+    assert "Corollary 1" in reason and "SEC_GAIN_GUARD" in reason
+    assert vehicle.gain_guard("SP_V_MAX", 99.0) is None       # not a gain
+
+
+def test_a_parameter_change_reaches_the_controller_at_the_next_step(vehicle):
+    vehicle.on_sensors(0, state())
+    vehicle.params.set("ATT_K_YW", 20.0)
+    vehicle.on_param_change("ATT_K_YW", 20.0)
+    assert vehicle.controller.config.k_yw == 10.4
+    vehicle.on_sensors(20000, state())
+    assert vehicle.controller.config.k_yw == 20.0

@@ -1,82 +1,344 @@
 """What the vehicle answers to ground-station messages.
 
 One method per message type, found by name (``on_COMMAND_LONG``); commands are
-dispatched on their id. Every handler validates its input and returns the
-messages to send back; nothing a client sends can raise out of here.
+dispatched on their id to small functions that check their parameters and ask
+the :class:`~autopilot.vehicle.Vehicle`. Every command is answered with a
+COMMAND_ACK from our component to its sender (unknown ones UNSUPPORTED, bad
+parameters DENIED); handling is idempotent, so a retransmission gets the same
+answer. Nothing a client sends can raise out of here.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass, field
+from typing import Callable
 
-import numpy as np
-
-from ..core import PositionSetpoint
+from ..navigator.modes import FlightMode, mode_from_custom_mode, mode_from_px4, mode_from_standard
+from ..navigator.offboard import OffboardSetpoint
 from ..vehicle import Vehicle
 from .dialect import mavlink as mav
+from .telemetry import Scheduler, VehicleTelemetry, statustext
+from .translate import geodetic_to_ned
 
-ARM_FORCE_MAGIC = 21196
-POSITION_ONLY_IGNORE = 0b110111111000        # type_mask bits for velocity, acceleration, yaw rate
+ARM_FORCE_MAGIC = (21196, 2989)         # MAVSDK/PX4 force (and kill), QGroundControl force arm
+POS_IGNORE, VEL_IGNORE, YAW_IGNORE, YAW_RATE_IGNORE = 0b111, 0b111000, 1 << 10, 1 << 11
+GLOBAL_AMSL = {mav.MAV_FRAME_GLOBAL, mav.MAV_FRAME_GLOBAL_INT}
+GLOBAL_RELATIVE = {mav.MAV_FRAME_GLOBAL_RELATIVE_ALT, mav.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+                   mav.MAV_FRAME_GLOBAL_TERRAIN_ALT, mav.MAV_FRAME_GLOBAL_TERRAIN_ALT_INT}
+FTP_NAK, FTP_FILE_NOT_FOUND = 129, 10
+
+ACCEPTED, DENIED, UNSUPPORTED, FAILED = (mav.MAV_RESULT_ACCEPTED, mav.MAV_RESULT_DENIED,
+                                         mav.MAV_RESULT_UNSUPPORTED, mav.MAV_RESULT_FAILED)
+
+
+@dataclass
+class Command:
+    """One COMMAND_LONG or COMMAND_INT, normalised (x, y are degE7 for COMMAND_INT)."""
+
+    command: int
+    params: tuple[float, ...]           # param1..param7 (COMMAND_INT: x, y as float degE7, z)
+    frame: int | None = None            # COMMAND_INT only
+    is_int: bool = False
+    replies: list = field(default_factory=list)     # messages to send after the ACK
+
+    def p(self, i: int) -> float:
+        return self.params[i - 1]
 
 
 class GcsHandlers:
-    def __init__(self, vehicle: Vehicle, sysid: int, compid: int):
-        self.vehicle = vehicle
-        self.sysid, self.compid = sysid, compid
-        self._commands = {
+    def __init__(self, vehicle: Vehicle, sysid: int, compid: int, telemetry: VehicleTelemetry,
+                 scheduler: Scheduler, params=None, missions=None,
+                 now_wall_s: Callable[[], float] = lambda: 0.0):
+        self.vehicle, self.sysid, self.compid = vehicle, sysid, compid
+        self.telemetry, self.scheduler = telemetry, scheduler
+        self.params, self.missions = params, missions
+        self.now_wall_s = now_wall_s
+        self._builders = telemetry.builders()
+        self._statustext_id = 0
+        self._commands: dict[int, Callable[[Command], int]] = {
             mav.MAV_CMD_COMPONENT_ARM_DISARM: self._arm_disarm,
+            mav.MAV_CMD_NAV_TAKEOFF: self._takeoff,
+            mav.MAV_CMD_NAV_LAND: lambda c: self._result(vehicle.land()),
+            mav.MAV_CMD_NAV_RETURN_TO_LAUNCH: lambda c: self._result(vehicle.return_to_launch()),
+            mav.MAV_CMD_NAV_LOITER_UNLIM: lambda c: self._result(vehicle.set_mode(FlightMode.HOLD)),
+            mav.MAV_CMD_DO_PAUSE_CONTINUE: self._pause_continue,
+            mav.MAV_CMD_DO_REPOSITION: self._reposition,
+            mav.MAV_CMD_DO_SET_MODE: self._do_set_mode,
+            mav.MAV_CMD_DO_SET_STANDARD_MODE: self._set_standard_mode,
+            mav.MAV_CMD_DO_CHANGE_SPEED: self._change_speed,
+            mav.MAV_CMD_CONDITION_YAW: self._condition_yaw,
+            mav.MAV_CMD_DO_SET_HOME: self._set_home,
+            mav.MAV_CMD_MISSION_START: self._mission_start,
+            mav.MAV_CMD_DO_SET_MISSION_CURRENT: self._set_mission_current,
+            mav.MAV_CMD_REQUEST_MESSAGE: self._request_message,
+            mav.MAV_CMD_SET_MESSAGE_INTERVAL: self._set_message_interval,
+            mav.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: self._autopilot_capabilities,
+            mav.MAV_CMD_GET_HOME_POSITION: lambda c: self._reply(c, self.telemetry.home_position()),
         }
 
+    # -- dispatch ---------------------------------------------------------------------------
     def handle(self, msg) -> list:
         handler = getattr(self, f"on_{msg.get_type()}", None)
         if handler is None:
             return []
         try:
             return handler(msg)
-        except (ValueError, TypeError, OverflowError):      # malformed content: ignore it
-            return []
+        except (ValueError, TypeError, OverflowError, KeyError, IndexError):
+            return []           # malformed content: dropped, the vehicle flies on
+
+    def poll(self) -> list:
+        """Wall-clock timeouts of the transfer protocols."""
+        return self.missions.poll(self.now_wall_s()) if self.missions else []
 
     def _for_us(self, msg) -> bool:
-        return (msg.target_system in (0, self.sysid)
+        return (getattr(msg, "target_system", 0) in (0, self.sysid)
                 and getattr(msg, "target_component", 0) in (0, self.compid))
 
-    def _ack(self, msg, command: int, result: int) -> list:
-        return [mav.MAVLink_command_ack_message(command, result, 0, 0, msg.get_srcSystem(),
-                                                msg.get_srcComponent())]
-
+    # -- commands ---------------------------------------------------------------------------
     def on_COMMAND_LONG(self, msg) -> list:
+        params = (msg.param1, msg.param2, msg.param3, msg.param4, msg.param5, msg.param6, msg.param7)
+        return self._command(msg, Command(msg.command, tuple(float(p) for p in params)))
+
+    def on_COMMAND_INT(self, msg) -> list:
+        params = (msg.param1, msg.param2, msg.param3, msg.param4, float(msg.x), float(msg.y), msg.z)
+        return self._command(msg, Command(msg.command, tuple(float(p) for p in params),
+                                          frame=msg.frame, is_int=True))
+
+    def _command(self, msg, cmd: Command) -> list:
         if not self._for_us(msg):
             return []
-        params = (msg.param1, msg.param2, msg.param3, msg.param4, msg.param5, msg.param6, msg.param7)
-        command = self._commands.get(msg.command)
-        if command is None:
-            return self._ack(msg, msg.command, mav.MAV_RESULT_UNSUPPORTED)
-        result, texts = command(params)
-        return self._ack(msg, msg.command, result) + texts
+        handler = self._commands.get(cmd.command)
+        result = UNSUPPORTED if handler is None else handler(cmd)
+        ack = mav.MAVLink_command_ack_message(cmd.command, result, 0, 0, msg.get_srcSystem(),
+                                              msg.get_srcComponent())
+        return [ack] + self._texts() + (cmd.replies if result == ACCEPTED else [])
 
-    def _arm_disarm(self, p) -> tuple[int, list]:
-        if not math.isfinite(p[0]) or p[0] not in (0.0, 1.0):
-            return mav.MAV_RESULT_DENIED, []
-        if p[0] == 0.0:
-            self.vehicle.disarm()
-            return mav.MAV_RESULT_ACCEPTED, []
-        refused = self.vehicle.arm(force=p[1] == ARM_FORCE_MAGIC)
+    def _texts(self) -> list:
+        """STATUSTEXT for the vehicle's queued events (refusal reasons among them)."""
+        out = []
+        for event in self.vehicle.take_events():
+            self._statustext_id = self._statustext_id % 65535 + 1
+            out += statustext(event.severity, event.text, self._statustext_id)
+        return out
+
+    def _result(self, refused: str | None) -> int:
         if refused:
-            return mav.MAV_RESULT_DENIED, [mav.MAVLink_statustext_message(
-                mav.MAV_SEVERITY_CRITICAL, refused.encode()[:50], 0, 0)]
-        return mav.MAV_RESULT_ACCEPTED, []
+            self.vehicle.refuse(refused)
+            return DENIED
+        return ACCEPTED
 
+    def _reply(self, cmd: Command, messages: list) -> int:
+        cmd.replies.extend(messages)
+        return ACCEPTED
+
+    def _arm_disarm(self, c: Command) -> int:
+        if c.p(1) not in (0.0, 1.0):
+            return DENIED
+        force = c.p(2) in ARM_FORCE_MAGIC
+        return self._result(self.vehicle.arm(force=force) if c.p(1) == 1.0 else
+                            self.vehicle.disarm(force=force))
+
+    def _takeoff(self, c: Command) -> int:
+        """Altitude: NaN -> MIS_TAKEOFF_ALT; above home AMSL + 1 m -> AMSL (QGroundControl);
+        else relative to home (MAVProxy, MAVSDK generic) (gcs-expectations.md §9.3)."""
+        z = c.p(7)
+        home_alt = self.vehicle.home[2]
+        if c.is_int and c.frame in GLOBAL_RELATIVE:
+            relative = z
+        elif c.is_int and c.frame in GLOBAL_AMSL or (math.isfinite(z) and z > home_alt + 1.0):
+            relative = z - home_alt
+        else:
+            relative = z
+        if math.isfinite(relative) and not 0.0 < relative <= 1000.0:
+            return DENIED
+        return self._result(self.vehicle.takeoff(relative if math.isfinite(relative) else None))
+
+    def _pause_continue(self, c: Command) -> int:
+        if c.p(1) == 0.0:
+            return self._result(self.vehicle.set_mode(FlightMode.HOLD))
+        if c.p(1) == 1.0:
+            return self._result(self.vehicle.set_mode(FlightMode.MISSION))
+        return DENIED
+
+    def _reposition(self, c: Command) -> int:
+        """DO_REPOSITION: COMMAND_INT frames 0/5 AMSL, 3/6 relative; COMMAND_LONG p5/p6 lat/lon
+        in degrees, p7 AMSL; NaN keeps the current value; p4 yaw in rad (NaN keeps)."""
+        lat, lon, alt = c.p(5), c.p(6), c.p(7)
+        if c.is_int:
+            lat, lon = lat * 1e-7, lon * 1e-7
+            if (lat, lon) == (0.0, 0.0):
+                lat = lon = math.nan
+            if c.frame in GLOBAL_RELATIVE and math.isfinite(alt):
+                alt += self.vehicle.home[2]
+            elif c.frame not in GLOBAL_AMSL | GLOBAL_RELATIVE:
+                return UNSUPPORTED
+        if (math.isfinite(lat) and not -90 <= lat <= 90) or (math.isfinite(lon) and not -180 <= lon <= 180):
+            return DENIED
+        north, east, down = geodetic_to_ned(lat, lon, alt, self.vehicle.home)
+        yaw = c.p(4) if math.isfinite(c.p(4)) else None
+        return self._result(self.vehicle.reposition(north, east, down, yaw))
+
+    def _do_set_mode(self, c: Command) -> int:
+        """p2 main mode, p3 sub mode (PX4 layout); p1's armed bit is ignored. A p2 above
+        0xFFFF is taken as an already packed custom_mode."""
+        main, sub = c.p(2), c.p(3)
+        if not math.isfinite(main):
+            return DENIED
+        if main > 0xFFFF:
+            mode = mode_from_custom_mode(int(main))
+        else:
+            mode = mode_from_px4(int(main), int(sub) if math.isfinite(sub) else 0)
+        return DENIED if mode is None else self._result(self.vehicle.set_mode(mode))
+
+    def _set_standard_mode(self, c: Command) -> int:
+        mode = mode_from_standard(int(c.p(1))) if math.isfinite(c.p(1)) else None
+        return DENIED if mode is None else self._result(self.vehicle.set_mode(mode))
+
+    def _change_speed(self, c: Command) -> int:
+        speed = c.p(2)
+        if speed == -1.0 or (not math.isfinite(speed)):
+            return ACCEPTED if speed == -1.0 else DENIED         # -1: no change
+        return DENIED if speed <= 0.0 else self._result(self.vehicle.set_speed(speed))
+
+    def _condition_yaw(self, c: Command) -> int:
+        angle, direction, relative = c.p(1), c.p(3), c.p(4)
+        if not math.isfinite(angle):
+            return DENIED
+        yaw = math.radians(angle)
+        if relative == 1.0:
+            yaw = self.vehicle.yaw_rad + (-yaw if direction == -1.0 else yaw)
+        return self._result(self.vehicle.set_yaw(yaw))
+
+    def _set_home(self, c: Command) -> int:
+        if c.p(1) == 1.0:
+            return self._result(self.vehicle.set_home(None))
+        lat, lon, alt = c.p(5), c.p(6), c.p(7)
+        if c.is_int:
+            lat, lon = lat * 1e-7, lon * 1e-7
+        if not (math.isfinite(lat) and math.isfinite(lon) and math.isfinite(alt)
+                and -90 <= lat <= 90 and -180 <= lon <= 180):
+            return DENIED
+        return self._result(self.vehicle.set_home((lat, lon, alt)))
+
+    def _mission_start(self, c: Command) -> int:
+        first = int(c.p(1)) if math.isfinite(c.p(1)) and c.p(1) >= 0 else None
+        return self._result(self.vehicle.start_mission(first))
+
+    def _set_mission_current(self, c: Command) -> int:
+        if not math.isfinite(c.p(1)) or c.p(1) < 0:
+            return DENIED
+        refused = self.vehicle.set_mission_current(int(c.p(1)))
+        if not refused:
+            c.replies.extend(self.telemetry.mission_current())
+        return self._result(refused)
+
+    def _request_message(self, c: Command) -> int:
+        if not math.isfinite(c.p(1)):
+            return DENIED
+        msgid = int(c.p(1))
+        if msgid == mav.MAVLINK_MSG_ID_AVAILABLE_MODES:
+            index = int(c.p(2)) if math.isfinite(c.p(2)) else 0
+            messages = self.telemetry.available_modes(index)
+            return self._reply(c, messages) if messages else DENIED
+        entry = mav.mavlink_map.get(msgid)
+        builder = self._builders.get(entry.msgname) if entry is not None else None
+        if builder is None:
+            return UNSUPPORTED
+        return self._reply(c, builder())
+
+    def _set_message_interval(self, c: Command) -> int:
+        if not (math.isfinite(c.p(1)) and math.isfinite(c.p(2))):
+            return DENIED
+        entry = mav.mavlink_map.get(int(c.p(1)))
+        if entry is None or entry.msgname not in self.scheduler.streams:
+            return UNSUPPORTED
+        interval = int(c.p(2))
+        if interval < -1:
+            return DENIED
+        self.scheduler.set_interval(entry.msgname, interval)
+        return ACCEPTED
+
+    def _autopilot_capabilities(self, c: Command) -> int:
+        return self._reply(c, self.telemetry.autopilot_version()) if c.p(1) == 1.0 else DENIED
+
+    # -- modes --------------------------------------------------------------------------------
+    def on_SET_MODE(self, msg) -> list:
+        """The legacy message QGroundControl uses: custom_mode carries the PX4 mode."""
+        if msg.target_system not in (0, self.sysid):
+            return []
+        mode = mode_from_custom_mode(msg.custom_mode)
+        if mode is None:
+            self.vehicle.refuse(f"Mode 0x{msg.custom_mode:08x} not supported")
+        else:
+            self._result(self.vehicle.set_mode(mode))
+        return self.telemetry.heartbeat() + self._texts()
+
+    # -- offboard -----------------------------------------------------------------------------
     def on_SET_POSITION_TARGET_LOCAL_NED(self, msg) -> list:
-        """Position and yaw in MAV_FRAME_LOCAL_NED (the full offboard set comes with the
-        ground-station issue). Non-finite fields are ignored."""
-        if not self._for_us(msg) or msg.coordinate_frame != mav.MAV_FRAME_LOCAL_NED:
+        if not self._for_us(msg):
             return []
-        if msg.type_mask & 0b111:           # position ignored: not a position setpoint
+        sp = self._offboard(msg.type_mask, (msg.x, msg.y, msg.z), (msg.vx, msg.vy, msg.vz),
+                            msg.yaw, msg.yaw_rate, msg.coordinate_frame)
+        return self._offboard_result(sp)
+
+    def on_SET_POSITION_TARGET_GLOBAL_INT(self, msg) -> list:
+        if not self._for_us(msg):
             return []
-        position = (msg.x, msg.y, msg.z)
-        if not all(math.isfinite(v) for v in position):
+        position = None
+        if not msg.type_mask & POS_IGNORE:
+            alt = msg.alt
+            if msg.coordinate_frame in GLOBAL_RELATIVE:
+                alt += self.vehicle.home[2]
+            elif msg.coordinate_frame not in GLOBAL_AMSL:
+                return []
+            position = geodetic_to_ned(msg.lat_int * 1e-7, msg.lon_int * 1e-7, alt, self.vehicle.home)
+        sp = self._offboard(msg.type_mask | (POS_IGNORE if position is None else 0), position or (0, 0, 0),
+                            (msg.vx, msg.vy, msg.vz), msg.yaw, msg.yaw_rate, mav.MAV_FRAME_LOCAL_NED)
+        return self._offboard_result(sp)
+
+    @staticmethod
+    def _offboard(mask, position, velocity, yaw, yaw_rate, frame) -> OffboardSetpoint:
+        return OffboardSetpoint(
+            position_ned_m=None if mask & POS_IGNORE else tuple(float(v) for v in position),
+            velocity_ned_m_s=None if mask & VEL_IGNORE else tuple(float(v) for v in velocity),
+            yaw_rad=None if mask & YAW_IGNORE or not math.isfinite(yaw) else float(yaw),
+            yaw_rate_rad_s=None if mask & YAW_RATE_IGNORE or not math.isfinite(yaw_rate) else float(yaw_rate),
+            frame=int(frame))
+
+    def _offboard_result(self, sp: OffboardSetpoint) -> list:
+        self.vehicle.offboard_setpoint(sp)          # refused setpoints become a STATUSTEXT
+        return self._texts()
+
+    # -- parameters and missions ------------------------------------------------------------------
+    def on_PARAM_REQUEST_LIST(self, msg) -> list:
+        return self.params.handle(msg) if self.params else []
+
+    on_PARAM_REQUEST_READ = on_PARAM_SET = on_PARAM_REQUEST_LIST
+
+    def _mission(self, msg) -> list:
+        return self.missions.handle(msg, self.now_wall_s()) if self.missions else []
+
+    on_MISSION_COUNT = on_MISSION_ITEM_INT = on_MISSION_ITEM = on_MISSION_REQUEST_LIST = _mission
+    on_MISSION_REQUEST_INT = on_MISSION_REQUEST = on_MISSION_ACK = on_MISSION_CLEAR_ALL = _mission
+    on_MISSION_SET_CURRENT = _mission
+
+    # -- small protocol courtesies ------------------------------------------------------------------
+    def on_FILE_TRANSFER_PROTOCOL(self, msg) -> list:
+        """No MAVLink FTP: NAK FileNotFound, so MAVProxy falls back to PARAM_REQUEST_LIST at once."""
+        if not self._for_us(msg) or len(msg.payload) < 12:
             return []
-        yaw = msg.yaw if math.isfinite(msg.yaw) and not msg.type_mask & (1 << 10) else (
-            float(self.vehicle.state.eta_rad[2]) if self.vehicle.state is not None else 0.0)
-        self.vehicle.set_setpoint(PositionSetpoint(np.array(position, dtype=float), yaw))
-        return []
+        p = bytes(msg.payload)
+        seq = (int.from_bytes(p[0:2], "little") + 1) & 0xFFFF
+        session, opcode = p[2], p[3]
+        reply = bytearray(251)
+        reply[0:2] = seq.to_bytes(2, "little")
+        reply[2], reply[3], reply[4], reply[5] = session, FTP_NAK, 1, opcode
+        reply[12] = FTP_FILE_NOT_FOUND
+        return [mav.MAVLink_file_transfer_protocol_message(0, msg.get_srcSystem(), msg.get_srcComponent(),
+                                                           list(reply))]
+
+    def on_PING(self, msg) -> list:
+        if msg.target_system != 0 or msg.target_component != 0:
+            return []
+        return [mav.MAVLink_ping_message(msg.time_usec, msg.seq, msg.get_srcSystem(), msg.get_srcComponent())]

@@ -15,12 +15,16 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from ..navigator.events import (LandedStateChanged, MissionCurrentChanged, MissionItemReached,
+                                ModeChanged)
 from ..vehicle import Vehicle
 from .dialect import mavlink as mav
 from .fastpath import FrameDecoder
 from .handlers import GcsHandlers
 from .links import Address, TlogWriter, UdpLink
-from .telemetry import Scheduler, VehicleTelemetry, statustext
+from .mission_protocol import MissionProtocol
+from .param_protocol import ParamProtocol
+from .telemetry import DEFAULT_RATES_HZ, Scheduler, VehicleTelemetry, statustext
 from .translate import actuator_controls, state_from_hil_state_quaternion, state_from_odometry
 
 LOCKSTEP_FLAG = 1
@@ -38,9 +42,12 @@ class NodeConfig:
     log_dir: Path | None = None
     instance: int = 0
     sensor_timeout_s: float = SENSOR_TIMEOUT_S
-    autopilot_type: int = mav.MAV_AUTOPILOT_PX4
-    telemetry_rates_hz: dict[str, float] = field(default_factory=lambda: {
-        "HEARTBEAT": 1.0, "SYS_STATUS": 1.0, "LOCAL_POSITION_NED": 10.0, "ATTITUDE": 10.0})
+    identity: str = "px4"                                # or "generic" (MAV_AUTOPILOT_GENERIC)
+    telemetry_rates_hz: dict[str, float] = field(default_factory=lambda: dict(DEFAULT_RATES_HZ))
+
+    @property
+    def autopilot_type(self) -> int:
+        return mav.MAV_AUTOPILOT_PX4 if self.identity == "px4" else mav.MAV_AUTOPILOT_GENERIC
 
 
 class HilLink:
@@ -90,9 +97,15 @@ class AutopilotNode:
         self.hil = HilLink(config.hil_address, config.sysid, config.compid)
         self.links = [UdpLink(name, local, remote) for name, local, remote in config.links]
         self.packer = mav.MAVLink(None, srcSystem=config.sysid, srcComponent=config.compid)
-        self.handlers = GcsHandlers(vehicle, config.sysid, config.compid)
-        self.telemetry = VehicleTelemetry(vehicle, config.autopilot_type)
+        self.telemetry = VehicleTelemetry(vehicle, config.autopilot_type, self.hil.decoder.latest)
         self.scheduler = self._scheduler()
+        params = ParamProtocol(vehicle.params, config.sysid, config.compid, config.identity,
+                               guard=vehicle.gain_guard, on_change=self._param_changed)
+        missions = MissionProtocol(config.sysid, config.compid, vehicle.set_mission,
+                                   lambda: vehicle.mission_items, vehicle.set_mission_current,
+                                   mission_state=lambda: vehicle.mission_progress()[2])
+        self.handlers = GcsHandlers(vehicle, config.sysid, config.compid, self.telemetry,
+                                    self.scheduler, params, missions, time.monotonic)
         self.tlog = self._open_tlog()
         self.running = True
         self._statustext_id = 0
@@ -103,14 +116,19 @@ class AutopilotNode:
         self._Tmax_N = vehicle.config.Tmax_N
 
     def _scheduler(self) -> Scheduler:
-        t, rates = self.telemetry, self.config.telemetry_rates_hz
+        builders = self.telemetry.builders()
         s = Scheduler()
-        s.add("HEARTBEAT", rates["HEARTBEAT"], t.heartbeat)
-        s.add("SYS_STATUS", rates["SYS_STATUS"], t.sys_status)
-        s.add("LOCAL_POSITION_NED", rates["LOCAL_POSITION_NED"], t.local_position_ned)
-        s.add("ATTITUDE", rates["ATTITUDE"], t.attitude)
-        s.add("SECTOR_STABILITY_STATUS", self.vehicle.params.by_target("sector_rate_hz"), t.sector)
+        for name, rate_hz in self.config.telemetry_rates_hz.items():
+            s.add(name, rate_hz, builders[name])
+        s.add("SECTOR_STABILITY_STATUS", self.vehicle.params.by_target("sector_rate_hz"), builders[
+            "SECTOR_STABILITY_STATUS"])
         return s
+
+    def _param_changed(self, name: str, value) -> None:
+        self.vehicle.on_param_change(name, value)
+        if name == "SEC_RATE_HZ":
+            stream = self.scheduler.streams["SECTOR_STABILITY_STATUS"]
+            stream.default_us = stream.interval_us = int(round(1e6 / value)) if value > 0 else 0
 
     def _open_tlog(self) -> TlogWriter | None:
         if self.config.log_dir is None:
@@ -136,6 +154,19 @@ class AutopilotNode:
                 self.tlog.write(self._timestamp_us(), frame)
 
     def _send_events(self) -> None:
+        """STATUSTEXT for the vehicle's events; the navigator's events as the messages that
+        report them at once (mode, landed state, mission progress)."""
+        t = self.telemetry
+        for event in self.vehicle.take_nav_events():
+            if isinstance(event, ModeChanged):
+                self.send(t.heartbeat() + t.current_mode())
+            elif isinstance(event, LandedStateChanged):
+                self.send(t.extended_sys_state())
+            elif isinstance(event, MissionItemReached):
+                self.send([mav.MAVLink_mission_item_reached_message(event.seq)])
+            elif isinstance(event, MissionCurrentChanged):
+                self.send([mav.MAVLink_mission_current_message(event.seq, event.total,
+                                                               int(event.mission_state))])
         for event in self.vehicle.take_events():
             self._statustext_id = self._statustext_id % 65535 + 1
             self.send(statustext(event.severity, event.text, self._statustext_id))
@@ -183,6 +214,7 @@ class AutopilotNode:
                 self.hil.heartbeat()
                 self.send(self.telemetry.heartbeat() + self.telemetry.sys_status())
             self._send_events()
+        self.send(self.handlers.poll())
         if self.tlog and now - self._last_flush_wall >= 0.5:
             self.tlog.flush()
             self._last_flush_wall = now

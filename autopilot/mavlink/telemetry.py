@@ -1,42 +1,66 @@
-"""Telemetry streams, scheduled on the autopilot's clock (simulation time).
+"""Telemetry: what the vehicle streams, and what REQUEST_MESSAGE can ask for.
 
-Each stream has an interval and a builder that turns the vehicle's current
-state into messages. :class:`Scheduler` says which are due at a time; the node
-packs and sends them.
+Streams run on the autopilot's clock (simulation time) at PX4-like default
+rates (gcs-expectations.md §3, mavsdk-contract.md §6); SET_MESSAGE_INTERVAL
+changes them. Every builder turns the vehicle's current state into messages
+and can also be called once, for REQUEST_MESSAGE.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Callable
 
 from ..vehicle import Vehicle
 from .dialect import mavlink as mav
-from .translate import sector_mirror, sector_status_fields
+from .translate import euler_to_quaternion, ned_to_geodetic, sector_mirror, sector_status_fields
 
 SENSORS = (mav.MAV_SYS_STATUS_SENSOR_3D_GYRO | mav.MAV_SYS_STATUS_SENSOR_3D_ACCEL
            | mav.MAV_SYS_STATUS_SENSOR_3D_MAG | mav.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE
            | mav.MAV_SYS_STATUS_SENSOR_GPS)
 PREARM = mav.MAV_SYS_STATUS_PREARM_CHECK
-PX4_POSCTL = 3 << 16        # PX4 custom_mode: main mode POSCTL
+
+DEFAULT_RATES_HZ = {
+    "HEARTBEAT": 1.0, "SYS_STATUS": 1.0, "EXTENDED_SYS_STATE": 1.0, "GLOBAL_POSITION_INT": 5.0,
+    "LOCAL_POSITION_NED": 10.0, "ATTITUDE": 10.0, "ATTITUDE_QUATERNION": 10.0, "VFR_HUD": 4.0,
+    "GPS_RAW_INT": 1.0, "HOME_POSITION": 0.5, "BATTERY_STATUS": 0.5, "MISSION_CURRENT": 1.0,
+    "CURRENT_MODE": 0.5,
+}
+"""Streamed by default; SECTOR_STABILITY_STATUS runs at the SEC_RATE_HZ parameter."""
+
+FIRMWARE_VERSION = (1 << 24) | (15 << 16) | (0 << 8) | mav.FIRMWARE_VERSION_TYPE_DEV
+"""Announced as 1.15.0 dev: QGroundControl's PX4 plugin warns below 1.4.1 and nags
+about updates for official (255) versions (gcs-expectations.md §5.9)."""
+
+CAPABILITIES = (mav.MAV_PROTOCOL_CAPABILITY_MISSION_INT | mav.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
+                | mav.MAV_PROTOCOL_CAPABILITY_MAVLINK2
+                | mav.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED
+                | mav.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_GLOBAL_INT)
 
 
 @dataclass
 class Stream:
     interval_us: int                        # 0 = off
+    default_us: int
     build: Callable[[], list]
     next_us: int = 0
 
 
 class Scheduler:
+    """Which streams are due at a simulation time."""
+
     def __init__(self):
         self.streams: dict[str, Stream] = {}
 
     def add(self, name: str, rate_hz: float, build: Callable[[], list]) -> None:
-        self.streams[name] = Stream(_interval_us(rate_hz), build)
+        interval = _interval_us(rate_hz)
+        self.streams[name] = Stream(interval, interval, build)
 
-    def set_rate(self, name: str, rate_hz: float) -> None:
-        self.streams[name].interval_us = _interval_us(rate_hz)
+    def set_interval(self, name: str, interval_us: int) -> None:
+        """SET_MESSAGE_INTERVAL semantics: 0 = default, -1 = off, else microseconds."""
+        stream = self.streams[name]
+        stream.interval_us = stream.default_us if interval_us == 0 else max(interval_us, 0)
 
     def reset(self) -> None:
         for stream in self.streams.values():
@@ -56,18 +80,38 @@ def _interval_us(rate_hz: float) -> int:
     return int(round(1e6 / rate_hz)) if rate_hz > 0 else 0
 
 
-class VehicleTelemetry:
-    """Builders for the vehicle's streams (issue-4 set: identity, health, state, sector)."""
+def _i32(value: float) -> int:
+    return int(max(-2**31, min(2**31 - 1, round(value))))
 
-    def __init__(self, vehicle: Vehicle, autopilot_type: int = mav.MAV_AUTOPILOT_PX4):
+
+class VehicleTelemetry:
+    """Builders for every message the vehicle sends on its own."""
+
+    def __init__(self, vehicle: Vehicle, autopilot_type: int, latest_sensor: Callable[[type], object]):
         self.vehicle = vehicle
         self.autopilot_type = autopilot_type
+        self.latest_sensor = latest_sensor          # latest HIL_GPS / HIL_SENSOR from the simulator
 
     @property
     def time_boot_ms(self) -> int:
         t = self.vehicle.time_us
         return 0 if t is None else t // 1000
 
+    def builders(self) -> dict[str, Callable[[], list]]:
+        """Message name -> builder, for the streams and for REQUEST_MESSAGE."""
+        return {
+            "HEARTBEAT": self.heartbeat, "SYS_STATUS": self.sys_status,
+            "EXTENDED_SYS_STATE": self.extended_sys_state,
+            "GLOBAL_POSITION_INT": self.global_position_int,
+            "LOCAL_POSITION_NED": self.local_position_ned, "ATTITUDE": self.attitude,
+            "ATTITUDE_QUATERNION": self.attitude_quaternion, "VFR_HUD": self.vfr_hud,
+            "GPS_RAW_INT": self.gps_raw_int, "HOME_POSITION": self.home_position,
+            "BATTERY_STATUS": self.battery_status, "MISSION_CURRENT": self.mission_current,
+            "CURRENT_MODE": self.current_mode, "AUTOPILOT_VERSION": self.autopilot_version,
+            "SECTOR_STABILITY_STATUS": self.sector,
+        }
+
+    # -- identity and health ------------------------------------------------------------------
     def heartbeat(self) -> list:
         v = self.vehicle
         base = mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | (mav.MAV_MODE_FLAG_SAFETY_ARMED if v.armed else 0)
@@ -75,13 +119,44 @@ class VehicleTelemetry:
         if not v.sensors_healthy:
             status = mav.MAV_STATE_CRITICAL if v.armed else mav.MAV_STATE_UNINIT
         return [mav.MAVLink_heartbeat_message(mav.MAV_TYPE_QUADROTOR, self.autopilot_type, base,
-                                              PX4_POSCTL, status, 3)]
+                                              v.custom_mode, status, 3)]
 
     def sys_status(self) -> list:
-        healthy = self.vehicle.sensors_healthy
-        health = (SENSORS | PREARM) if healthy else 0
+        v = self.vehicle
+        health = (SENSORS | (PREARM if v.armable else 0)) if v.sensors_healthy else 0
+        b = v.battery.reading()
         return [mav.MAVLink_sys_status_message(SENSORS | PREARM, SENSORS | PREARM, health, 0,
-                                               12600, -1, -1, 0, 0, 0, 0, 0, 0)]
+                                               int(b.voltage_V * 1000), int(b.current_A * 100),
+                                               b.remaining_pct, 0, 0, 0, 0, 0, 0)]
+
+    def extended_sys_state(self) -> list:
+        return [mav.MAVLink_extended_sys_state_message(mav.MAV_VTOL_STATE_UNDEFINED,
+                                                       self.vehicle.landed_state)]
+
+    def autopilot_version(self) -> list:
+        uid = 0x5EC7_0000 + self.vehicle.sysid
+        return [mav.MAVLink_autopilot_version_message(
+            CAPABILITIES | (mav.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE
+                            if self.autopilot_type == mav.MAV_AUTOPILOT_PX4
+                            else mav.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST),
+            FIRMWARE_VERSION, 0, 0, 0, [0] * 8, [0] * 8, [0] * 8, 0, 0, uid)]
+
+    # -- position and attitude ----------------------------------------------------------------
+    def _geodetic(self):
+        s = self.vehicle.state
+        return ned_to_geodetic(*s.zeta_ned_m, self.vehicle.home)
+
+    def global_position_int(self) -> list:
+        s = self.vehicle.state
+        if s is None:
+            return []
+        lat, lon, alt = self._geodetic()
+        vn, ve, vd = s.v_I_ned_m_s
+        hdg = int(round(math.degrees(s.eta_rad[2]) % 360.0 * 100)) % 36000
+        return [mav.MAVLink_global_position_int_message(
+            self.time_boot_ms, _i32(lat * 1e7), _i32(lon * 1e7), _i32(alt * 1000),
+            _i32(-s.zeta_ned_m[2] * 1000), int(round(vn * 100)), int(round(ve * 100)),
+            int(round(vd * 100)), hdg)]
 
     def local_position_ned(self) -> list:
         s = self.vehicle.state
@@ -97,6 +172,63 @@ class VehicleTelemetry:
         (r, p, y), (wr, wp, wy) = s.eta_rad, s.w_frd_rad_s
         return [mav.MAVLink_attitude_message(self.time_boot_ms, r, p, y, wr, wp, wy)]
 
+    def attitude_quaternion(self) -> list:
+        s = self.vehicle.state
+        if s is None:
+            return []
+        q = euler_to_quaternion(*s.eta_rad)
+        return [mav.MAVLink_attitude_quaternion_message(self.time_boot_ms, *q, *s.w_frd_rad_s)]
+
+    def vfr_hud(self) -> list:
+        s = self.vehicle.state
+        if s is None:
+            return []
+        vn, ve, vd = s.v_I_ned_m_s
+        ground = math.hypot(vn, ve)
+        heading = int(round(math.degrees(s.eta_rad[2]))) % 360
+        throttle = int(round(100 * self.vehicle.throttle_fraction))
+        return [mav.MAVLink_vfr_hud_message(ground, ground, heading, throttle, self._geodetic()[2], -vd)]
+
+    def gps_raw_int(self) -> list:
+        gps = self.latest_sensor(mav.MAVLink_hil_gps_message)
+        if gps is None:
+            return []
+        return [mav.MAVLink_gps_raw_int_message(gps.time_usec, gps.fix_type, gps.lat, gps.lon, gps.alt,
+                                                gps.eph, gps.epv, gps.vel, gps.cog,
+                                                gps.satellites_visible)]
+
+    def home_position(self) -> list:
+        lat, lon, alt = self.vehicle.home
+        return [mav.MAVLink_home_position_message(_i32(lat * 1e7), _i32(lon * 1e7), _i32(alt * 1000),
+                                                  0.0, 0.0, 0.0, [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, 0.0,
+                                                  (self.vehicle.time_us or 0))]
+
+    def battery_status(self) -> list:
+        b = self.vehicle.battery.reading()
+        cells = [65535] * 10
+        cells[0] = min(int(b.voltage_V * 1000), 65534)
+        return [mav.MAVLink_battery_status_message(
+            0, mav.MAV_BATTERY_FUNCTION_ALL, mav.MAV_BATTERY_TYPE_LIPO, 32767, cells,
+            int(b.current_A * 100), int(b.consumed_mAh), -1, b.remaining_pct)]
+
+    # -- modes and missions -------------------------------------------------------------------
+    def mission_current(self) -> list:
+        seq, total, state = self.vehicle.mission_progress()
+        return [mav.MAVLink_mission_current_message(seq, total, state)]
+
+    def current_mode(self) -> list:
+        v = self.vehicle
+        return [mav.MAVLink_current_mode_message(v.standard_mode, v.custom_mode, v.intended_custom_mode)]
+
+    def available_modes(self, index: int) -> list:
+        """AVAILABLE_MODES for a 1-based index, or every mode for index 0."""
+        modes = self.vehicle.available_modes()
+        picks = range(1, len(modes) + 1) if index == 0 else [index]
+        return [mav.MAVLink_available_modes_message(len(modes), i, m.standard_mode, m.custom_mode,
+                                                    m.properties, m.name.encode())
+                for i in picks if 1 <= i <= len(modes) for m in [modes[i - 1]]]
+
+    # -- sector stability ---------------------------------------------------------------------
     def sector(self) -> list:
         """SECTOR_STABILITY_STATUS per loop and the NAMED_VALUE_FLOAT mirror."""
         if not self.vehicle.armed:
@@ -118,4 +250,3 @@ def statustext(severity: int, text: str, chunk_id: int) -> list:
     if len(chunks) == 1:
         return [mav.MAVLink_statustext_message(severity, chunks[0], 0, 0)]
     return [mav.MAVLink_statustext_message(severity, c, chunk_id, i) for i, c in enumerate(chunks)]
-

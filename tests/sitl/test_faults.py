@@ -14,12 +14,12 @@ from pymavlink import mavutil
 from gcs_tools.launcher import _Child
 
 from .conftest import free_udp_port, recv
-from .test_lockstep import arm, connect, fly_to
+from .test_lockstep import CLIENT_SPEED, arm, connect, fly_to, offboard
 
 
 def start_sim(port: int) -> _Child:
     child = _Child("simulator", [sys.executable, "-m", "sim", "--airframe", "hummingbird", "--hil-port",
-                                 str(port), "--speed", "max"], echo=False)
+                                 str(port), "--speed", CLIENT_SPEED], echo=False)
     child.wait_for(r"sim: listening on udp", 60)
     return child
 
@@ -57,6 +57,7 @@ def test_killing_and_restarting_either_process_leaves_both_running_and_the_vehic
     children += [sim, autopilot]
     conn = connect(gcs_port)
     arm(conn)
+    offboard(conn)
     fly_to(conn, np.array([0.0, 0.0, -1.0]))
 
     # the simulator dies: the autopilot reports its sensors unhealthy and refuses to arm

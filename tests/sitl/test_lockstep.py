@@ -19,6 +19,9 @@ from sim import parse_effects
 from .conftest import free_udp_port, recv
 
 POSITION_YAW = 0b100111111000          # type_mask: x, y, z and yaw used
+CLIENT_SPEED = "20"
+"""Flights with a Python client: faster than real time, but slow enough that pymavlink keeps
+up with the telemetry (its rates are in simulation time) and offboard setpoints stay fresh."""
 
 
 @pytest.fixture
@@ -50,7 +53,16 @@ def goto(conn, north: float, east: float, down: float, yaw: float = 0.0) -> None
                                                 north, east, down, 0, 0, 0, 0, 0, 0, yaw, 0)
 
 
+def offboard(conn) -> None:
+    """Enter OFFBOARD (PX4 main mode 6) once a setpoint is flowing, as MAVSDK does."""
+    goto(conn, 0.0, 0.0, 0.0)
+    conn.mav.command_long_send(1, 1, mavutil.mavlink.MAV_CMD_DO_SET_MODE, 0, 1, 6, 0, 0, 0, 0, 0)
+    ack = recv(conn, "COMMAND_ACK", condition=lambda m: m.command == mavutil.mavlink.MAV_CMD_DO_SET_MODE)
+    assert ack.result == mavutil.mavlink.MAV_RESULT_ACCEPTED
+
+
 def fly_to(conn, target, timeout_s=60.0, tolerance_m=0.05):
+    """Stream offboard position setpoints until the vehicle holds ``target``."""
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline:
         goto(conn, *target)
@@ -62,11 +74,12 @@ def fly_to(conn, target, timeout_s=60.0, tolerance_m=0.05):
 
 def test_hover_and_step_in_lockstep_with_sector_status_for_every_loop(start_sitl, restore_mavlink_env):
     extra = free_udp_port()
-    _, ep = start_sitl(airframe="hummingbird", gcs=[f"127.0.0.1:{extra}"])
+    _, ep = start_sitl(airframe="hummingbird", gcs=[f"127.0.0.1:{extra}"], speed=CLIENT_SPEED)
     stock = connect(ep.gcs_remote[1], dialect="common")
     use_dialect(make_current=False)
     custom = connect(extra, dialect="sectorpilot")
     arm(stock)
+    offboard(stock)
     fly_to(stock, np.array([0.0, 0.0, -1.0]))           # take off and hover
     fly_to(stock, np.array([1.0, 0.0, -1.0]))           # a 1 m step
     # the dialect client decodes SECTOR_STABILITY_STATUS by name, one per loop (the newest)
@@ -134,9 +147,10 @@ def test_two_lockstep_runs_with_the_same_seed_give_the_same_trajectory(start_sit
 
 
 def test_tlog_opens_with_pymavlink_and_holds_heartbeats_and_sector_status(start_sitl, tmp_path, restore_mavlink_env):
-    sitl, ep = start_sitl(airframe="starmac", log_dir=tmp_path / "logs")
+    sitl, ep = start_sitl(airframe="starmac", log_dir=tmp_path / "logs", speed=CLIENT_SPEED)
     conn = connect(ep.gcs_remote[1])
     arm(conn)
+    offboard(conn)
     fly_to(conn, np.array([0.0, 0.0, -1.0]))
     fly_to(conn, np.array([0.5, 0.5, -1.0]))
     sitl.stop()
