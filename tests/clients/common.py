@@ -1,0 +1,52 @@
+"""Helpers shared by the ground-station client tests (pymavlink side)."""
+
+from __future__ import annotations
+
+import math
+import time
+
+from pymavlink import mavutil
+
+from tests.sitl.conftest import recv
+
+CLIENT_SPEED = "10"
+"""Faster than real time but slow enough that a Python client keeps up with the telemetry."""
+
+M = mavutil.mavlink
+
+
+def listen(port: int, source_system: int = 255, source_component: int = 0):
+    """A pymavlink client on a port the vehicle sends to, after the vehicle's first heartbeat."""
+    conn = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}", source_system=source_system,
+                                      source_component=source_component)
+    recv(conn, "HEARTBEAT", condition=lambda m: m.get_srcSystem() == 1 and m.get_srcComponent() == 1)
+    conn.target_system, conn.target_component = 1, 1
+    return conn
+
+
+def command(conn, cmd: int, *params: float, timeout_s: float = 10.0):
+    """COMMAND_LONG and its COMMAND_ACK."""
+    p = list(params) + [0.0] * (7 - len(params))
+    conn.mav.command_long_send(1, 1, cmd, 0, *p)
+    return recv(conn, "COMMAND_ACK", timeout_s, lambda m: m.command == cmd)
+
+
+def relative_alt_m(conn, timeout_s: float = 10.0) -> float:
+    return recv(conn, "GLOBAL_POSITION_INT", timeout_s).relative_alt / 1000.0
+
+
+def wait_until(conn, kind: str, condition, timeout_s: float, what: str):
+    """The first message of ``kind`` satisfying ``condition`` (an AssertionError naming ``what``)."""
+    deadline = time.monotonic() + timeout_s
+    last = None
+    while time.monotonic() < deadline:
+        msg = conn.recv_match(type=kind, blocking=True, timeout=0.5)
+        if msg is not None:
+            last = msg
+            if condition(msg):
+                return msg
+    raise AssertionError(f"{what}: not within {timeout_s} s (last {kind}: {last})")
+
+
+def angle_error(a: float, b: float) -> float:
+    return abs((a - b + math.pi) % (2 * math.pi) - math.pi)
