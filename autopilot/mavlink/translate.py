@@ -13,9 +13,7 @@ import math
 import numpy as np
 
 from ..core import SectorReport, VehicleState
-
-EARTH_RADIUS_M = 6_378_137.0
-
+from ..geo import EARTH_RADIUS_M, geodetic_to_ned, ned_to_geodetic  # noqa: F401 (re-exported)
 
 def quaternion_to_euler(w: float, x: float, y: float, z: float) -> tuple[float, float, float]:
     """[w, x, y, z] -> (roll, pitch, yaw), 3-2-1."""
@@ -31,23 +29,6 @@ def euler_to_quaternion(roll: float, pitch: float, yaw: float) -> tuple[float, f
     cy, sy = math.cos(yaw / 2), math.sin(yaw / 2)
     return (cr * cp * cy + sr * sp * sy, sr * cp * cy - cr * sp * sy,
             cr * sp * cy + sr * cp * sy, cr * cp * sy - sr * sp * cy)
-
-
-def ned_to_geodetic(north_m: float, east_m: float, down_m: float,
-                    home: tuple[float, float, float]) -> tuple[float, float, float]:
-    """NED from home -> (lat deg, lon deg, alt m AMSL), flat earth."""
-    lat0, lon0, alt0 = home
-    lat = lat0 + math.degrees(north_m / EARTH_RADIUS_M)
-    lon = lon0 + math.degrees(east_m / (EARTH_RADIUS_M * math.cos(math.radians(lat0))))
-    return lat, lon, alt0 - down_m
-
-
-def geodetic_to_ned(lat_deg: float, lon_deg: float, alt_m: float,
-                    home: tuple[float, float, float]) -> tuple[float, float, float]:
-    lat0, lon0, alt0 = home
-    north = math.radians(lat_deg - lat0) * EARTH_RADIUS_M
-    east = math.radians(lon_deg - lon0) * EARTH_RADIUS_M * math.cos(math.radians(lat0))
-    return north, east, alt0 - alt_m
 
 
 def _finite(values) -> bool:

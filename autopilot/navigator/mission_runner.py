@@ -15,7 +15,7 @@ import math
 from dataclasses import dataclass, field
 
 from ..core import VehicleState
-from ..mavlink.translate import geodetic_to_ned
+from ..geo import geodetic_to_ned
 from .events import MissionCurrentChanged, MissionFinished, MissionItemReached, MissionState, NavEvent
 from .mission_items import (DO_CHANGE_SPEED, FRAME_LOCAL_NED, GLOBAL_FRAMES, NAV_DELAY, NAV_LAND,
                             NAV_LOITER_TIME, NAV_LOITER_UNLIM, NAV_RETURN_TO_LAUNCH, NAV_TAKEOFF,

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..core import PositionSetpoint, VehicleState, VelocitySetpoint
-from ..mavlink.translate import geodetic_to_ned, ned_to_geodetic
+from ..geo import geodetic_to_ned, ned_to_geodetic
 from . import offboard as offboard_frames
 from .config import NavigatorConfig
 from .events import (SEVERITY_INFO, SEVERITY_WARNING, LandedState, LandedStateChanged, MissionState,
