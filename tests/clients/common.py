@@ -6,13 +6,12 @@ import math
 import time
 
 from pymavlink import mavutil
+from pymavlink.dialects.v20 import all as M
 
 from tests.sitl.conftest import recv
 
 CLIENT_SPEED = "10"
 """Faster than real time but slow enough that a Python client keeps up with the telemetry."""
-
-M = mavutil.mavlink
 
 
 def listen(port: int, source_system: int = 255, source_component: int = 0):
