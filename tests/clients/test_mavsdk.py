@@ -154,3 +154,167 @@ def test_takeoff_and_land_native(start_sitl, tmp_path):
 
     run(flow(), FLOW_TIMEOUT_S)
     assert_took_off_and_landed(truth(sitl, record), TAKEOFF_ALT_M - 0.2)
+
+
+# =========================================================================== goto
+
+GOTO_NE_M = (6.0, -4.0)       # the example flies ~190 m west; a short hop keeps the test fast
+GOTO_CLIMB_M = 4.0            # the example: home AMSL + 20 m
+
+
+def assert_holding_at(rows, north, east, alt, tol_m=1.0):
+    last = rows[-1]
+    err = math.dist((last["north"], last["east"], -last["down"]), (north, east, alt))
+    assert err < tol_m, f"true position {last} is {err:.2f} m from the goto target"
+
+
+def test_goto_grpc(start_sitl, tmp_path):
+    sitl, ep, record = start(start_sitl, tmp_path)
+    target_lat, target_lon = offset_latlon(*GOTO_NE_M)
+
+    async def flow():
+        async with grpc_drone(ep.api_url) as drone:
+            await grpc_wait_connected_and_healthy(drone)
+            print("Fetching amsl altitude at home location....")
+            async for terrain_info in drone.telemetry.home():
+                absolute_altitude = terrain_info.absolute_altitude_m
+                break
+            assert abs(absolute_altitude - HOME[2]) < 0.1, absolute_altitude
+            print("-- Arming")
+            await drone.action.arm()
+            print("-- Taking off")
+            await drone.action.takeoff()
+            await asyncio.sleep(0.15)                  # the example's 1 s: still in TAKEOFF
+            flying_alt = absolute_altitude + GOTO_CLIMB_M
+            await drone.action.goto_location(target_lat, target_lon, flying_alt, 0)
+
+            async def arrived():
+                p = await first(drone.telemetry.position())
+                n, e = ned_offset_m(target_lat, target_lon, p.latitude_deg, p.longitude_deg)
+                err = math.hypot(n, e, p.absolute_altitude_m - flying_alt)
+                v = await first(drone.telemetry.velocity_ned())
+                return err < 1.0 and math.hypot(v.north_m_s, v.east_m_s, v.down_m_s) < 0.3
+            await eventually(arrived, 30.0, "arrival at the goto target")
+            mode = await first(drone.telemetry.flight_mode())
+            assert mode.name == "HOLD", mode
+            assert await first(drone.telemetry.in_air())
+
+    run(flow(), FLOW_TIMEOUT_S)
+    assert_holding_at(truth(sitl, record), *GOTO_NE_M, GOTO_CLIMB_M)
+
+
+def test_goto_native(start_sitl, tmp_path):
+    from mavsdk.asyncio.plugins.action import ActionAsync
+    from mavsdk.asyncio.plugins.telemetry import FlightMode, TelemetryAsync
+
+    sitl, ep, record = start(start_sitl, tmp_path)
+    target_lat, target_lon = offset_latlon(*GOTO_NE_M)
+
+    async def flow():
+        async with native_system(ep.api_url) as system:
+            action = ActionAsync(system)
+            telemetry = TelemetryAsync(system)
+            await native_wait_healthy(telemetry)
+            print("Fetching amsl altitude at home location....")
+            async for terrain_info in telemetry.subscribe_home():
+                absolute_altitude = terrain_info.absolute_altitude_m
+                break
+            assert abs(absolute_altitude - HOME[2]) < 0.1, absolute_altitude
+            print("-- Arming")
+            await action.arm()
+            print("-- Taking off")
+            await action.takeoff()
+            await asyncio.sleep(0.15)
+            flying_alt = absolute_altitude + GOTO_CLIMB_M
+            await action.goto_location(target_lat, target_lon, flying_alt, 0)
+
+            async def arrived():
+                p = await telemetry.position()
+                n, e = ned_offset_m(target_lat, target_lon, p.latitude_deg, p.longitude_deg)
+                err = math.hypot(n, e, p.absolute_altitude_m - flying_alt)
+                v = (await telemetry.position_velocity_ned()).velocity
+                return err < 1.0 and math.hypot(v.north_m_s, v.east_m_s, v.down_m_s) < 0.3
+            await eventually(arrived, 30.0, "arrival at the goto target")
+            assert await telemetry.flight_mode() == FlightMode.HOLD
+            assert await telemetry.in_air()
+
+    run(flow(), FLOW_TIMEOUT_S)
+    assert_holding_at(truth(sitl, record), *GOTO_NE_M, GOTO_CLIMB_M)
+
+
+# =========================================================================== telemetry
+
+def check_telemetry_sample(position, euler, battery, gps_info, mode_name, in_air, armed):
+    """One sample of every stream, hovering at the takeoff altitude above home in HOLD."""
+    n, e = ned_offset_m(HOME[0], HOME[1], position.latitude_deg, position.longitude_deg)
+    assert math.hypot(n, e) < 0.5, (n, e)
+    assert abs(position.relative_altitude_m - TAKEOFF_ALT_M) < 0.3, position
+    assert abs(position.absolute_altitude_m - (HOME[2] + TAKEOFF_ALT_M)) < 0.3, position
+    assert abs(euler.roll_deg) < 5 and abs(euler.pitch_deg) < 5, euler
+    assert 0.0 < battery.remaining_percent <= 100.0 and battery.voltage_v > 5.0, battery
+    assert gps_info.num_satellites >= 6 and "FIX_3D" in gps_info.fix_type.name, gps_info
+    assert mode_name == "HOLD"
+    assert in_air is True and armed is True
+
+
+def test_telemetry_grpc(start_sitl, tmp_path):
+    sitl, ep, record = start(start_sitl, tmp_path)
+
+    async def flow():
+        async with grpc_drone(ep.api_url) as drone:
+            await grpc_wait_connected_and_healthy(drone)
+            assert not await first(drone.telemetry.armed())
+            assert not await first(drone.telemetry.in_air())
+            await drone.action.arm()
+            await drone.action.takeoff()
+
+            modes = []
+            async for mode in drone.telemetry.flight_mode():     # TAKEOFF while climbing, then HOLD
+                modes.append(mode.name)
+                if "TAKEOFF" in modes and mode.name == "HOLD":
+                    break
+            await asyncio.sleep(1.5)                   # let the takeoff overshoot settle
+            check_telemetry_sample(
+                await first(drone.telemetry.position()), await first(drone.telemetry.attitude_euler()),
+                await first(drone.telemetry.battery()), await first(drone.telemetry.gps_info()),
+                (await first(drone.telemetry.flight_mode())).name,
+                await first(drone.telemetry.in_air()), await first(drone.telemetry.armed()))
+            await drone.action.land()
+            await grpc_wait_disarmed(drone)
+
+    run(flow(), FLOW_TIMEOUT_S)
+    assert_took_off_and_landed(truth(sitl, record), TAKEOFF_ALT_M - 0.2)
+
+
+def test_telemetry_native(start_sitl, tmp_path):
+    from mavsdk.asyncio.plugins.action import ActionAsync
+    from mavsdk.asyncio.plugins.telemetry import FlightMode, TelemetryAsync
+
+    sitl, ep, record = start(start_sitl, tmp_path)
+
+    async def flow():
+        async with native_system(ep.api_url) as system:
+            action = ActionAsync(system)
+            telemetry = TelemetryAsync(system)
+            await native_wait_healthy(telemetry)
+            assert not await first(telemetry.subscribe_armed())
+            assert not await first(telemetry.subscribe_in_air())
+            await action.arm()
+            await action.takeoff()
+
+            modes = []
+            async for mode in telemetry.subscribe_flight_mode():  # TAKEOFF while climbing, then HOLD
+                modes.append(mode)
+                if FlightMode.TAKEOFF in modes and mode == FlightMode.HOLD:
+                    break
+            await asyncio.sleep(1.5)                   # let the takeoff overshoot settle
+            check_telemetry_sample(
+                await first(telemetry.subscribe_position()), await first(telemetry.subscribe_attitude_euler()),
+                await first(telemetry.subscribe_battery()), await first(telemetry.subscribe_gps_info()),
+                (await first(telemetry.subscribe_flight_mode())).name,
+                await first(telemetry.subscribe_in_air()), await first(telemetry.subscribe_armed()))
+            await action.land()
+            await native_wait_disarmed(telemetry)
+
+    run(flow(), FLOW_TIMEOUT_S)
+    assert_took_off_and_landed(truth(sitl, record), TAKEOFF_ALT_M - 0.2)
