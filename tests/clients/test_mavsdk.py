@@ -318,3 +318,158 @@ def test_telemetry_native(start_sitl, tmp_path):
 
     run(flow(), FLOW_TIMEOUT_S)
     assert_took_off_and_landed(truth(sitl, record), TAKEOFF_ALT_M - 0.2)
+
+
+# =========================================================================== mission
+
+# The gRPC example's three waypoints (25 m up, 30-45 m apart, 10 m/s), scaled down around home.
+MISSION_NE_M = [(6.0, 0.0), (6.0, -7.0), (1.5, -7.0)]
+MISSION_ALT_M = 3.0
+MISSION_SPEED_M_S = 10.0
+WAYPOINT_PASS_M = 2.6         # NAV_ACC_RAD (2 m) + margin: the waypoints are fly-through
+
+
+def assert_flew_waypoints(rows, waypoints_ne, alt_m):
+    for n, e in waypoints_ne:
+        closest = min(math.dist((r["north"], r["east"], -r["down"]), (n, e, alt_m)) for r in rows)
+        assert closest < WAYPOINT_PASS_M, f"never within {WAYPOINT_PASS_M} m of waypoint {(n, e, alt_m)}: {closest:.2f} m"
+
+
+def test_mission_grpc(start_sitl, tmp_path):
+    import mavsdk_grpc as mavsdk
+    from mavsdk_grpc.mission import MissionItem, MissionPlan
+
+    assert mavsdk.System
+    sitl, ep, record = start(start_sitl, tmp_path)
+    progress = []
+
+    async def print_mission_progress(drone):
+        async for mission_progress in drone.mission.mission_progress():
+            print(f"Mission progress: {mission_progress.current}/{mission_progress.total}")
+            progress.append((mission_progress.current, mission_progress.total))
+
+    async def observe_is_in_air(drone, running_tasks):
+        """Monitors whether the drone is flying or not and returns after landing"""
+        was_in_air = False
+        async for is_in_air in drone.telemetry.in_air():
+            if is_in_air:
+                was_in_air = is_in_air
+            if was_in_air and not is_in_air:
+                for task in running_tasks:
+                    task.cancel()
+                    try:
+                        await task
+                    except asyncio.CancelledError:
+                        pass
+                return
+
+    async def flow():
+        async with grpc_drone(ep.api_url) as drone:
+            print("Waiting for drone to connect...")
+            async for state in drone.core.connection_state():
+                if state.is_connected:
+                    break
+            print_mission_progress_task = asyncio.ensure_future(print_mission_progress(drone))
+            running_tasks = [print_mission_progress_task]
+            termination_task = asyncio.ensure_future(observe_is_in_air(drone, running_tasks))
+
+            mission_items = []
+            for lat, lon in (offset_latlon(n, e) for n, e in MISSION_NE_M):
+                mission_items.append(MissionItem(lat, lon, MISSION_ALT_M, MISSION_SPEED_M_S, True,
+                                                 float('nan'), float('nan'), MissionItem.CameraAction.NONE,
+                                                 float('nan'), float('nan'), float('nan'), float('nan'),
+                                                 float('nan'), MissionItem.VehicleAction.NONE))
+            mission_plan = MissionPlan(mission_items)
+            await drone.mission.set_return_to_launch_after_mission(True)
+            print("-- Uploading mission")
+            await drone.mission.upload_mission(mission_plan)
+
+            print("Waiting for drone to have a global position estimate...")
+            async for health in drone.telemetry.health():
+                if health.is_global_position_ok and health.is_home_position_ok:
+                    break
+            print("-- Arming")
+            await drone.action.arm()
+            print("-- Starting mission")
+            await drone.mission.start_mission()           # on the ground: implicit takeoff
+            await termination_task
+            assert await drone.mission.is_mission_finished()
+            await grpc_wait_disarmed(drone)                  # auto-disarm after the RTL landing
+            downloaded = await drone.mission.download_mission()
+            assert len(downloaded.mission_items) == len(mission_items)
+
+    run(flow(), FLOW_TIMEOUT_S)
+    assert progress and progress[-1] == (3, 3), progress
+    rows = truth(sitl, record)
+    assert_flew_waypoints(rows, MISSION_NE_M, MISSION_ALT_M)
+    assert max(-r["down"] for r in rows) > 25.0, "RTL did not climb to RTL_RETURN_ALT (30 m)"
+    assert_took_off_and_landed(rows, MISSION_ALT_M, horizontal_m=0.5)
+
+
+def test_mission_native_with_gimbal_and_camera_items(start_sitl, tmp_path):
+    from mavsdk.asyncio.plugins.action import ActionAsync
+    from mavsdk.asyncio.plugins.mission import MissionAsync, MissionItem, MissionPlan
+    from mavsdk.asyncio.plugins.telemetry import TelemetryAsync
+
+    sitl, ep, record = start(start_sitl, tmp_path)
+    progress = []
+    cameras = [MissionItem.CameraAction.TAKE_PHOTO, MissionItem.CameraAction.START_VIDEO,
+               MissionItem.CameraAction.STOP_VIDEO]
+
+    async def flow():
+        async with native_system(ep.api_url) as system:
+            action = ActionAsync(system)
+            mission = MissionAsync(system)
+            telemetry = TelemetryAsync(system)
+
+            async def print_mission_progress():
+                async for mission_progress in mission.subscribe_mission_progress():
+                    print(f"Mission progress: {mission_progress.current}/{mission_progress.total}")
+                    progress.append((mission_progress.current, mission_progress.total))
+            progress_task = asyncio.ensure_future(print_mission_progress())
+
+            mission_items = []
+            for (n, e), camera_action in zip(MISSION_NE_M, cameras):
+                it = MissionItem()
+                it.latitude_deg, it.longitude_deg = offset_latlon(n, e)
+                it.relative_altitude_m = MISSION_ALT_M
+                it.speed_m_s = MISSION_SPEED_M_S
+                it.is_fly_through = True
+                it.gimbal_pitch_deg = -45.0 if n > 3 else 0.0
+                it.gimbal_yaw_deg = 30.0
+                it.camera_action = camera_action
+                mission_items.append(it)
+            await mission.set_return_to_launch_after_mission(False)
+            print("-- Uploading mission")
+            await mission.upload_mission(MissionPlan(mission_items))   # gimbal/camera items: accepted
+
+            await native_wait_healthy(telemetry)
+            print("-- Arming")
+            await action.arm()
+            print("-- Starting mission")
+            await mission.start_mission()                 # on the ground: implicit takeoff
+
+            paused = False
+            while not await mission.is_mission_finished():
+                p = await mission.mission_progress()
+                if not paused and p.current >= 2:
+                    print("-- Pausing mission")
+                    await mission.pause_mission()
+                    await asyncio.sleep(0.5)
+                    assert (await telemetry.flight_mode()).name == "HOLD"
+                    assert await telemetry.in_air()
+                    print("-- Resuming mission")
+                    await mission.start_mission()
+                    paused = True
+                await asyncio.sleep(0.1)
+            assert paused
+            print("-- Mission finished, returning to launch")
+            await action.return_to_launch()
+            await native_wait_disarmed(telemetry, timeout_s=40.0)
+            progress_task.cancel()
+
+    run(flow(), FLOW_TIMEOUT_S)
+    assert progress and progress[-1] == (3, 3), progress
+    rows = truth(sitl, record)
+    assert_flew_waypoints(rows, MISSION_NE_M, MISSION_ALT_M)
+    assert_took_off_and_landed(rows, MISSION_ALT_M, horizontal_m=0.5)
