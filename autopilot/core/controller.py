@@ -6,12 +6,12 @@ import math
 
 import numpy as np
 
-from .attitude import attitude_error, attitude_torque
+from .attitude import attitude_error_xyz, attitude_torque_xyz
 from .conditioning import SetpointConditioner
 from .config import ControllerConfig
-from .inertial import force_to_attitude, position_to_velocity, velocity_to_force
+from .inertial import force_to_attitude_xyz, position_to_velocity_xyz, velocity_to_force_xyz
 from .lead import make_lead
-from .limits import sigma, wrap_pi
+from .limits import sigma_list, wrap_pi
 from .messages import ControlOutput, LoopSignals, PositionSetpoint, VehicleState, VelocitySetpoint
 from .mixer import Mixer
 from .stability import Loop
@@ -33,7 +33,7 @@ class FlightController:
         self.conditioner = _conditioner(config, np.asarray(zeta0_ned_m, dtype=float), psi0_rad)
         self.lead = make_lead(config.tau_s, config.lead_T_s, config.Ts_s, config.lead_enabled)
         self.mixer = Mixer(config.delta_m, config.Kt_m)
-        self._I_b = np.array(config.I_b_kg_m2, dtype=float)
+        self._constants(config)
         self._psi_prev = self._psi_continuous = psi0_rad
 
     @property
@@ -66,44 +66,59 @@ class FlightController:
             self.lead = make_lead(config.tau_s, config.lead_T_s, config.Ts_s, config.lead_enabled)
             self.lead.reset(output)
         self.mixer = Mixer(config.delta_m, config.Kt_m)
-        self._I_b = np.array(config.I_b_kg_m2, dtype=float)
+        self._constants(config)
+
+    def _constants(self, config: ControllerConfig) -> None:
+        """Floats the step uses that are derived from the configuration."""
+        self._I_b_floats = tuple(float(i) for i in config.I_b_kg_m2)
+        self._hover_thrust_N = config.hover_thrust_N
 
     def step(self, state: VehicleState, setpoint: PositionSetpoint | VelocitySetpoint) -> ControlOutput:
+        # The hot path works on Python floats: on 3-vectors numpy's fixed cost per
+        # operation (~1 us) is many times the arithmetic. Each block's float form
+        # (``*_xyz``, ``update_list``, ``mix_floats``) gives the numbers of its array
+        # form; arrays are built once, for the outputs.
         c = self.config
-        zeta, v_I, eta, w = state.zeta_ned_m, state.v_I_ned_m_s, state.eta_rad, state.w_frd_rad_s
+        zeta, v_I = _floats3(state.zeta_ned_m), _floats3(state.v_I_ned_m_s)
+        eta, w = _floats3(state.eta_rad), _floats3(state.w_frd_rad_s)
         if isinstance(setpoint, VelocitySetpoint):
             self.conditioner.hold_position(zeta)
-            zeta_d = np.array(zeta, dtype=float)
-            e_zeta = np.zeros(3)
-            v_d = _limit_norm(np.asarray(setpoint.v_d_ned_m_s, dtype=float), c.v_max_m_s)
+            zeta_d, e_zeta = zeta, (0.0, 0.0, 0.0)
+            v_d = _limit_norm(_floats3(setpoint.v_d_ned_m_s), c.v_max_m_s)
         else:
-            zeta_d = self.conditioner.update_position(setpoint.zeta_s_ned_m)
-            e_zeta, v_d = position_to_velocity(zeta_d, zeta, c.k_zeta)
+            zeta_d = self.conditioner.update_position_xyz(*_floats3(setpoint.zeta_s_ned_m))
+            e_zeta, v_d = position_to_velocity_xyz(zeta_d, zeta, c.k_zeta)
         psi_d = self.conditioner.update_yaw(setpoint.psi_s_rad)
-        e_v, f_Ic = velocity_to_force(v_d, v_I, c.k_vI, c.m_kg, c.g_m_s2)
+        e_v, f_Ic = velocity_to_force_xyz(v_d, v_I, c.k_vI, c.m_kg, c.g_m_s2)
 
-        phi_set, theta_set, T_c, tilt_limited = force_to_attitude(
-            f_Ic, eta, c.tilt_max_rad, c.hover_thrust_N)
-        eta_set = np.array([phi_set, theta_set, psi_d])
-        y_w = self._I_b * w
-        x_eta, Gamma_c = attitude_torque(attitude_error(eta_set, eta), y_w, c.k_yw, c.k_eta)
+        phi_set, theta_set, T_c, tilt_limited = force_to_attitude_xyz(
+            *f_Ic, *eta, c.tilt_max_rad, self._hover_thrust_N)
+        eta_set = (phi_set, theta_set, psi_d)
+        I_x, I_y, I_z = self._I_b_floats
+        y_w = (I_x * w[0], I_y * w[1], I_z * w[2])
+        x_eta, Gamma_c = attitude_torque_xyz(attitude_error_xyz(eta_set, eta), y_w, c.k_yw, c.k_eta)
 
-        thrust, saturated = sigma(self.lead.update(self.mixer.mix(Gamma_c, T_c)), c.Tmax_N)
+        thrust, saturated = sigma_list(self.lead.update_list(self.mixer.mix_floats(*Gamma_c, T_c)),
+                                       c.Tmax_N)
 
-        psi = float(eta[2])
+        psi = eta[2]
         self._psi_continuous += wrap_pi(psi - self._psi_prev)
         self._psi_prev = psi
+        k_vI, k_zeta = c.k_vI, c.k_zeta
+        Gamma_c = np.array(Gamma_c)
         signals = LoopSignals(
-            x_yw=Gamma_c, y_yw=y_w,
-            x_eta=x_eta, y_eta=np.array([eta[0], eta[1], self._psi_continuous]),
-            x_vI=c.k_vI * e_v, y_vI=np.asarray(v_I, dtype=float),
-            x_zeta=c.k_zeta * e_zeta,
-            y_zeta=np.asarray(zeta, dtype=float),
+            x_yw=Gamma_c, y_yw=np.array(y_w),
+            x_eta=np.array(x_eta), y_eta=np.array([eta[0], eta[1], self._psi_continuous]),
+            x_vI=np.array([k_vI * e_v[0], k_vI * e_v[1], k_vI * e_v[2]]),
+            y_vI=_array(state.v_I_ned_m_s),
+            x_zeta=np.array([k_zeta * e_zeta[0], k_zeta * e_zeta[1], k_zeta * e_zeta[2]]),
+            y_zeta=_array(state.zeta_ned_m),
         )
         return ControlOutput(
-            thrust_cmd_N=thrust, saturated=saturated, zeta_d_ned_m=zeta_d, psi_d_rad=psi_d,
-            v_d_ned_m_s=v_d, f_Ic_ned_N=f_Ic, eta_set_rad=eta_set, tilt_limited=tilt_limited,
-            T_c_N=T_c, Gamma_c_frd_Nm=Gamma_c, signals=signals,
+            thrust_cmd_N=np.array(thrust), saturated=saturated, zeta_d_ned_m=np.array(zeta_d),
+            psi_d_rad=psi_d, v_d_ned_m_s=np.array(v_d), f_Ic_ned_N=np.array(f_Ic),
+            eta_set_rad=np.array(eta_set), tilt_limited=tilt_limited, T_c_N=T_c,
+            Gamma_c_frd_Nm=Gamma_c, signals=signals,
         )
 
 
@@ -119,6 +134,21 @@ def _conditioner(c: ControllerConfig, zeta0: np.ndarray, psi0: float) -> Setpoin
     return SetpointConditioner(c.v_max_m_s, c.w_f_rad_s, c.w_f_yaw_rad_s, c.Ts_s, zeta0, psi0)
 
 
-def _limit_norm(v: np.ndarray, limit: float) -> np.ndarray:
-    n = math.sqrt(float(v @ v))
-    return v if n <= limit else v * (limit / n)
+def _limit_norm(v: list[float], limit: float) -> list[float]:
+    n = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+    return v if n <= limit else [v[0] * (limit / n), v[1] * (limit / n), v[2] * (limit / n)]
+
+
+_F64 = np.dtype(float)
+
+
+def _floats3(a) -> list[float]:
+    """A 3-vector as a list of Python floats (``tolist`` for a float array, the usual case)."""
+    if type(a) is np.ndarray and a.dtype is _F64:
+        return a.tolist()
+    return np.asarray(a, dtype=float).tolist()
+
+
+def _array(a) -> np.ndarray:
+    """``np.asarray(a, dtype=float)``, without its cost when ``a`` already is a float array."""
+    return a if type(a) is np.ndarray and a.dtype is _F64 else np.asarray(a, dtype=float)

@@ -8,11 +8,36 @@ treated as read-only by every block.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import MISSING, dataclass, fields
 
 import numpy as np
 
 
+def _fast_init(cls):
+    """Replace a frozen slots dataclass's ``__init__`` by one that stores each field
+    through its slot descriptor.
+
+    The generated ``__init__`` of a frozen dataclass calls ``object.__setattr__``
+    once per field (about 0.25 us each on the reference VM); these messages are
+    built every control step, so that is several microseconds a step. The
+    replacement has the same signature and builds the same (still frozen)
+    instance, at less than half the cost. Fields must have no defaults.
+    """
+    names = [f.name for f in fields(cls)]
+    if any(f.default is not MISSING or f.default_factory is not MISSING for f in fields(cls)):
+        raise TypeError(f"{cls.__name__}: _fast_init does not handle defaults")
+    setters = {f"_set_{name}": getattr(cls, name).__set__ for name in names}
+    body = "".join(f"    _set_{name}(self, {name})\n" for name in names)
+    namespace = {}
+    exec(f"def __init__(self, {', '.join(names)}):\n{body}", setters, namespace)
+    init = namespace["__init__"]
+    init.__qualname__ = f"{cls.__qualname__}.__init__"
+    init.__module__ = cls.__module__
+    cls.__init__ = init
+    return cls
+
+
+@_fast_init
 @dataclass(frozen=True, slots=True)
 class VehicleState:
     """What the controller measures each sample."""
@@ -23,6 +48,7 @@ class VehicleState:
     w_frd_rad_s: np.ndarray         # body angular rate w = [p, q, r]
 
 
+@_fast_init
 @dataclass(frozen=True, slots=True)
 class PositionSetpoint:
     """The raw position and yaw setpoint zeta_s, psi_s (before conditioning)."""
@@ -31,6 +57,7 @@ class PositionSetpoint:
     psi_s_rad: float
 
 
+@_fast_init
 @dataclass(frozen=True, slots=True)
 class VelocitySetpoint:
     """A velocity demand v_d fed straight to the inertial velocity loop.
@@ -43,6 +70,7 @@ class VelocitySetpoint:
     psi_s_rad: float
 
 
+@_fast_init
 @dataclass(frozen=True, slots=True)
 class LoopSignals:
     """The plant input x and plant output y of the four loops of Table II.
@@ -62,6 +90,7 @@ class LoopSignals:
     y_zeta: np.ndarray      # zeta, m
 
 
+@_fast_init
 @dataclass(frozen=True, slots=True)
 class ControlOutput:
     """Everything one control step produces."""

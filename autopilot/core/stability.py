@@ -71,6 +71,16 @@ def corollary1(k: float, a: float | None) -> Status:
     return Status.SATISFIED if k < -1.0 / a else Status.VIOLATED
 
 
+_F64 = np.dtype(float)
+
+
+def _floats(a) -> list[float]:
+    """A 1-D signal as a list of Python floats (``tolist`` for a float array, the usual case)."""
+    if type(a) is np.ndarray and a.dtype is _F64:
+        return a.tolist()
+    return np.asarray(a, dtype=float).tolist()
+
+
 class SectorEstimate:
     """Running <y, x>_T and ||x_T||^2 for one loop, plus a windowed pair."""
 
@@ -84,16 +94,32 @@ class SectorEstimate:
 
     def reset(self) -> None:
         """Start again: the next sample's y becomes y(0)."""
-        self._y0: np.ndarray | None = None
+        self._y0: list[float] | None = None
         self.yx = self.xx = 0.0
         self.yx_w = self.xx_w = 0.0
         self.samples = 0
 
     def update(self, x: np.ndarray, y: np.ndarray) -> None:
+        self.add(_floats(x), _floats(y))
+
+    def add(self, x: list[float], y: list[float]) -> None:
+        """:meth:`update` on lists of floats.
+
+        Plain Python floats, unrolled for the 3-vectors of Table II's loops: on
+        three elements numpy's fixed cost per call is most of the work. The sums
+        run in index order, as ``@`` does for such short vectors.
+        """
         if self._y0 is None:
-            self._y0 = np.array(y, dtype=float)
-        yx = float((y - self._y0) @ x)
-        xx = float(x @ x)
+            self._y0 = list(y)
+        if len(x) == 3:
+            (x0, x1, x2), (y0, y1, y2), (z0, z1, z2) = x, y, self._y0
+            yx = (y0 - z0) * x0 + (y1 - z1) * x1 + (y2 - z2) * x2
+            xx = x0 * x0 + x1 * x1 + x2 * x2
+        else:
+            yx = xx = 0.0
+            for xi, yi, zi in zip(x, y, self._y0, strict=True):
+                yx += (yi - zi) * xi
+                xx += xi * xi
         self.yx += yx
         self.xx += xx
         self.yx_w = self.forget * self.yx_w + yx
@@ -129,10 +155,10 @@ class StabilityMonitor:
 
     def update(self, s: LoopSignals) -> None:
         L = self.loops
-        L[Loop.ANGULAR_MOMENTUM].update(s.x_yw, s.y_yw)
-        L[Loop.ATTITUDE].update(s.x_eta, s.y_eta)
-        L[Loop.VELOCITY].update(s.x_vI, s.y_vI)
-        L[Loop.POSITION].update(s.x_zeta, s.y_zeta)
+        L[Loop.ANGULAR_MOMENTUM].add(_floats(s.x_yw), _floats(s.y_yw))
+        L[Loop.ATTITUDE].add(_floats(s.x_eta), _floats(s.y_eta))
+        L[Loop.VELOCITY].add(_floats(s.x_vI), _floats(s.y_vI))
+        L[Loop.POSITION].add(_floats(s.x_zeta), _floats(s.y_zeta))
 
     def reports(self, gains: dict[Loop, float]) -> tuple[SectorReport, ...]:
         return tuple(self.loops[loop].report(gains[loop]) for loop in Loop)
