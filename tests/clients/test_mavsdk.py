@@ -473,3 +473,216 @@ def test_mission_native_with_gimbal_and_camera_items(start_sitl, tmp_path):
     rows = truth(sitl, record)
     assert_flew_waypoints(rows, MISSION_NE_M, MISSION_ALT_M)
     assert_took_off_and_landed(rows, MISSION_ALT_M, horizontal_m=0.5)
+
+
+# =========================================================================== offboard
+
+# The example's square (5 m up, 5 m north, 10 m east, 10-15 s per leg), scaled down.
+SQUARE = [(0.0, 0.0, -3.0, 0.0), (3.0, 0.0, -3.0, 90.0), (3.0, 4.0, -3.0, 90.0), (0.0, 4.0, -3.0, 180.0)]
+# The example's velocity legs (north, east, down m/s, yaw deg).
+VELOCITY_LEGS = [(0.0, 0.0, -2.0, 0.0), (2.0, 0.0, 0.0, 90.0), (-2.0, 0.0, 0.0, 270.0),
+                 (0.0, -2.0, 0.0, 90.0), (0.0, 2.0, 0.0, 90.0), (0.0, 0.0, 0.0, 180.0),
+                 (0.0, 0.0, 1.0, 0.0)]
+LEG_TIMEOUT_S = 6.0
+
+
+def yaw_error_deg(a: float, b: float) -> float:
+    return abs((a - b + 180.0) % 360.0 - 180.0)
+
+
+def at_position(pv, yaw_deg, target, tol_m=0.3, tol_yaw_deg=5.0):
+    p, v = pv.position, pv.velocity
+    err = math.dist((p.north_m, p.east_m, p.down_m), target[:3])
+    speed = math.hypot(v.north_m_s, v.east_m_s, v.down_m_s)
+    return err < tol_m and speed < 0.3 and yaw_error_deg(yaw_deg, target[3]) < tol_yaw_deg
+
+
+def at_velocity(pv, yaw_deg, leg, tol_m_s=0.25, tol_yaw_deg=5.0):
+    v = pv.velocity
+    err = math.dist((v.north_m_s, v.east_m_s, v.down_m_s), leg[:3])
+    return err < tol_m_s and yaw_error_deg(yaw_deg, leg[3]) < tol_yaw_deg
+
+
+def test_offboard_position_ned_grpc(start_sitl, tmp_path):
+    from mavsdk_grpc.offboard import OffboardError, PositionNedYaw
+
+    sitl, ep, record = start(start_sitl, tmp_path)
+
+    async def flow():
+        async with grpc_drone(ep.api_url) as drone:
+            await grpc_wait_connected_and_healthy(drone)
+            print("-- Arming")
+            await drone.action.arm()
+            print("-- Setting initial setpoint")
+            await drone.offboard.set_position_ned(PositionNedYaw(0.0, 0.0, 0.0, 0.0))
+            print("-- Starting offboard")
+            try:
+                await drone.offboard.start()
+            except OffboardError as error:
+                await drone.action.disarm()
+                raise AssertionError(f"Starting offboard mode failed: {error._result.result}")
+
+            for target in SQUARE:
+                print(f"-- Go {target}")
+                await drone.offboard.set_position_ned(PositionNedYaw(*target))
+                await asyncio.sleep(0.3)
+
+                async def arrived():
+                    pv = await first(drone.telemetry.position_velocity_ned())
+                    yaw = (await first(drone.telemetry.attitude_euler())).yaw_deg
+                    return at_position(pv, yaw, target)
+                await eventually(arrived, LEG_TIMEOUT_S, f"offboard position {target}")
+                assert (await first(drone.telemetry.flight_mode())).name == "OFFBOARD"
+
+            print("-- Stopping offboard")
+            await drone.offboard.stop()
+            await asyncio.sleep(0.2)
+            assert (await first(drone.telemetry.flight_mode())).name == "HOLD"
+            print("-- Landing")
+            await drone.action.land()
+            await grpc_wait_disarmed(drone)
+
+    run(flow(), FLOW_TIMEOUT_S)
+    rows = truth(sitl, record)
+    assert max(-r["down"] for r in rows) > 2.7
+    last = rows[-1]
+    assert last["landed"] == 1.0 and math.dist((last["north"], last["east"]), SQUARE[-1][:2]) < 0.5, last
+
+
+def test_offboard_position_ned_native(start_sitl, tmp_path):
+    from mavsdk.asyncio.plugins.action import ActionAsync
+    from mavsdk.asyncio.plugins.offboard import OffboardAsync, OffboardError, PositionNedYaw
+    from mavsdk.asyncio.plugins.telemetry import FlightMode, TelemetryAsync
+
+    sitl, ep, record = start(start_sitl, tmp_path)
+
+    async def flow():
+        async with native_system(ep.api_url) as system:
+            action, offboard, telemetry = ActionAsync(system), OffboardAsync(system), TelemetryAsync(system)
+            await native_wait_healthy(telemetry)
+            print("-- Arming")
+            await action.arm()
+            print("-- Setting initial setpoint")
+            await offboard.set_position_ned(PositionNedYaw(0.0, 0.0, 0.0, 0.0))
+            print("-- Starting offboard")
+            try:
+                await offboard.start()
+            except OffboardError as error:
+                await action.disarm()
+                raise AssertionError(f"Starting offboard mode failed: {error}")
+
+            for target in SQUARE:
+                print(f"-- Go {target}")
+                await offboard.set_position_ned(PositionNedYaw(*target))
+                await asyncio.sleep(0.3)
+
+                async def arrived():
+                    pv = await telemetry.position_velocity_ned()
+                    yaw = (await telemetry.attitude_euler()).yaw_deg
+                    return at_position(pv, yaw, target)
+                await eventually(arrived, LEG_TIMEOUT_S, f"offboard position {target}")
+                assert await telemetry.flight_mode() == FlightMode.OFFBOARD
+                assert await offboard.is_active()
+
+            print("-- Stopping offboard")
+            await offboard.stop()
+            await asyncio.sleep(0.2)
+            assert await telemetry.flight_mode() == FlightMode.HOLD
+            print("-- Landing")
+            await action.land()
+            await native_wait_disarmed(telemetry)
+
+    run(flow(), FLOW_TIMEOUT_S)
+    rows = truth(sitl, record)
+    assert max(-r["down"] for r in rows) > 2.7
+    last = rows[-1]
+    assert last["landed"] == 1.0 and math.dist((last["north"], last["east"]), SQUARE[-1][:2]) < 0.5, last
+
+
+def test_offboard_velocity_ned_grpc(start_sitl, tmp_path):
+    from mavsdk_grpc.offboard import OffboardError, VelocityNedYaw
+
+    sitl, ep, record = start(start_sitl, tmp_path)
+
+    async def flow():
+        async with grpc_drone(ep.api_url) as drone:
+            await grpc_wait_connected_and_healthy(drone)
+            print("-- Arming")
+            await drone.action.arm()
+            print("-- Setting initial setpoint")
+            await drone.offboard.set_velocity_ned(VelocityNedYaw(0.0, 0.0, 0.0, 0.0))
+            print("-- Starting offboard")
+            try:
+                await drone.offboard.start()
+            except OffboardError as error:
+                await drone.action.disarm()
+                raise AssertionError(f"Starting offboard mode failed: {error._result.result}")
+
+            for leg in VELOCITY_LEGS:
+                print(f"-- Velocity {leg}")
+                await drone.offboard.set_velocity_ned(VelocityNedYaw(*leg))
+
+                async def tracking():
+                    pv = await first(drone.telemetry.position_velocity_ned())
+                    yaw = (await first(drone.telemetry.attitude_euler())).yaw_deg
+                    return at_velocity(pv, yaw, leg)
+                await eventually(tracking, LEG_TIMEOUT_S, f"offboard velocity {leg}")
+                assert (await first(drone.telemetry.flight_mode())).name == "OFFBOARD"
+                await asyncio.sleep(0.1)
+
+            print("-- Stopping offboard")
+            await drone.offboard.stop()
+            print("-- Landing")
+            await drone.action.land()
+            await grpc_wait_disarmed(drone)
+
+    run(flow(), FLOW_TIMEOUT_S)
+    rows = truth(sitl, record)
+    assert max(-r["down"] for r in rows) > 1.0
+    assert rows[-1]["landed"] == 1.0
+
+
+def test_offboard_velocity_ned_native(start_sitl, tmp_path):
+    from mavsdk.asyncio.plugins.action import ActionAsync
+    from mavsdk.asyncio.plugins.offboard import OffboardAsync, OffboardError, VelocityNedYaw
+    from mavsdk.asyncio.plugins.telemetry import FlightMode, TelemetryAsync
+
+    sitl, ep, record = start(start_sitl, tmp_path)
+
+    async def flow():
+        async with native_system(ep.api_url) as system:
+            action, offboard, telemetry = ActionAsync(system), OffboardAsync(system), TelemetryAsync(system)
+            await native_wait_healthy(telemetry)
+            print("-- Arming")
+            await action.arm()
+            print("-- Setting initial setpoint")
+            await offboard.set_velocity_ned(VelocityNedYaw(0.0, 0.0, 0.0, 0.0))
+            print("-- Starting offboard")
+            try:
+                await offboard.start()
+            except OffboardError as error:
+                await action.disarm()
+                raise AssertionError(f"Starting offboard mode failed: {error}")
+
+            for leg in VELOCITY_LEGS:
+                print(f"-- Velocity {leg}")
+                await offboard.set_velocity_ned(VelocityNedYaw(*leg))
+
+                async def tracking():
+                    pv = await telemetry.position_velocity_ned()
+                    yaw = (await telemetry.attitude_euler()).yaw_deg
+                    return at_velocity(pv, yaw, leg)
+                await eventually(tracking, LEG_TIMEOUT_S, f"offboard velocity {leg}")
+                assert await telemetry.flight_mode() == FlightMode.OFFBOARD
+                await asyncio.sleep(0.1)
+
+            print("-- Stopping offboard")
+            await offboard.stop()
+            print("-- Landing")
+            await action.land()
+            await native_wait_disarmed(telemetry)
+
+    run(flow(), FLOW_TIMEOUT_S)
+    rows = truth(sitl, record)
+    assert max(-r["down"] for r in rows) > 1.0
+    assert rows[-1]["landed"] == 1.0
