@@ -1,0 +1,45 @@
+"""The `sitl` fixture, used from a test project outside this tree, as a user would."""
+
+import subprocess
+import sys
+import textwrap
+
+USER_TEST = textwrap.dedent('''
+    import time
+    import pytest
+    from pymavlink import mavutil
+
+    @pytest.mark.sitl(airframe="hummingbird", speed="10")
+    def test_vehicle_answers_and_takes_off(sitl):
+        conn = mavutil.mavlink_connection(sitl.gcs_url, source_system=255)
+        hb = conn.wait_heartbeat(timeout=30)
+        assert hb is not None and conn.target_system == sitl.sysid
+        conn.mav.command_long_send(sitl.sysid, 1, 400, 0, 1, 0, 0, 0, 0, 0, 0)      # arm
+        conn.mav.command_long_send(sitl.sysid, 1, 22, 0, 0, 0, 0, float("nan"), 0, 0, 3.0)  # takeoff 3 m
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline:
+            pos = conn.recv_match(type="LOCAL_POSITION_NED", blocking=True, timeout=1)
+            if pos is not None and pos.z < -2.7:
+                break
+        else:
+            raise AssertionError("never climbed")
+        assert sitl.api_url.startswith("udpin://") and sitl.log_dir.is_dir()
+
+    def test_the_cli_option_sets_the_airframe(sitl, request):
+        assert request.config.getoption("--sitl-airframe") == "starmac"
+        assert sitl.endpoints.sysid == 1
+''')
+
+
+def test_the_sitl_fixture_works_from_a_test_outside_the_project(tmp_path):
+    (tmp_path / "test_user.py").write_text(USER_TEST)
+    basetemp = tmp_path / "basetemp"
+    proc = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider",
+                           f"--basetemp={basetemp}", str(tmp_path / "test_user.py")],
+                          cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert "2 passed" in proc.stdout
+    # the fixture's logs are there, and both vehicles were stopped: no child is left
+    assert len(list(basetemp.glob("sitl-logs*/*.tlog"))) == 2
+    leftover = subprocess.run(["pgrep", "-f", f"--log-dir {basetemp}"], capture_output=True, text=True)
+    assert leftover.stdout.strip() == ""
