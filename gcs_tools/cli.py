@@ -1,18 +1,24 @@
 """The ``sectorpilot`` command line.
 
-Each subcommand lives in its own module with ``add_parser(subparsers)`` and a
-``run(args) -> int``. Bad input (a file, an option) is reported in one line
-on stderr with exit status 2, never as a traceback.
+Each subcommand lives in its own module ``gcs_tools/<name>_cmd.py`` with
+``add_parser(subparsers)`` (which sets ``run``) and is found by that name.
+Bad input (a file, an option) is reported in one line on stderr with exit
+status 2, never as a traceback.
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib
+import pkgutil
 import sys
+from pathlib import Path
 
-from . import sitl_cmd, verify_cmd
 
-SUBCOMMANDS = (sitl_cmd, verify_cmd)
+def _subcommands():
+    names = sorted(m.name for m in pkgutil.iter_modules([str(Path(__file__).parent)])
+                   if m.name.endswith("_cmd"))
+    return [importlib.import_module(f"{__package__}.{name}") for name in names]
 
 
 class UsageError(Exception):
@@ -24,7 +30,7 @@ def build_parser() -> argparse.ArgumentParser:
         prog="sectorpilot",
         description="Ground-side tools for the sectorpilot SITL quadrotor autopilot.")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
-    for module in SUBCOMMANDS:
+    for module in _subcommands():
         module.add_parser(sub)
     return parser
 

@@ -2,19 +2,11 @@
 
 from __future__ import annotations
 
-import socket
 import time
 
 import pytest
 
-from gcs_tools.launcher import Sitl, SitlOptions
-
-
-def free_udp_port() -> int:
-    """A UDP port nobody holds right now on 127.0.0.1 (never the well-known ones)."""
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
+from gcs_tools.launcher import Sitl, SitlOptions, free_udp_port  # noqa: F401 (used by the tests)
 
 
 def sitl_options(**overrides) -> SitlOptions:
