@@ -40,6 +40,6 @@ def test_the_sitl_fixture_works_from_a_test_outside_the_project(tmp_path):
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert "2 passed" in proc.stdout
     # the fixture's logs are there, and both vehicles were stopped: no child is left
-    assert len(list(basetemp.glob("sitl-logs[0-9]*/*.tlog"))) == 2      (one per test)
+    assert len(list(basetemp.glob("sitl-logs[0-9]*/*.tlog"))) == 2      # one per test
     leftover = subprocess.run(["pgrep", "-f", f"--log-dir {basetemp}"], capture_output=True, text=True)
     assert leftover.stdout.strip() == ""
