@@ -25,7 +25,7 @@ DEFAULT_RATES_HZ = {
     "HEARTBEAT": 1.0, "SYS_STATUS": 1.0, "EXTENDED_SYS_STATE": 1.0, "GLOBAL_POSITION_INT": 5.0,
     "LOCAL_POSITION_NED": 10.0, "ATTITUDE": 10.0, "ATTITUDE_QUATERNION": 10.0, "VFR_HUD": 4.0,
     "GPS_RAW_INT": 1.0, "HOME_POSITION": 0.5, "BATTERY_STATUS": 0.5, "MISSION_CURRENT": 1.0,
-    "CURRENT_MODE": 0.5,
+    "CURRENT_MODE": 0.5, "POSITION_TARGET_LOCAL_NED": 10.0,
 }
 """Streamed by default; SECTOR_STABILITY_STATUS runs at the SEC_RATE_HZ parameter."""
 
@@ -108,6 +108,7 @@ class VehicleTelemetry:
             "GPS_RAW_INT": self.gps_raw_int, "HOME_POSITION": self.home_position,
             "BATTERY_STATUS": self.battery_status, "MISSION_CURRENT": self.mission_current,
             "CURRENT_MODE": self.current_mode, "AUTOPILOT_VERSION": self.autopilot_version,
+            "POSITION_TARGET_LOCAL_NED": self.position_target_local_ned,
             "SECTOR_STABILITY_STATUS": self.sector,
         }
 
@@ -178,6 +179,17 @@ class VehicleTelemetry:
             return []
         q = euler_to_quaternion(*s.eta_rad)
         return [mav.MAVLink_attitude_quaternion_message(self.time_boot_ms, *q, *s.w_frd_rad_s)]
+
+    def position_target_local_ned(self) -> list:
+        """The conditioned setpoint zeta_d, psi_d the controller tracks (while armed)."""
+        out = self.vehicle.output
+        if out is None or not self.vehicle.armed:
+            return []
+        (x, y, z), (vx, vy, vz) = out.zeta_d_ned_m, out.v_d_ned_m_s
+        ignore_accel = 0b111000000 | (1 << 11)                   # no acceleration, no yaw rate
+        return [mav.MAVLink_position_target_local_ned_message(
+            self.time_boot_ms, mav.MAV_FRAME_LOCAL_NED, ignore_accel, x, y, z, vx, vy, vz,
+            0.0, 0.0, 0.0, out.psi_d_rad, 0.0)]
 
     def vfr_hud(self) -> list:
         s = self.vehicle.state
