@@ -80,8 +80,13 @@ class UdpLink:
                 messages.extend(good)
 
     def _parse(self, data: bytes) -> list:
+        """The frames of one datagram. A UDP datagram holds whole frames, so nothing carries
+        over: a truncated frame or a stray 0xFD in one datagram must not swallow the next."""
+        p = self.parser
+        p.buf, p.buf_index, p.expected_length, p.have_prefix_error = (
+            bytearray(), 0, mavlink.HEADER_LEN_V1 + 2, False)
         try:
-            return self.parser.parse_buffer(data) or []
+            return p.parse_buffer(data) or []
         except Exception:       # pymavlink raises on some malformed input even when robust
             self.parser = mavlink.MAVLink(None)
             self.parser.robust_parsing = True
