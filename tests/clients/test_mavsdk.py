@@ -119,6 +119,7 @@ def test_takeoff_and_land_grpc(start_sitl, tmp_path):
             await grpc_wait_disarmed(drone)            # auto-disarm after touchdown
             assert not await first(drone.telemetry.in_air())
             status_text_task.cancel()
+            assert texts, "no STATUSTEXT during the flight"
 
     run(flow(), FLOW_TIMEOUT_S)
     assert_took_off_and_landed(truth(sitl, record), TAKEOFF_ALT_M - 0.2)
@@ -263,6 +264,7 @@ def test_telemetry_grpc(start_sitl, tmp_path):
     async def flow():
         async with grpc_drone(ep.api_url) as drone:
             await grpc_wait_connected_and_healthy(drone)
+            await drone.telemetry.set_rate_position(5.0)       # SET_MESSAGE_INTERVAL: must be ACCEPTED
             assert not await first(drone.telemetry.armed())
             assert not await first(drone.telemetry.in_air())
             await drone.action.arm()
@@ -297,6 +299,7 @@ def test_telemetry_native(start_sitl, tmp_path):
             action = ActionAsync(system)
             telemetry = TelemetryAsync(system)
             await native_wait_healthy(telemetry)
+            await telemetry.set_rate_position(5.0)              # SET_MESSAGE_INTERVAL: must be ACCEPTED
             assert not await first(telemetry.subscribe_armed())
             assert not await first(telemetry.subscribe_in_air())
             await action.arm()
