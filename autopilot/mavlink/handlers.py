@@ -143,6 +143,8 @@ class GcsHandlers:
         """Altitude: NaN -> MIS_TAKEOFF_ALT; above home AMSL + 1 m -> AMSL (QGroundControl);
         else relative to home (MAVProxy, MAVSDK generic) (gcs-expectations.md §9.3)."""
         z = c.p(7)
+        if math.isinf(z):
+            return DENIED                   # NaN means "the default altitude"; infinity nothing
         home_alt = self.vehicle.home[2]
         if c.is_int and c.frame in GLOBAL_RELATIVE:
             relative = z
@@ -165,6 +167,8 @@ class GcsHandlers:
         """DO_REPOSITION: COMMAND_INT frames 0/5 AMSL, 3/6 relative; COMMAND_LONG p5/p6 lat/lon
         in degrees, p7 AMSL; NaN keeps the current value; p4 yaw in rad (NaN keeps)."""
         lat, lon, alt = c.p(5), c.p(6), c.p(7)
+        if any(math.isinf(v) for v in (lat, lon, alt, c.p(4))):
+            return DENIED                   # NaN keeps the current value; infinity is no value
         if c.is_int:
             lat, lon = lat * 1e-7, lon * 1e-7
             if (lat, lon) == (0.0, 0.0):
