@@ -1,0 +1,138 @@
+"""``sectorpilot status``: one look at the vehicle over MAVLink (MAVSDK).
+
+Identity, flight mode, armed, landed state, position (NED from home and
+lat/lon/alt), attitude, battery, and the sector-stability status of the four
+loops. The sector status comes from the project's SECTOR_STABILITY_STATUS
+message (id 62000), read on the same MAVSDK connection through MavlinkDirect
+with the dialect's XML loaded (``load_custom_xml(xml_text())``): one port, no
+second listener, and the message carries k, a, bound, margin and status
+exactly (the NAMED_VALUE_FLOAT mirror has no k and no bound). The vehicle
+sends it only while armed; disarmed, ``sector`` is empty.
+"""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import json
+import math
+
+from .vehicle_link import add_link_args, connect, first, run_flow
+
+LOOPS = ("angular_momentum", "attitude", "velocity", "position")
+STATUSES = ("insufficient_excitation", "satisfied", "violated")
+SECTOR_WAIT_S = 2.0
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser(
+        "status", help="show the vehicle's identity, mode, position, battery and sector status",
+        description="Connect to the vehicle, take one look and print it: system id, autopilot, "
+                    "flight mode, armed, landed state, position (NED from home, lat/lon/alt), "
+                    "attitude, battery and the four loops' sector-stability status "
+                    "(SECTOR_STABILITY_STATUS, sent while armed).")
+    add_link_args(p)
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    p.set_defaults(run=run)
+
+
+def _num(value) -> float | None:
+    value = float(value)
+    return value if math.isfinite(value) else None
+
+
+async def read_sector(vehicle, wait_s: float) -> dict:
+    direct = await vehicle.mavlink_direct()
+    loops: dict[str, dict] = {}
+
+    async def collect():
+        async for msg in direct.subscribe_message("SECTOR_STABILITY_STATUS"):
+            if msg.system_id != vehicle.system_id:
+                continue
+            f = json.loads(msg.fields_json)
+            i = int(f["loop"])
+            name = LOOPS[i] if 0 <= i < len(LOOPS) else f"loop_{i}"
+            st = int(f["status"])
+            loops[name] = {"k": f.get("k"), "a": f.get("a"), "bound": f.get("bound"),
+                           "margin": f.get("margin"), "a_windowed": f.get("a_windowed"),
+                           "input_energy": f.get("input_energy"),
+                           "status": STATUSES[st] if 0 <= st < len(STATUSES) else str(st),
+                           "time_boot_ms": f.get("time_boot_ms")}
+            if len(loops) >= len(LOOPS):
+                return
+    try:
+        await asyncio.wait_for(collect(), wait_s)
+    except asyncio.TimeoutError:
+        pass
+    return {name: loops[name] for name in LOOPS if name in loops}
+
+
+async def snapshot(vehicle, timeout_s: float) -> dict:
+    t = vehicle.telemetry
+    (mode, armed, landed, pv, pos, home, att, battery) = await asyncio.gather(
+        first(t.subscribe_flight_mode(), timeout_s, "flight mode (HEARTBEAT)"),
+        first(t.subscribe_armed(), timeout_s, "armed state (HEARTBEAT)"),
+        first(t.subscribe_landed_state(), timeout_s, "landed state (EXTENDED_SYS_STATE)"),
+        first(t.subscribe_position_velocity_ned(), timeout_s, "local position (LOCAL_POSITION_NED)"),
+        first(t.subscribe_position(), timeout_s, "position (GLOBAL_POSITION_INT)"),
+        first(t.subscribe_home(), timeout_s, "home (HOME_POSITION)"),
+        first(t.subscribe_attitude_euler(), timeout_s, "attitude (ATTITUDE)"),
+        first(t.subscribe_battery(), timeout_s, "battery (BATTERY_STATUS)"))
+    autopilot = await vehicle.system.autopilot_type()
+    sector = await read_sector(vehicle, SECTOR_WAIT_S) if armed else {}
+    p, v = pv.position, pv.velocity
+    return {
+        "connect": vehicle.url,
+        "system_id": vehicle.system_id,
+        "autopilot": autopilot.name,
+        "flight_mode": mode.name,
+        "armed": bool(armed),
+        "landed_state": landed.name,
+        "position_ned": {"north_m": _num(p.north_m), "east_m": _num(p.east_m), "down_m": _num(p.down_m)},
+        "velocity_ned": {"north_m_s": _num(v.north_m_s), "east_m_s": _num(v.east_m_s),
+                         "down_m_s": _num(v.down_m_s)},
+        "global": {"lat_deg": _num(pos.latitude_deg), "lon_deg": _num(pos.longitude_deg),
+                   "alt_amsl_m": _num(pos.absolute_altitude_m),
+                   "alt_rel_m": _num(pos.relative_altitude_m)},
+        "home": {"lat_deg": _num(home.latitude_deg), "lon_deg": _num(home.longitude_deg),
+                 "alt_amsl_m": _num(home.absolute_altitude_m)},
+        "attitude_deg": {"roll": _num(att.roll_deg), "pitch": _num(att.pitch_deg), "yaw": _num(att.yaw_deg)},
+        "battery": {"voltage_v": _num(battery.voltage_v),
+                    "remaining_percent": _num(battery.remaining_percent)},
+        "sector": sector,
+    }
+
+
+def _f(value, fmt: str = ".3f") -> str:
+    return "-" if value is None else format(value, fmt)
+
+
+def human(s: dict) -> str:
+    p, g, a, b = s["position_ned"], s["global"], s["attitude_deg"], s["battery"]
+    lines = [
+        f"vehicle      system {s['system_id']}, autopilot {s['autopilot']} ({s['connect']})",
+        f"mode         {s['flight_mode']}, {'armed' if s['armed'] else 'disarmed'}, {s['landed_state']}",
+        f"position     N {_f(p['north_m'], '.2f')}  E {_f(p['east_m'], '.2f')}  D {_f(p['down_m'], '.2f')} m "
+        f"from home",
+        f"global       {_f(g['lat_deg'], '.7f')}, {_f(g['lon_deg'], '.7f')}, "
+        f"{_f(g['alt_amsl_m'], '.2f')} m AMSL ({_f(g['alt_rel_m'], '.2f')} m above home)",
+        f"attitude     roll {_f(a['roll'], '.1f')}  pitch {_f(a['pitch'], '.1f')}  yaw {_f(a['yaw'], '.1f')} deg",
+        f"battery      {_f(b['voltage_v'], '.2f')} V, {_f(b['remaining_percent'], '.0f')} %",
+    ]
+    if not s["sector"]:
+        lines.append("sector       not reported (the vehicle sends it while armed)")
+    else:
+        lines.append(f"sector       {'loop':<18}{'k':>9}{'a':>11}{'bound':>10}{'margin':>9}  status")
+        for name, r in s["sector"].items():
+            lines.append(f"             {name:<18}{_f(r['k'], '.4g'):>9}{_f(r['a'], '.4g'):>11}"
+                         f"{_f(r['bound'], '.4g'):>10}{_f(r['margin'], '.3f'):>9}  {r['status']}")
+    return "\n".join(lines)
+
+
+def run(args: argparse.Namespace) -> int:
+    async def flow():
+        async with connect(args.connect, args.timeout) as vehicle:
+            s = await snapshot(vehicle, args.timeout)
+        print(json.dumps(s, indent=2) if args.json else human(s))
+        return 0
+    return run_flow(flow(), "status")

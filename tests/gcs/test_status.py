@@ -1,0 +1,73 @@
+"""`sectorpilot status`: the same numbers as an independent pymavlink listener sees."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import pytest
+
+from gcs_tools.launcher import free_udp_port
+
+from .ground import HOME, assert_one_line_error, local_ned, sectorpilot, vehicle  # noqa: F401
+
+LOOPS = ("angular_momentum", "attitude", "velocity", "position")
+
+
+def test_status_json_matches_the_telemetry(vehicle):  # noqa: F811
+    c = ("--connect", vehicle.connect)
+    L = vehicle.listener
+    p = sectorpilot("status", "--json", *c)
+    assert p.returncode == 0, p.stderr
+    s = json.loads(p.stdout)
+    assert s["system_id"] == L.get("HEARTBEAT").get_srcSystem() == 1
+    assert s["autopilot"] == "PX4" and L.get("HEARTBEAT").autopilot == 12
+    assert s["armed"] is False and s["landed_state"] == "ON_GROUND"
+    assert s["sector"] == {}
+    assert s["home"]["lat_deg"] == pytest.approx(HOME[0], abs=1e-7)
+
+    assert sectorpilot("fly", "takeoff", "--alt", "3", *c).returncode == 0
+    assert sectorpilot("fly", "goto", "2", "1", "-3", "--yaw", "45", *c).returncode == 0
+    p = sectorpilot("status", "--json", *c)
+    assert p.returncode == 0, p.stderr
+    s = json.loads(p.stdout)
+
+    hb = L.get("HEARTBEAT")
+    assert s["armed"] is True and hb.base_mode & 128
+    assert s["flight_mode"] == "HOLD" and hb.custom_mode == 0x03040000
+    assert s["landed_state"] == "IN_AIR" and L.get("EXTENDED_SYS_STATE").landed_state == 2
+    n, e, d = local_ned(L)
+    pn = s["position_ned"]
+    assert math.dist((pn["north_m"], pn["east_m"], pn["down_m"]), (n, e, d)) < 0.1
+    g = L.get("GLOBAL_POSITION_INT")
+    assert s["global"]["lat_deg"] == pytest.approx(g.lat / 1e7, abs=2e-7)
+    assert s["global"]["lon_deg"] == pytest.approx(g.lon / 1e7, abs=2e-7)
+    assert s["global"]["alt_amsl_m"] == pytest.approx(g.alt / 1e3, abs=0.1)
+    assert s["global"]["alt_rel_m"] == pytest.approx(g.relative_alt / 1e3, abs=0.1)
+    assert s["attitude_deg"]["yaw"] == pytest.approx(math.degrees(L.get("ATTITUDE").yaw), abs=1.0)
+    bat = L.get("BATTERY_STATUS")
+    assert s["battery"]["remaining_percent"] == pytest.approx(bat.battery_remaining, abs=1.5)
+    assert s["battery"]["voltage_v"] == pytest.approx(L.get("SYS_STATUS").voltage_battery / 1000, abs=0.05)
+
+    assert list(s["sector"]) == list(LOOPS)
+    for i, name in enumerate(LOOPS):
+        mine, theirs = s["sector"][name], L.get(f"SECTOR_STABILITY_STATUS[{i}]")
+        assert mine["k"] == pytest.approx(theirs.k, rel=1e-6)
+        assert mine["status"] == ("insufficient_excitation", "satisfied", "violated")[theirs.status]
+        assert mine["a"] == pytest.approx(theirs.a, rel=0.05, abs=1e-3)   # a drifts slowly in flight
+
+    human = sectorpilot("status", *c)
+    assert human.returncode == 0 and "HOLD, armed, IN_AIR" in human.stdout
+    for name in LOOPS:
+        assert name in human.stdout
+
+
+def test_status_unreachable_vehicle_one_line_exit_2():
+    port = free_udp_port()
+    p = sectorpilot("status", "--connect", f"udpin://127.0.0.1:{port}", "--timeout", "1.5", timeout=30)
+    assert_one_line_error(p, status=2, contains="no vehicle answered")
+
+
+def test_status_help():
+    p = sectorpilot("status", "--help")
+    assert p.returncode == 0 and "--connect" in p.stdout and "--json" in p.stdout
