@@ -1,0 +1,290 @@
+"""A self-contained flight report: Table II reproduced next to the paper's, tracking, verdicts.
+
+Built from a flight log (:mod:`gcs_tools.flightlog`, each loop's final
+SECTOR_STABILITY_STATUS) or from a ``sectorpilot verify --json`` document, and
+written as Markdown (figures linked next to it) and HTML (figures embedded as
+base64 PNG, one file).
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from airframes import BUILTIN, Airframe, AirframeError, load_airframe
+
+from .plotting import LOOP_NAMES, LOOP_TITLES
+
+GAIN_FIELDS = {"angular_momentum": "k_yw", "attitude": "k_eta", "velocity": "k_vI", "position": "k_zeta"}
+PAPER_FIELDS = {"angular_momentum": "a_yw", "attitude": "a_eta", "velocity": "a_vI", "position": "a_zeta"}
+STATUS_TEXT = {"satisfied": "satisfied", "violated": "VIOLATED",
+               "insufficient_excitation": "insufficient excitation"}
+GAIN_RTOL = 1e-5
+"""Logged gains are float32: relative agreement this close identifies an airframe."""
+
+
+class ReportError(ValueError):
+    """Input a report cannot be made from."""
+
+
+@dataclass
+class LoopRow:
+    loop: str
+    k: float | None
+    a: float | None
+    bound: float | None
+    margin: float | None
+    a_windowed: float | None
+    input_energy: float | None
+    status: str
+    a_paper: float | None = None
+
+    @property
+    def paper_bound(self) -> float | None:
+        return -1.0 / self.a_paper if self.a_paper is not None and self.a_paper < 0 else None
+
+    @property
+    def paper_margin(self) -> float | None:
+        return -self.k * self.a_paper if self.a_paper is not None and self.k is not None else None
+
+    def verdict(self) -> str:
+        if self.status == "satisfied":
+            if self.a is not None and self.a >= 0:
+                return "satisfied (a >= 0: no finite bound)"
+            return f"satisfied (margin -k a = {_fmt(self.margin, '.3g')} < 1)"
+        if self.status == "violated":
+            return f"VIOLATED (margin -k a = {_fmt(self.margin, '.3g')} >= 1)"
+        return STATUS_TEXT.get(self.status, self.status)
+
+
+@dataclass
+class Report:
+    title: str
+    source: str
+    kind: str                                   # "tlog" | "verify-json"
+    rows: list[LoopRow]
+    tracking: dict | None
+    airframe: Airframe | None
+    airframe_note: str
+    facts: list[tuple[str, str]] = field(default_factory=list)
+    figures: list[Path] = field(default_factory=list)
+
+    @property
+    def violated(self) -> list[str]:
+        return [r.loop for r in self.rows if r.status == "violated"]
+
+
+def _fmt(v: float | None, fmt: str = ".4g") -> str:
+    return "-" if v is None or (isinstance(v, float) and not math.isfinite(v)) else format(v, fmt)
+
+
+def _none(v):
+    return None if v is None or (isinstance(v, float) and not math.isfinite(v)) else float(v)
+
+
+def infer_airframe(gains: dict[str, float]) -> Airframe | None:
+    """The built-in airframe whose Table II gains match the logged k of every loop."""
+    for name in sorted(BUILTIN):
+        af = load_airframe(name)
+        if gains and all(math.isclose(getattr(af.control, GAIN_FIELDS[loop]), k, rel_tol=GAIN_RTOL)
+                         for loop, k in gains.items() if loop in GAIN_FIELDS):
+            return af
+    return None
+
+
+def _choose_airframe(gains: dict[str, float], requested: str | None, named: str | None = None):
+    """(airframe, note). ``requested`` is --airframe; ``named`` the JSON's airframe name."""
+    if requested:
+        try:
+            af = load_airframe(requested)
+        except AirframeError as exc:
+            raise ReportError(str(exc)) from None
+        mismatched = [GAIN_FIELDS[loop] for loop, k in gains.items() if loop in GAIN_FIELDS
+                      and not math.isclose(getattr(af.control, GAIN_FIELDS[loop]), k, rel_tol=GAIN_RTOL)]
+        note = f"{af.name} (--airframe)"
+        if mismatched:
+            note += f"; the logged gains {', '.join(mismatched)} differ from its [control] values"
+        return af, note
+    if named and named.lower() in BUILTIN:
+        return load_airframe(named), f"{named} (named in the verify JSON)"
+    af = infer_airframe(gains)
+    if af is not None:
+        return af, f"{af.name} (inferred from the logged gains k_yw, k_eta, k_vI, k_zeta)"
+    return None, ("unknown: the logged gains match no built-in airframe (give --airframe for the "
+                  "paper's values)")
+
+
+def from_log(log, requested_airframe: str | None = None, figures: list[Path] | None = None) -> Report:
+    """A report from a :class:`gcs_tools.flightlog.FlightLog` (final status per loop)."""
+    airframe, note = _choose_airframe(log.gains, requested_airframe)
+    rows = []
+    for loop in LOOP_NAMES:
+        if loop not in log.loops:
+            continue
+        f = log.loops[loop].final
+        rows.append(LoopRow(loop, _none(f["k"]), _none(f["a"]), _none(f["bound"]), _none(f["margin"]),
+                            _none(f["a_windowed"]), _none(f["input_energy"]), f["status"],
+                            _paper(airframe, loop)))
+    last_t = max(lg.rows[-1][0] for lg in log.loops.values())
+    facts = [("log", str(log.path)), ("messages", str(log.messages)),
+             ("duration (last sector status)", f"{last_t:.2f} s"),
+             ("airframe", note)]
+    if log.modes:
+        facts.append(("modes", " -> ".join(f"{m}{' (armed)' if armed else ''}" for _, m, armed in log.modes)))
+    return Report(title=f"sectorpilot flight report: {log.path.name}", source=str(log.path), kind="tlog",
+                  rows=rows, tracking=log.tracking(), airframe=airframe, airframe_note=note, facts=facts,
+                  figures=list(figures or []))
+
+
+def load_verify_json(path: Path) -> dict:
+    try:
+        doc = json.loads(Path(path).read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ReportError(f"{path}: no such file") from None
+    except OSError as exc:
+        raise ReportError(f"{path}: cannot read: {exc.strerror or exc}") from None
+    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise ReportError(f"{path}: not valid JSON: {exc}") from None
+    loops = doc.get("loops") if isinstance(doc, dict) else None
+    if not isinstance(loops, dict) or not loops or not all(isinstance(v, dict) and "a" in v and "k" in v
+                                                           for v in loops.values()):
+        raise ReportError(f"{path}: not a 'sectorpilot verify --json' document (no loops with k and a)")
+    return doc
+
+
+def from_verify_json(doc: dict, source: str, requested_airframe: str | None = None) -> Report:
+    """A report from the fields of a ``sectorpilot verify --json`` document."""
+    gains = {loop: float(v["k"]) for loop, v in doc["loops"].items() if v.get("k") is not None}
+    airframe, note = _choose_airframe(gains, requested_airframe, doc.get("airframe"))
+    rows = []
+    for loop in [n for n in LOOP_NAMES if n in doc["loops"]] + [n for n in doc["loops"] if n not in LOOP_NAMES]:
+        v = doc["loops"][loop]
+        paper = _paper(airframe, loop) if requested_airframe or v.get("a_paper") is None else _none(v["a_paper"])
+        rows.append(LoopRow(loop, _none(v.get("k")), _none(v.get("a")), _none(v.get("bound")),
+                            _none(v.get("margin")), _none(v.get("a_windowed")), _none(v.get("input_energy")),
+                            str(v.get("status", "-")), paper))
+    facts = [("verify JSON", source), ("airframe", note)]
+    for key, label in (("flight", "flight"), ("sim_time_s", "simulated time (s)"), ("seed", "seed"),
+                       ("stable", "stable")):
+        if key in doc:
+            facts.append((label, str(doc[key])))
+    if "effects" in doc:
+        facts.append(("effects", ", ".join(doc["effects"]) or "none"))
+    tracking = doc.get("tracking") if isinstance(doc.get("tracking"), dict) else None
+    return Report(title=f"sectorpilot verification report: {doc.get('airframe', '?')}, "
+                        f"flight '{doc.get('flight', '?')}'",
+                  source=source, kind="verify-json", rows=rows, tracking=tracking, airframe=airframe,
+                  airframe_note=note, facts=facts)
+
+
+def _paper(airframe: Airframe | None, loop: str) -> float | None:
+    return getattr(airframe.paper, PAPER_FIELDS[loop]) if airframe is not None and loop in PAPER_FIELDS else None
+
+
+TABLE_HEAD = ("loop (gain)", "k", "a paper", "-1/a paper", "a", "-1/a", "margin -k a", "a windowed", "verdict")
+
+
+def table_rows(report: Report) -> list[list[str]]:
+    return [[LOOP_TITLES.get(r.loop, r.loop), _fmt(r.k), _fmt(r.a_paper), _fmt(r.paper_bound), _fmt(r.a),
+             _fmt(r.bound), _fmt(r.margin), _fmt(r.a_windowed), r.verdict()] for r in report.rows]
+
+
+def _tracking_lines(report: Report) -> list[str]:
+    t = report.tracking
+    if not t:
+        return ["No tracking data (the log has no POSITION_TARGET_LOCAL_NED / LOCAL_POSITION_NED)."]
+    src = ("POSITION_TARGET_LOCAL_NED (zeta_d) matched in time to LOCAL_POSITION_NED (zeta)"
+           if report.kind == "tlog" else "the verify run's trace")
+    return [f"Tracking error |zeta_d - zeta| from {src}:", "",
+            f"- RMS: {t['rms_m']:.4f} m", f"- max: {t['max_m']:.4f} m", f"- final: {t['final_m']:.4f} m"]
+
+
+def _verdict_lines(report: Report) -> list[str]:
+    lines = [f"- **{LOOP_TITLES.get(r.loop, r.loop)}**: {r.verdict()}" for r in report.rows]
+    if report.violated:
+        lines += ["", "Corollary 1 is sufficient, not necessary: a violated loop does not mean the "
+                      "vehicle was unstable."]
+    return lines
+
+
+def to_markdown(report: Report, figure_dir: Path | None = None) -> str:
+    def row(cells):
+        return "| " + " | ".join(cells) + " |"
+    out = [f"# {report.title}", ""]
+    out += [f"- {k}: {v}" for k, v in report.facts] + [""]
+    source = ("each loop's final SECTOR_STABILITY_STATUS" if report.kind == "tlog" else "the verify JSON")
+    out += ["## Table II, reproduced", "",
+            f"k and a from {source}; the paper's a from the airframe's [paper] section. "
+            "Corollary 1 holds when margin -k a < 1 (or a >= 0).", ""]
+    out += [row(TABLE_HEAD), row(["---"] * len(TABLE_HEAD))] + [row(r) for r in table_rows(report)] + [""]
+    out += ["## Tracking", ""] + _tracking_lines(report) + [""]
+    out += ["## Verdicts", ""] + _verdict_lines(report) + [""]
+    if report.figures:
+        out += ["## Figures", ""]
+        for path in report.figures:
+            rel = path.name if figure_dir is None else Path(path).relative_to(figure_dir).as_posix()
+            out += [f"![{path.stem}]({rel})", ""]
+    return "\n".join(out)
+
+
+CSS = """body{font-family:system-ui,sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;color:#222}
+table{border-collapse:collapse;margin:1em 0}th,td{border:1px solid #bbb;padding:4px 8px}
+td.num{text-align:right;font-family:monospace}th{background:#eee}tr.violated td{background:#fdd}
+img{max-width:100%;border:1px solid #ddd;margin:0.5em 0}.bad{color:#b00;font-weight:bold}"""
+
+
+def to_html(report: Report) -> str:
+    e = html.escape
+    parts = ["<!DOCTYPE html>", "<html lang=\"en\"><head><meta charset=\"utf-8\">",
+             f"<title>{e(report.title)}</title><style>{CSS}</style></head><body>",
+             f"<h1>{e(report.title)}</h1>", "<ul>"]
+    parts += [f"<li>{e(k)}: {e(v)}</li>" for k, v in report.facts] + ["</ul>"]
+    parts += ["<h2>Table II, reproduced</h2>",
+              "<p>k and a from " + ("each loop's final SECTOR_STABILITY_STATUS" if report.kind == "tlog"
+                                    else "the verify JSON") +
+              "; the paper's a from the airframe's [paper] section. Corollary 1 holds when "
+              "margin &minus;k&nbsp;a &lt; 1 (or a &ge; 0).</p>", "<table><tr>"]
+    parts += [f"<th>{e(h)}</th>" for h in TABLE_HEAD] + ["</tr>"]
+    for r, cells in zip(report.rows, table_rows(report)):
+        cls = ' class="violated"' if r.status == "violated" else ""
+        parts.append(f"<tr{cls}><td>{e(cells[0])}</td>" + "".join(f'<td class="num">{e(c)}</td>' for c in cells[1:-1])
+                     + f"<td>{e(cells[-1])}</td></tr>")
+    parts.append("</table>")
+    parts += ["<h2>Tracking</h2>"]
+    t = report.tracking
+    if t:
+        parts.append(f"<p>{e(_tracking_lines(report)[0])}</p><table>"
+                     f"<tr><th>RMS (m)</th><th>max (m)</th><th>final (m)</th></tr>"
+                     f"<tr><td class=\"num\">{t['rms_m']:.4f}</td><td class=\"num\">{t['max_m']:.4f}</td>"
+                     f"<td class=\"num\">{t['final_m']:.4f}</td></tr></table>")
+    else:
+        parts.append(f"<p>{e(_tracking_lines(report)[0])}</p>")
+    parts += ["<h2>Verdicts</h2>", "<ul>"]
+    for r in report.rows:
+        cls = ' class="bad"' if r.status == "violated" else ""
+        parts.append(f"<li><b>{e(LOOP_TITLES.get(r.loop, r.loop))}</b>: <span{cls}>{e(r.verdict())}</span></li>")
+    parts.append("</ul>")
+    if report.violated:
+        parts.append("<p>Corollary 1 is sufficient, not necessary: a violated loop does not mean the vehicle "
+                     "was unstable.</p>")
+    if report.figures:
+        parts.append("<h2>Figures</h2>")
+        for path in report.figures:
+            data = base64.b64encode(Path(path).read_bytes()).decode("ascii")
+            parts.append(f'<figure><img alt="{e(Path(path).stem)}" src="data:image/png;base64,{data}">'
+                         f"<figcaption>{e(Path(path).name)}</figcaption></figure>")
+    parts.append("</body></html>")
+    return "\n".join(parts) + "\n"
+
+
+def write_report(report: Report, out_dir: Path) -> list[Path]:
+    """report.md and report.html in ``out_dir`` (next to the figures)."""
+    out_dir = Path(out_dir)
+    md, page = out_dir / "report.md", out_dir / "report.html"
+    md.write_text(to_markdown(report, out_dir) + "\n", encoding="utf-8")
+    page.write_text(to_html(report), encoding="utf-8")
+    return [md, page]
