@@ -486,7 +486,9 @@ SQUARE = [(0.0, 0.0, -3.0, 0.0), (3.0, 0.0, -3.0, 90.0), (3.0, 4.0, -3.0, 90.0),
 VELOCITY_LEGS = [(0.0, 0.0, -2.0, 0.0), (2.0, 0.0, 0.0, 90.0), (-2.0, 0.0, 0.0, 270.0),
                  (0.0, -2.0, 0.0, 90.0), (0.0, 2.0, 0.0, 90.0), (0.0, 0.0, 0.0, 180.0),
                  (0.0, 0.0, 1.0, 0.0)]
-LEG_TIMEOUT_S = 6.0
+LEG_TIMEOUT_S = 20.0
+"""Wall seconds per leg: about 10 s of simulated flight at speed 8 suffices; the margin
+is for a loaded 2-core machine, where the simulation runs slower than asked."""
 
 
 def yaw_error_deg(a: float, b: float) -> float:
