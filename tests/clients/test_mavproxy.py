@@ -16,12 +16,15 @@ from pathlib import Path
 
 import pytest
 
-from .common import CLIENT_SPEED, M, listen, wait_until
+from .common import M, command, listen, wait_until
 from .conftest import free_udp_port
 
 MAVPROXY = Path(sys.executable).with_name("mavproxy.py")
 HOME = (47.397742, 8.545594, 488.0)
 DEG_PER_M_LAT = 1 / 111_132.0
+MAVPROXY_SPEED = "5"
+"""Slower than the pymavlink clients: at 10x the armed vehicle's telemetry (rates in simulation
+time, sector mirror included) is more than MAVProxy reads, and its socket drops COMMAND_ACKs."""
 
 
 class MavProxy:
@@ -97,13 +100,26 @@ class MavProxy:
 @pytest.fixture
 def mavproxy_and_listener(start_sitl, tmp_path):
     extra = free_udp_port()
-    sitl, ep = start_sitl(speed=CLIENT_SPEED, gcs=[f"127.0.0.1:{extra}"])
+    sitl, ep = start_sitl(speed=MAVPROXY_SPEED, gcs=[f"127.0.0.1:{extra}"])
     listener = listen(extra)
+    quieten(listener)
     mp = MavProxy(ep.gcs_remote[1], tmp_path)
     yield sitl, mp, listener
     if mp.proc.poll() is None:
         mp.proc.kill()
         mp.proc.wait()
+
+
+QUIET_STREAMS = {30: 500_000, 31: -1, 32: 500_000, 85: -1, 62000: -1}
+"""ATTITUDE and LOCAL_POSITION_NED at 2 Hz, ATTITUDE_QUATERNION, POSITION_TARGET_LOCAL_NED and
+SECTOR_STABILITY_STATUS (with its NAMED_VALUE_FLOAT mirror) off: a CPU-starved MAVProxy then
+keeps up and does not drop the replies it waits for."""
+
+
+def quieten(conn) -> None:
+    for msgid, interval_us in QUIET_STREAMS.items():
+        ack = command(conn, M.MAV_CMD_SET_MESSAGE_INTERVAL, msgid, interval_us)
+        assert ack.result in (M.MAV_RESULT_ACCEPTED, M.MAV_RESULT_UNSUPPORTED), (msgid, ack)
 
 
 def drain(conn) -> None:
