@@ -32,6 +32,16 @@ from .wind import Wind, initial_gust
 
 __all__ = ["Simulator"]
 
+_F64 = np.dtype(float)
+
+
+def _floats(values) -> list:
+    """Rotor commands as a list of floats; ``tolist`` is ~10x cheaper than
+    ``list(map(float, a))`` on the float array a controller hands over."""
+    if type(values) is np.ndarray and values.dtype is _F64 and values.ndim == 1:
+        return values.tolist()
+    return list(map(float, values))
+
 
 class Simulator:
     """A quadrotor in lockstep: ``advance`` with held commands, then ``measure``.
@@ -144,7 +154,7 @@ class Simulator:
         ``duration_s`` must be a whole number of physics steps. Commands are
         saturated to ``[0, Tmax]`` by the rotor model (eq. 17).
         """
-        cmd = list(map(float, thrust_cmd_N))
+        cmd = _floats(thrust_cmd_N)
         if len(cmd) != N_ROTORS or not all(map(math.isfinite, cmd)):
             raise ValueError(f"thrust_cmd_N must be {N_ROTORS} finite values, got {thrust_cmd_N!r}")
         n = self._steps_in(duration_s)
@@ -193,6 +203,18 @@ class Simulator:
     def truth(self) -> Measurement:
         """The exact measurement of the current state, no effects."""
         return Measurement.from_signals(self.time_s, *self._truth)
+
+    def measured_signals(self) -> tuple[list[float], bool]:
+        """:meth:`measure` as raw numbers, ``(y, landed)``, for a caller that wants
+        only numbers (a lockstep loop): ``y`` is the delivered signal vector, a list
+        of ``N_Y`` floats laid out as :mod:`sim.measurement` says (``Y_POSITION``,
+        ...). Building the :class:`Measurement` costs about as much as the
+        compiled physics step. The list is shared with the simulator: do not modify."""
+        return self._delay.output
+
+    def true_signals(self) -> tuple[list[float], bool]:
+        """:meth:`truth` as raw numbers, ``(y, landed)``, as :meth:`measured_signals`."""
+        return self._truth
 
     def imu(self) -> Imu:
         """Accelerometer (specific force) and gyro as delivered now, body FRD."""

@@ -24,7 +24,7 @@ from enum import IntEnum
 
 import numpy as np
 
-from .messages import LoopSignals
+from .messages import LoopSignals, _fast_init
 
 
 class Loop(IntEnum):
@@ -48,6 +48,7 @@ GAIN_NAME = {Loop.ANGULAR_MOMENTUM: "k_yw", Loop.ATTITUDE: "k_eta",
              Loop.VELOCITY: "k_vI", Loop.POSITION: "k_zeta"}
 
 
+@_fast_init            # built four at a time, at the report rate, by the in-process loop
 @dataclass(frozen=True, slots=True)
 class SectorReport:
     loop: Loop

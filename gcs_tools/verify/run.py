@@ -12,6 +12,7 @@ from airframes import Airframe
 from autopilot.core import FlightController, Loop, PositionSetpoint, SectorReport, VehicleState
 from autopilot.params import ParamStore
 from sim import Simulator
+from sim.measurement import Y_BODY_RATE, Y_EULER, Y_POSITION, Y_VELOCITY
 
 from autopilot.flights import Flight
 
@@ -56,24 +57,31 @@ class VerificationResult:
         return {"rms_m": float(np.sqrt(np.mean(e**2))), "max_m": float(e.max()), "final_m": float(e[-1])}
 
 
-def _state(m) -> VehicleState:
-    return VehicleState(zeta_ned_m=np.asarray(m.position_ned_m, dtype=float),
-                        v_I_ned_m_s=np.asarray(m.velocity_ned_m_s, dtype=float),
-                        eta_rad=np.asarray(m.euler_rad, dtype=float),
-                        w_frd_rad_s=np.asarray(m.body_rate_frd_rad_s, dtype=float))
+def _state(y: list[float]) -> VehicleState:
+    """The controller's input from a simulator signal vector (:meth:`Simulator.measured_signals`)."""
+    return VehicleState(zeta_ned_m=np.array(y[Y_POSITION]), v_I_ned_m_s=np.array(y[Y_VELOCITY]),
+                        eta_rad=np.array(y[Y_EULER]), w_frd_rad_s=np.array(y[Y_BODY_RATE]))
 
 
-def _diverged(position: np.ndarray, euler_rad, zeta_d: np.ndarray) -> bool:
-    error = position - zeta_d
-    distance = math.sqrt(float(error @ error))      # NaN if the state is not finite
-    return (not distance <= DIVERGED_ERROR_M
-            or max(abs(euler_rad[0]), abs(euler_rad[1])) > DIVERGED_TILT_RAD)
+_ROLL, _PITCH, _YAW = range(Y_EULER.start, Y_EULER.stop)
+
+
+def _diverged(position: list[float], roll: float, pitch: float, zeta_d: np.ndarray) -> bool:
+    n, e, d = position
+    n_d, e_d, d_d = zeta_d.tolist()
+    distance = math.sqrt((n - n_d) ** 2 + (e - e_d) ** 2 + (d - d_d) ** 2)   # NaN if not finite
+    return not distance <= DIVERGED_ERROR_M or max(abs(roll), abs(pitch)) > DIVERGED_TILT_RAD
 
 
 def run_verification(airframe: Airframe, flight: Flight, effects: frozenset[str] = frozenset(),
                      seed: int = 0, params: ParamStore | None = None,
                      physics_rate_hz: float = 1000.0, report_every: int = 10) -> VerificationResult:
-    """Fly ``flight`` from a hover at its start point; stop early if the vehicle diverges."""
+    """Fly ``flight`` from a hover at its start point; stop early if the vehicle diverges.
+
+    The loop reads the simulator's raw signal vectors (``measured_signals``,
+    ``true_signals``) rather than :class:`sim.Measurement` objects: building those
+    twice a step cost about as much as the compiled physics.
+    """
     params = params or ParamStore(airframe)
     config = params.controller_config()
     Ts = config.Ts_s
@@ -81,31 +89,33 @@ def run_verification(airframe: Airframe, flight: Flight, effects: frozenset[str]
                     initial_position_ned_m=flight.start_ned_m, initial_yaw_rad=flight.start_yaw_rad,
                     start_hovering=True)
     fc = FlightController(config, zeta0_ned_m=flight.start_ned_m, psi0_rad=flight.start_yaw_rad)
-    fc.reset(_state(sim.measure()), rotor_thrust_N=config.hover_thrust_N / 4)
+    fc.reset(_state(sim.measured_signals()[0]), rotor_thrust_N=config.hover_thrust_N / 4)
     monitor = params.stability_monitor()
     gains = fc.gains
     trace = Trace()
+    t_s, zeta, zeta_s_trace, zeta_d_trace = (trace.t_s, trace.zeta_ned_m, trace.zeta_s_ned_m,
+                                             trace.zeta_d_ned_m)
+    psi, psi_d = trace.psi_rad, trace.psi_d_rad
     steps = int(round(flight.duration_s / Ts))
     stable = True
     wall0 = time.perf_counter()
     for k in range(steps):
-        t = k * Ts
-        zeta_s, psi_s = flight.setpoint(t)
-        out = fc.step(_state(sim.measure()), PositionSetpoint(zeta_s, psi_s))
+        zeta_s, psi_s = flight.setpoint(k * Ts)
+        out = fc.step(_state(sim.measured_signals()[0]), PositionSetpoint(zeta_s, psi_s))
         monitor.update(out.signals)
         sim.advance(out.thrust_cmd_N, Ts)
-        truth = sim.truth()
-        position = np.asarray(truth.position_ned_m, dtype=float)
-        trace.t_s.append(truth.time_s)
-        trace.zeta_ned_m.append(position)
-        trace.zeta_s_ned_m.append(zeta_s)
-        trace.zeta_d_ned_m.append(out.zeta_d_ned_m)
-        trace.psi_rad.append(float(truth.euler_rad[2]))
-        trace.psi_d_rad.append(out.psi_d_rad)
+        y = sim.true_signals()[0]
+        time_s, position = sim.time_s, y[Y_POSITION]
+        t_s.append(time_s)
+        zeta.append(np.array(position))
+        zeta_s_trace.append(zeta_s)
+        zeta_d_trace.append(out.zeta_d_ned_m)
+        psi.append(y[_YAW])
+        psi_d.append(out.psi_d_rad)
         if k % report_every == 0 or k == steps - 1:
-            trace.report_t_s.append(truth.time_s)
+            trace.report_t_s.append(time_s)
             trace.reports.append(monitor.reports(gains))
-        if _diverged(position, truth.euler_rad, out.zeta_d_ned_m):
+        if _diverged(position, y[_ROLL], y[_PITCH], out.zeta_d_ned_m):
             stable = False
             break
     wall = time.perf_counter() - wall0
