@@ -4,7 +4,11 @@
 
 Flies the `paper` flight (201 s) for both airframes with physics at 1 kHz and
 prints simulated seconds per wall second (median of the repeats) and the
-per-step cost split: controller + monitor, simulator, and the loop around them.
+per-step cost split: controller, monitor, simulator (``advance`` plus the raw
+signal reads and the VehicleState the loop builds), and the loop around them
+(setpoint, trace, reports) by difference. For reference it also prints what
+``measure()`` + ``truth()`` (the Measurement objects the loop no longer builds)
+would add.
 """
 
 from __future__ import annotations
@@ -16,10 +20,11 @@ import time
 import numpy as np
 
 from airframes import load_airframe
-from autopilot.core import PositionSetpoint, VehicleState
+from autopilot.core import PositionSetpoint
 from autopilot.flights import load_flight
 from autopilot.params import ParamStore
 from gcs_tools.verify import run_verification
+from gcs_tools.verify.run import _state
 from sim import Simulator, parse_effects
 
 
@@ -31,9 +36,7 @@ def split(name: str, effects: frozenset, steps: int = 5000) -> dict[str, float]:
     from autopilot.core import FlightController
     sim = Simulator(af, effects=effects, initial_position_ned_m=(0, 0, -1), start_hovering=True)
     fc, monitor = FlightController(config, (0, 0, -1)), params.stability_monitor()
-    m = sim.measure()
-    state = VehicleState(np.asarray(m.position_ned_m), np.asarray(m.velocity_ned_m_s),
-                         np.asarray(m.euler_rad), np.asarray(m.body_rate_frd_rad_s))
+    state = _state(sim.measured_signals()[0])
     setpoint = PositionSetpoint(np.array([1.0, 0.0, -1.0]), 0.3)
     out = fc.step(state, setpoint)
 
@@ -44,8 +47,9 @@ def split(name: str, effects: frozenset, steps: int = 5000) -> dict[str, float]:
         return (time.perf_counter() - t0) / steps * 1e6
     return {"controller": per_step(lambda: fc.step(state, setpoint)),
             "monitor": per_step(lambda: monitor.update(out.signals)),
-            "simulator": per_step(lambda: (sim.advance(out.thrust_cmd_N, config.Ts_s), sim.measure(),
-                                           sim.truth()))}
+            "simulator": per_step(lambda: (sim.advance(out.thrust_cmd_N, config.Ts_s),
+                                           _state(sim.measured_signals()[0]), sim.true_signals())),
+            "(measure+truth)": per_step(lambda: (sim.measure(), sim.truth()))}
 
 
 def main() -> None:
@@ -66,10 +70,12 @@ def main() -> None:
         parts = split(name, effects)
         steps_per_s = 1.0 / af.control.Ts_s
         total_us = 1e6 / (statistics.median(ratios) * steps_per_s)
+        reference = parts.pop("(measure+truth)")
         loop = total_us - sum(parts.values())
         print(f"{af.name:12s} {statistics.median(ratios):7.1f}x real time (median of {args.repeat}; "
               f"min {min(ratios):.1f}, max {max(ratios):.1f}); per control step {total_us:.0f} us = "
-              + ", ".join(f"{k} {v:.0f}" for k, v in parts.items()) + f", loop and trace {loop:.0f}")
+              + ", ".join(f"{k} {v:.0f}" for k, v in parts.items()) + f", loop and trace {loop:.0f}"
+              f" (Measurement objects would add {reference:.0f})")
 
 
 if __name__ == "__main__":
