@@ -4,9 +4,12 @@
 
 Flies the `paper` flight (201 s) through `python -m sim` and `python -m autopilot`
 over UDP for both airframes and prints simulated seconds per wall second, then
-the per-step cost split measured in one process: physics, MAVLink encode +
-decode of one exchange, control (controller + monitor), and the remainder
-(transport, scheduling, telemetry) by difference.
+the per-step cost split measured in one process, on the code paths the two
+processes run: physics (``Simulator.advance``), the simulator's MAVLink side
+(``sim.measure()`` + ``HilEncoder.datagram`` + decoding the answer), the
+autopilot's MAVLink side (``FrameDecoder`` on the datagram, ODOMETRY to
+VehicleState, packing HIL_ACTUATOR_CONTROLS), control (controller + monitor),
+and the remainder (transport, scheduling, telemetry) by difference.
 """
 
 from __future__ import annotations
@@ -23,9 +26,12 @@ import numpy as np
 from airframes import load_airframe
 from autopilot.core import FlightController, PositionSetpoint, VehicleState
 from autopilot.mavlink.dialect import mavlink as mav
+from autopilot.mavlink.fastpath import FrameDecoder
+from autopilot.mavlink.translate import actuator_controls, state_from_odometry
 from autopilot.params import ParamStore
 from gcs_tools.launcher import Sitl, SitlOptions
 from sim import Simulator, parse_effects
+from sim.hil_messages import HilEncoder, clamp_controls, decode_datagram
 
 FLIGHT_S = 201.0
 
@@ -71,17 +77,29 @@ def split(name: str, effects: frozenset) -> dict[str, float]:
     state = VehicleState(np.array([0, 0, -1.0]), np.zeros(3), np.zeros(3), np.zeros(3))
     setpoint = PositionSetpoint(np.array([1.0, 0.0, -1.0]), 0.3)
     out = fc.step(state, setpoint)
-    packer, parser = mav.MAVLink(None, 1, 1), mav.MAVLink(None)
-    odo = mav.MAVLink_odometry_message(0, 1, 1, 0, 0, -1, [1, 0, 0, 0], 0, 0, 0, 0, 0, 0,
-                                       [float("nan")] * 21, [float("nan")] * 21)
-    imu = mav.MAVLink_hil_sensor_message(0, 0, 0, -9.8, 0, 0, 0, 0.2, 0, 0.4, 950, 0, 500, 15, 7167)
-    act = mav.MAVLink_hil_actuator_controls_message(0, [0.3] * 16, 129, 1)
+    encoder = HilEncoder()
+    packer, fallback = mav.MAVLink(None, 1, 1), mav.MAVLink(None)
+    decoder = FrameDecoder([mav.MAVLink_odometry_message, mav.MAVLink_hil_state_quaternion_message],
+                           fallback, lazy=[mav.MAVLink_hil_sensor_message, mav.MAVLink_hil_gps_message])
+    time_usec = [0]
 
-    def codec():
-        parser.parse_buffer(odo.pack(packer) + imu.pack(packer))
-        parser.parse_buffer(act.pack(packer))
+    def sim_side():
+        time_usec[0] += 10_000
+        return encoder.datagram(time_usec[0], sim.measure(), sim.wind_ned_m_s)
+
+    def autopilot_side(datagram: bytes) -> bytes:
+        for msg in decoder.decode(datagram):
+            if msg.get_type() == "ODOMETRY":
+                state_from_odometry(msg)
+        return mav.MAVLink_hil_actuator_controls_message(
+            time_usec[0], actuator_controls(out.thrust_cmd_N, config.Tmax_N), 129, 1).pack(packer)
+
+    datagram = sim_side()
+    answer = autopilot_side(datagram)
     return {"physics": per_step(lambda: sim.advance(out.thrust_cmd_N, config.Ts_s)),
-            "encode+decode": per_step(codec),
+            "sim MAVLink": per_step(lambda: clamp_controls(decode_datagram(answer)[1][0][1])
+                                    and sim_side()),
+            "autopilot MAVLink": per_step(lambda: autopilot_side(datagram)),
             "control": per_step(lambda: monitor.update(fc.step(state, setpoint).signals))}
 
 
