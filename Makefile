@@ -4,7 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
 
-.PHONY: sitl test venv clean
+.PHONY: sitl demo test venv clean
 
 venv: $(STAMP)
 
@@ -18,6 +18,10 @@ $(STAMP): pyproject.toml
 # The main job: simulator + autopilot with the defaults (Ctrl-C stops both).
 sitl: $(STAMP)
 	$(BIN)/sectorpilot sitl
+
+# The paper's reference flight flown over MAVLink from the ground (SITL on free ports).
+demo: $(STAMP)
+	$(BIN)/python -m gcs_tools.demo
 
 test: $(STAMP)
 	$(BIN)/python -m pytest

@@ -3,9 +3,13 @@
 The file is ``t,north,east,down,yaw`` (yaw in degrees; :func:`autopilot.flights.parse_setpoint_csv`,
 the same format as ``sectorpilot verify --flight FILE``): each row holds from its t to the
 next, the last row's t ends the flight. The command arms if needed, starts offboard (on
-the ground or in the air), sends the setpoint of the moment at the file's timing
-(``--speed N`` plays it N times faster, to match a SITL started with ``--speed N``), holds the
+the ground or in the air), sends the setpoint of the moment at the file's timing, holds the
 last point for ``--hold`` seconds, then stops offboard (the vehicle goes to HOLD).
+
+The file's clock is the vehicle's (``--clock vehicle``, the default): the time since boot
+stamped on its ATTITUDE messages, i.e. simulation time in SITL, so the file is flown at
+the right pace at any ``sectorpilot sitl --speed``, even ``max``. ``--clock wall`` uses this
+computer's clock instead, ``--speed N`` times faster.
 """
 
 from __future__ import annotations
@@ -30,8 +34,11 @@ def add_parser(sub) -> None:
                     "yaw in degrees.")
     p.add_argument("file", type=Path, metavar="FILE.csv", help="CSV with a header t,north,east,down,yaw")
     add_link_args(p)
+    p.add_argument("--clock", choices=("vehicle", "wall"), default="vehicle",
+                   help="time base of the file: the vehicle's time since boot (simulation time in "
+                        "SITL) or this computer's clock (default: vehicle)")
     p.add_argument("--speed", type=float, default=1.0, metavar="N",
-                   help="play the file N times faster than real time: the SITL's --speed (default: 1)")
+                   help="with --clock wall: play the file N times faster (default: 1)")
     p.add_argument("--hold", type=float, default=3.0, metavar="S",
                    help="hold the last point S seconds of file time before stopping (default: 3)")
     p.add_argument("--land", action="store_true", help="land (and wait for the disarm) after stopping")
@@ -46,7 +53,7 @@ def step_function(times, points, yaws_rad):
 
 
 async def fly_setpoints(vehicle, setpoint, duration_s: float, speed: float, hold_s: float,
-                        timeout_s: float, label: str = "setpoints") -> dict:
+                        timeout_s: float, label: str = "setpoints", clock: str = "vehicle") -> dict:
     """Arm, offboard, follow ``setpoint(t) -> ((n, e, d), yaw_rad)`` for ``duration_s`` of file time
     (played ``speed`` times faster), hold the last point ``hold_s``, stop -> HOLD. Returns stats."""
     from mavsdk.asyncio.plugins.offboard import OffboardError, PositionNedYaw
@@ -70,12 +77,27 @@ async def fly_setpoints(vehicle, setpoint, duration_s: float, speed: float, hold
     except OffboardError as exc:
         raise VehicleError(f"the vehicle refused offboard: {exc}") from None
 
+    async def vehicle_s() -> float:
+        return (await t.attitude_euler()).timestamp_us * 1e-6
+
+    if clock == "vehicle":
+        await first(t.subscribe_attitude_euler(), timeout_s, "attitude")
+        if await vehicle_s() <= 0.0:
+            raise VehicleError("the vehicle's ATTITUDE carries no time: use --clock wall")
+        v0 = await vehicle_s()
+
+        async def now_s() -> float:
+            return await vehicle_s() - v0
+    else:
+        w0 = time.monotonic()
+
+        async def now_s() -> float:
+            return (time.monotonic() - w0) * speed
     end = duration_s + hold_s
-    t0 = time.monotonic()
     next_print, sq_err, n_err, max_err = 0.0, 0.0, 0, 0.0
     last_mode_ok = time.monotonic()
     while True:
-        tf = (time.monotonic() - t0) * speed
+        tf = await now_s()
         if tf >= end:
             break
         target = sp(min(tf, duration_s))
@@ -133,9 +155,9 @@ def run(args: argparse.Namespace) -> int:
     async def flow():
         async with connect(args.connect, args.timeout) as vehicle:
             say(f"{args.file}: {len(times)} setpoints over {times[-1]:g} s"
-                + (f", played {args.speed:g}x" if args.speed != 1 else ""))
+                + (f", played {args.speed:g}x" if args.clock == "wall" and args.speed != 1 else ""))
             await fly_setpoints(vehicle, setpoint, times[-1], args.speed, args.hold, args.timeout,
-                                args.file.name)
+                                args.file.name, args.clock)
             if args.land:
                 say("landing")
                 await vehicle.action.land()

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-from .ground import SPEED, assert_one_line_error, sectorpilot, vehicle  # noqa: F401
+from .ground import assert_one_line_error, sectorpilot, vehicle  # noqa: F401
 
 CSV = """t,north,east,down,yaw
 0,0,0,-2,0
@@ -18,8 +18,7 @@ POINTS = [((0, 0, -2), 0), ((2, 0, -2), 90), ((2, 2, -3), 180), ((0, 2, -2), -90
 
 def test_offboard_follows_the_csv_from_the_ground(vehicle, tmp_path):  # noqa: F811
     (tmp_path / "sq.csv").write_text(CSV)
-    p = sectorpilot("offboard", tmp_path / "sq.csv", "--connect", vehicle.connect, "--speed", SPEED,
-                    "--hold", "4")
+    p = sectorpilot("offboard", tmp_path / "sq.csv", "--connect", vehicle.connect, "--hold", "4")
     assert p.returncode == 0, p.stderr
     assert "starting offboard" in p.stderr and "now HOLD" in p.stderr
     assert vehicle.listener.get("HEARTBEAT").custom_mode == 0x03040000        # HOLD
