@@ -16,6 +16,8 @@ from __future__ import annotations
 
 import argparse
 import csv
+import socket
+import threading
 import statistics
 import tempfile
 import time
@@ -46,11 +48,32 @@ def last_time(record: Path) -> float:
         return 0.0
 
 
-def lockstep_ratio(name: str, effects: str, pin: str) -> float:
+class Sink:
+    """A ground station that listens and drops everything: the vehicle's telemetry has
+    somewhere to go, as with QGroundControl or MAVSDK connected (sending into a closed
+    port costs the sender an ICMP round in the kernel)."""
+
+    def __init__(self):
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.sock.bind(("127.0.0.1", 0))
+        self.port = self.sock.getsockname()[1]
+        threading.Thread(target=self._drain, daemon=True).start()
+
+    def _drain(self):
+        while True:
+            try:
+                self.sock.recv(65535)
+            except OSError:
+                return
+
+
+def lockstep_ratio(name: str, effects: str, pin: str, listeners: bool = True) -> float:
+    sinks = [Sink(), Sink()] if listeners else None
     with tempfile.TemporaryDirectory() as tmp:
         record = Path(tmp) / "t.csv"
         options = SitlOptions(airframe=name, speed="max", flight="paper", effects=effects, record=record,
-                              log_dir=None, hil_port=0, gcs_port=0, api_port=0, gcs_local_port=0,
+                              log_dir=None, hil_port=0, gcs_port=sinks[0].port if sinks else 0,
+                              api_port=sinks[1].port if sinks else 0, gcs_local_port=0,
                               api_local_port=0, pin_cpu=pin)
         with Sitl(options):
             while last_time(record) < 1.0:
