@@ -208,7 +208,7 @@ def test_udp_roundtrip_by_name_with_mavutil(mavutil_state):
     rx = mavutil.mavlink_connection("udpin:127.0.0.1:0", dialect="sectorpilot")
     conns.append(rx)
     port = rx.port.getsockname()[1]
-    assert port not in (14540, 14550, 4560)
+    assert port not in (14540, 14550, 4560)                 # a free port, never a default
     tx = mavutil.mavlink_connection(f"udpout:127.0.0.1:{port}", dialect="sectorpilot",
                                     source_system=1, source_component=1)
     conns.append(tx)
