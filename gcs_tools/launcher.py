@@ -19,7 +19,8 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-READY_TIMEOUT_S = 60.0
+READY_TIMEOUT_S = 120.0
+"""A fresh checkout's first simulator start compiles its kernel (~10 s, more under load)."""
 
 
 def free_udp_port() -> int:
@@ -205,6 +206,9 @@ class Sitl:
         if self.options.log_dir:
             tlog = Path(ap.wait_for(r"autopilot: log (.+)$", READY_TIMEOUT_S).group(1))
         extra = [remote for name, (_, remote) in links.items() if name.startswith("extra")]
+        # ready means armable: the simulator's first sample has arrived (a fresh checkout's
+        # first simulator start spends several seconds compiling its kernel)
+        ap.wait_for(r"autopilot: simulator data from", READY_TIMEOUT_S)
         return Endpoints(hil_port=hil_port, gcs_local=links["gcs"][0], gcs_remote=links["gcs"][1],
                          api_local=links["api"][0], api_remote=links["api"][1], extra=extra,
                          tlog=tlog, sysid=sysid)

@@ -136,12 +136,25 @@ def _simulator(args) -> Simulator:
         raise _UsageError(f"--physics-rate {args.physics_rate:g} Hz does not give a whole number "
                           f"of physics steps per control period ({airframe.control.Ts_s:g} s)")
     try:
-        return Simulator(airframe, effects=args.effects, seed=args.seed,
-                         physics_rate_hz=args.physics_rate, initial_position_ned_m=args.start_ned,
-                         initial_yaw_rad=math.radians(args.start_yaw),
-                         start_hovering=args.start_hovering)
+        sim = Simulator(airframe, effects=args.effects, seed=args.seed,
+                        physics_rate_hz=args.physics_rate, initial_position_ned_m=args.start_ned,
+                        initial_yaw_rad=math.radians(args.start_yaw),
+                        start_hovering=args.start_hovering)
     except ValueError as exc:
         raise _UsageError(str(exc)) from None
+    _warm_up(airframe, args)
+    return sim
+
+
+def _warm_up(airframe, args) -> None:
+    """Compile (or load from numba's cache) the physics kernel before the port is announced.
+
+    In a fresh checkout the first compile takes several seconds; done during the first
+    lockstep step, it would stall the link long enough for the autopilot to declare its
+    sensors lost. A throwaway simulator takes one control period instead.
+    """
+    Simulator(airframe, effects=args.effects, physics_rate_hz=args.physics_rate).advance(
+        [0.0] * 4, airframe.control.Ts_s)
 
 
 class CsvRecorder:

@@ -185,6 +185,9 @@ class AutopilotNode:
             return              # unusable sample (non-finite): wait for the next one
         restarted = self.vehicle.time_us is not None and time_us < self.vehicle.time_us
         thrust = self.vehicle.on_sensors(time_us, state)
+        if self._last_sensor_wall is None:
+            # one line for the launcher: from now on the vehicle is armable
+            print(f"autopilot: simulator data from t = {time_us * 1e-6:.3f} s", flush=True)
         self._last_sensor_wall = time.monotonic()
         mode = mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | (
             mav.MAV_MODE_FLAG_SAFETY_ARMED if self.vehicle.armed else 0)
