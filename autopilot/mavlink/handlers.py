@@ -5,7 +5,8 @@ dispatched on their id to small functions that check their parameters and ask
 the :class:`~autopilot.vehicle.Vehicle`. Every command is answered with a
 COMMAND_ACK from our component to its sender (unknown ones UNSUPPORTED, bad
 parameters DENIED); handling is idempotent, so a retransmission gets the same
-answer. Nothing a client sends can raise out of here.
+answer. Refusal reasons queue on the vehicle as events, which the node sends as
+STATUSTEXT right after the replies. Nothing a client sends can raise out of here.
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ from ..navigator.modes import FlightMode, mode_from_custom_mode, mode_from_px4, 
 from ..navigator.offboard import OffboardSetpoint
 from ..vehicle import Vehicle
 from .dialect import mavlink as mav
-from .telemetry import Scheduler, VehicleTelemetry, statustext
+from .telemetry import Scheduler, VehicleTelemetry
 from .translate import geodetic_to_ned
 
 ARM_FORCE_MAGIC = (21196, 2989)         # MAVSDK/PX4 force (and kill), QGroundControl force arm
@@ -55,7 +56,6 @@ class GcsHandlers:
         self.params, self.missions = params, missions
         self.now_wall_s = now_wall_s
         self._builders = telemetry.builders()
-        self._statustext_id = 0
         self._commands: dict[int, Callable[[Command], int]] = {
             mav.MAV_CMD_COMPONENT_ARM_DISARM: self._arm_disarm,
             mav.MAV_CMD_NAV_TAKEOFF: self._takeoff,
@@ -112,15 +112,7 @@ class GcsHandlers:
         result = UNSUPPORTED if handler is None else handler(cmd)
         ack = mav.MAVLink_command_ack_message(cmd.command, result, 0, 0, msg.get_srcSystem(),
                                               msg.get_srcComponent())
-        return [ack] + self._texts() + (cmd.replies if result == ACCEPTED else [])
-
-    def _texts(self) -> list:
-        """STATUSTEXT for the vehicle's queued events (refusal reasons among them)."""
-        out = []
-        for event in self.vehicle.take_events():
-            self._statustext_id = self._statustext_id % 65535 + 1
-            out += statustext(event.severity, event.text, self._statustext_id)
-        return out
+        return [ack] + (cmd.replies if result == ACCEPTED else [])
 
     def _result(self, refused: str | None) -> int:
         if refused:
@@ -276,7 +268,7 @@ class GcsHandlers:
             self.vehicle.refuse(f"Mode 0x{msg.custom_mode:08x} not supported")
         else:
             self._result(self.vehicle.set_mode(mode))
-        return self.telemetry.heartbeat() + self._texts()
+        return self.telemetry.heartbeat()
 
     # -- offboard -----------------------------------------------------------------------------
     def on_SET_POSITION_TARGET_LOCAL_NED(self, msg) -> list:
@@ -312,7 +304,7 @@ class GcsHandlers:
 
     def _offboard_result(self, sp: OffboardSetpoint) -> list:
         self.vehicle.offboard_setpoint(sp)          # refused setpoints become a STATUSTEXT
-        return self._texts()
+        return []
 
     # -- parameters and missions ------------------------------------------------------------------
     def on_PARAM_REQUEST_LIST(self, msg) -> list:
