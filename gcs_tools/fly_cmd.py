@@ -176,26 +176,27 @@ async def hold(vehicle, args, s: State) -> None:
     say("holding")
 
 
-async def land(vehicle, args, s: State) -> None:
+async def _come_down(vehicle, s: State, max_wait: float, start, doing: str, what: str,
+                     where: str) -> None:
+    """Land or return: ask, then wait until the vehicle is on the ground and disarmed."""
     await s.read()
     if s.landed == "ON_GROUND" and not s.armed:
         say("already landed and disarmed")
         return
-    say("landing")
-    await vehicle.action.land()
-    await wait_disarmed_on_ground(vehicle, s, args.max_wait, "the landing (landed and disarmed)")
-    say(f"landed at N {s.ned[0]:.2f} E {s.ned[1]:.2f} m, disarmed")
+    say(doing)
+    await start()
+    await wait_disarmed_on_ground(vehicle, s, max_wait, what)
+    say(f"landed at N {s.ned[0]:.2f} E {s.ned[1]:.2f} m{where}, disarmed")
+
+
+async def land(vehicle, args, s: State) -> None:
+    await _come_down(vehicle, s, args.max_wait, vehicle.action.land, "landing",
+                     "the landing (landed and disarmed)", "")
 
 
 async def rtl(vehicle, args, s: State) -> None:
-    await s.read()
-    if s.landed == "ON_GROUND" and not s.armed:
-        say("already landed and disarmed")
-        return
-    say("returning to launch")
-    await vehicle.action.return_to_launch()
-    await wait_disarmed_on_ground(vehicle, s, args.max_wait, "the return (landed and disarmed)")
-    say(f"landed at N {s.ned[0]:.2f} E {s.ned[1]:.2f} m from home, disarmed")
+    await _come_down(vehicle, s, args.max_wait, vehicle.action.return_to_launch, "returning to launch",
+                     "the return (landed and disarmed)", " from home")
 
 
 async def arm(vehicle, args, s: State) -> None:
