@@ -39,6 +39,16 @@ def home(text: str) -> tuple[float, float, float]:
     return lat, lon, alt
 
 
+def microseconds(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        value = -1
+    if not 0 <= value <= 1_000_000:
+        raise argparse.ArgumentTypeError(f"expected microseconds 0..1000000, got {text!r}")
+    return value
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="python -m autopilot", description=__doc__.split("\n\n")[0])
     p.add_argument("--airframe", default="starmac", help="starmac, hummingbird or a TOML file")
@@ -56,6 +66,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--autopilot", choices=("px4", "generic"), default="px4",
                    help="identity announced in HEARTBEAT (default px4, what MAVSDK and QGC expect)")
     p.add_argument("--log-dir", type=Path, help="write a .tlog of the ground-station links here")
+    p.add_argument("--busy-poll-us", type=microseconds, default=0, metavar="US",
+                   help="poll the simulator this long before blocking; for --speed max with the "
+                        "simulator on another core (default 0)")
     p.add_argument("--flight", help="fly a scripted flight from the first sample: paper, hifreq or a CSV")
     return p
 
@@ -85,7 +98,7 @@ def main(argv: list[str] | None = None) -> int:
     ] + [(f"extra{n}", ("127.0.0.1", 0), remote) for n, remote in enumerate(args.link)]
     config = NodeConfig(hil_address=args.hil or ("127.0.0.1", 4560 + i), links=links, sysid=sysid,
                         compid=args.compid, home=args.home, log_dir=args.log_dir, instance=i,
-                        identity=args.autopilot)
+                        identity=args.autopilot, busy_poll_s=args.busy_poll_us * 1e-6)
     try:
         node = AutopilotNode(Vehicle(ParamStore(airframe), flight, sysid, args.home), config)
     except OSError as exc:

@@ -1,9 +1,13 @@
 """Two-process lockstep speed at --speed max (run by hand, not a test).
 
-    .venv/bin/python benchmarks/bench_sitl.py [--repeat 3] [--effects all] [--pin-cpu auto|none]
+    .venv/bin/python benchmarks/bench_sitl.py [--repeat 3] [--effects all] [--pin-cpu auto|none|N|A,B]
+                                              [--record]
 
 Flies the `paper` flight (201 s) through `python -m sim` and `python -m autopilot`
-over UDP for both airframes and prints simulated seconds per wall second, then
+over UDP for both airframes, with both ground-station links received by this
+process (as QGroundControl and MAVSDK on the same machine would), and prints
+simulated seconds per wall second (from the vehicle's ATTITUDE time, between
+t = 5 s and 195 s), then
 the per-step cost split measured in one process, on the code paths the two
 processes run: physics (``Simulator.advance``), the simulator's MAVLink side
 (``sim.measure()`` + ``HilEncoder.datagram`` + decoding the answer), the
@@ -15,7 +19,7 @@ and the remainder (transport, scheduling, telemetry) by difference.
 from __future__ import annotations
 
 import argparse
-import csv
+import collections
 import socket
 import threading
 import statistics
@@ -38,50 +42,57 @@ from sim.hil_messages import HilEncoder, clamp_controls, decode_datagram
 FLIGHT_S = 201.0
 
 
-def last_time(record: Path) -> float:
-    try:
-        with open(record, "rb") as f:
-            f.seek(max(0, record.stat().st_size - 400))
-            tail = f.read().decode().strip().splitlines()
-        return float(tail[-1].split(",")[0]) if len(tail) > 1 else 0.0
-    except (OSError, ValueError, IndexError):
-        return 0.0
-
-
 class Sink:
-    """A ground station that listens and drops everything: the vehicle's telemetry has
-    somewhere to go, as with QGroundControl or MAVSDK connected (sending into a closed
-    port costs the sender an ICMP round in the kernel)."""
+    """A ground station on this machine: it receives every datagram of one link, as
+    QGroundControl or MAVSDK would, and reads the vehicle's simulation time from the
+    latest ATTITUDE (time_boot_ms is simulation time in lockstep)."""
 
     def __init__(self):
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.sock.bind(("127.0.0.1", 0))
         self.port = self.sock.getsockname()[1]
+        self.recent: collections.deque[bytes] = collections.deque(maxlen=16)
         threading.Thread(target=self._drain, daemon=True).start()
 
     def _drain(self):
         while True:
             try:
-                self.sock.recv(65535)
+                self.recent.append(self.sock.recv(65535))
             except OSError:
                 return
 
+    def sim_time_s(self) -> float:
+        for data in reversed(list(self.recent)):        # newest first
+            parser = mav.MAVLink(None)
+            parser.robust_parsing = True
+            times = [m.time_boot_ms for m in parser.parse_buffer(data) or [] if m.get_type() == "ATTITUDE"]
+            if times:
+                return max(times) * 1e-3
+        return 0.0
 
-def lockstep_ratio(name: str, effects: str, pin: str, listeners: bool = True) -> float:
-    sinks = [Sink(), Sink()] if listeners else None
+    def close(self):
+        self.sock.close()
+
+
+def lockstep_ratio(name: str, effects: str, pin: str, record: bool) -> float:
+    """Simulated seconds per wall second from t = 5 s to 195 s of the paper flight."""
+    sinks = [Sink(), Sink()]
     with tempfile.TemporaryDirectory() as tmp:
-        record = Path(tmp) / "t.csv"
-        options = SitlOptions(airframe=name, speed="max", flight="paper", effects=effects, record=record,
-                              log_dir=None, hil_port=0, gcs_port=sinks[0].port if sinks else 0,
-                              api_port=sinks[1].port if sinks else 0, gcs_local_port=0,
-                              api_local_port=0, pin_cpu=pin)
-        with Sitl(options):
-            while last_time(record) < 1.0:
-                time.sleep(0.01)
-            t0, s0 = time.perf_counter(), last_time(record)
-            while (s := last_time(record)) < FLIGHT_S - 1:
-                time.sleep(0.05)
-            return (s - s0) / (time.perf_counter() - t0)
+        options = SitlOptions(airframe=name, speed="max", flight="paper", effects=effects,
+                              record=Path(tmp) / "t.csv" if record else None, log_dir=None,
+                              hil_port=0, gcs_port=sinks[0].port, api_port=sinks[1].port,
+                              gcs_local_port=0, api_local_port=0, pin_cpu=pin)
+        try:
+            with Sitl(options):
+                def reach(t_s: float) -> tuple[float, float]:
+                    while (s := sinks[1].sim_time_s()) < t_s:
+                        time.sleep(0.05)
+                    return time.perf_counter(), s
+                (w0, s0), (w1, s1) = reach(5.0), reach(FLIGHT_S - 6)
+                return (s1 - s0) / (w1 - w0)
+        finally:
+            for sink in sinks:
+                sink.close()
 
 
 def per_step(f, n: int = 3000) -> float:
@@ -131,10 +142,12 @@ def main() -> None:
     p.add_argument("--repeat", type=int, default=3)
     p.add_argument("--effects", default="none")
     p.add_argument("--pin-cpu", default="auto")
+    p.add_argument("--record", action="store_true", help="the simulator also writes its --record CSV")
     args = p.parse_args()
-    print(f"two-process lockstep, paper flight, --speed max, effects {args.effects}, pin {args.pin_cpu}")
+    print(f"two-process lockstep, paper flight, --speed max, effects {args.effects}, pin {args.pin_cpu}, "
+          f"record {'on' if args.record else 'off'}, two ground-station links read on this machine")
     for name in ("starmac", "hummingbird"):
-        ratios = [lockstep_ratio(name, args.effects, args.pin_cpu) for _ in range(args.repeat)]
+        ratios = [lockstep_ratio(name, args.effects, args.pin_cpu, args.record) for _ in range(args.repeat)]
         ratio = statistics.median(ratios)
         Ts = load_airframe(name).control.Ts_s
         step_us = Ts * 1e6 / ratio

@@ -54,7 +54,7 @@ class SitlOptions:
     api_port: int | None = None
     gcs_local_port: int | None = None
     api_local_port: int | None = None
-    pin_cpu: str = "auto"                               # auto | none | N
+    pin_cpu: str = "auto"                               # auto | none | N | A,B
 
     def port(self, explicit: int | None, base: int) -> int:
         return base + self.instance if explicit is None else explicit
@@ -127,15 +127,32 @@ class _Child:
                 self.proc.wait()
 
 
-def _pin(options: SitlOptions) -> list[str]:
-    """taskset prefix: in lockstep the two processes alternate, so one core avoids
-    cross-core wake-ups (see docs/sitl.md); `auto` pins only at --speed max."""
+BUSY_POLL_US = 1000
+"""At --speed max on two cores, each process polls for its peer's datagram this long
+before blocking (docs/sitl.md, Speed)."""
+
+
+def _placement(options: SitlOptions) -> tuple[list[str], list[str], list[str]]:
+    """(simulator prefix, autopilot prefix, extra arguments of both) for --pin-cpu.
+
+    In lockstep the two processes alternate, and waking a blocked process on another
+    core costs ~80-100 us. `auto` at --speed max: with two cores, one each, polling
+    for the peer's datagram instead of blocking (so each keeps its cache and the
+    autopilot's telemetry overlaps the physics); with one core, both on it, blocking.
+    `N` pins both to core N, blocking; `A,B` the simulator to A and the autopilot to
+    B, polling. Below --speed max `auto` leaves placement to the kernel."""
     choice = options.pin_cpu
-    if choice == "none" or (choice == "auto" and options.speed != "max"):
-        return []
-    cpus = sorted(os.sched_getaffinity(0))
-    cpu = cpus[-1] if choice == "auto" else int(choice)
-    return ["taskset", "-c", str(cpu)] if _has_taskset() else []
+    if choice == "none" or (choice == "auto" and options.speed != "max") or not _has_taskset():
+        return [], [], []
+    if choice == "auto":
+        cpus = sorted(os.sched_getaffinity(0))
+        pair = (cpus[-1], cpus[-2]) if len(cpus) >= 2 else (cpus[-1],)
+    else:
+        pair = tuple(int(c) for c in choice.split(","))
+    if len(pair) == 1:
+        return ["taskset", "-c", str(pair[0])], ["taskset", "-c", str(pair[0])], []
+    return (["taskset", "-c", str(pair[0])], ["taskset", "-c", str(pair[1])],
+            ["--busy-poll-us", str(BUSY_POLL_US)])
 
 
 def _has_taskset() -> bool:
@@ -155,8 +172,8 @@ class Sitl:
 
     def start(self) -> Endpoints:
         o = self.options
-        prefix = _pin(o)
-        sim_argv = [*prefix, sys.executable, "-m", "sim", "--airframe", o.airframe,
+        sim_prefix, ap_prefix, placement_args = _placement(o)
+        sim_argv = [*sim_prefix, sys.executable, "-m", "sim", *placement_args, "--airframe", o.airframe,
                     "--hil-port", str(o.port(o.hil_port, 4560)), "--speed", o.speed,
                     "--effects", o.effects, "--seed", str(o.seed), "--home", o.home,
                     "--state-message", o.state_message]
@@ -176,7 +193,8 @@ class Sitl:
         try:
             self.sim = _Child("simulator", sim_argv, self.echo)
             hil_port = int(self.sim.wait_for(r"sim: listening on udp [\d.]+:(\d+)", READY_TIMEOUT_S).group(1))
-            ap_argv = [*prefix, sys.executable, "-m", "autopilot", "--airframe", o.airframe,
+            ap_argv = [*ap_prefix, sys.executable, "-m", "autopilot", *placement_args,
+                       "--airframe", o.airframe,
                        "--instance", str(o.instance), "--hil", f"127.0.0.1:{hil_port}", "--home", o.home,
                        "--gcs-port", str(o.port(o.gcs_port, 14550)),
                        "--api-port", str(o.port(o.api_port, 14540)),

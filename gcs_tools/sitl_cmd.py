@@ -30,8 +30,10 @@ def add_parser(sub) -> None:
                    help="fly a scripted flight from a hover at its start point (as `verify` does)")
     g.add_argument("--state-message", choices=("odometry", "hil_state_quaternion"), default="odometry")
     g.add_argument("--record", type=Path, metavar="CSV", help="the simulator writes the true trajectory here")
-    g.add_argument("--pin-cpu", default="auto", metavar="auto|none|N",
-                   help="run both processes on one core (auto: only at --speed max)")
+    g.add_argument("--pin-cpu", default="auto", metavar="auto|none|N|A,B",
+                   help="core placement: auto (at --speed max: one core each, polling, on two "
+                        "cores; both on one core otherwise), none, both on core N, or the "
+                        "simulator on A and the autopilot on B")
     ports = p.add_argument_group("ports (override the instance defaults)")
     for name in ("hil-port", "gcs-port", "api-port", "gcs-local-port", "api-local-port"):
         ports.add_argument(f"--{name}", type=int)
@@ -57,6 +59,15 @@ def _validate(args) -> None:
                 raise ValueError
         except ValueError:
             raise UsageError(f"--speed must be a positive number or max, got {args.speed!r}") from None
+    if args.pin_cpu not in ("auto", "none"):
+        import os
+        try:
+            cpus = [int(c) for c in args.pin_cpu.split(",")]
+        except ValueError:
+            cpus = []
+        if not 1 <= len(cpus) <= 2 or not set(cpus) <= os.sched_getaffinity(0):
+            raise UsageError(f"--pin-cpu must be auto, none, N or A,B with cores from "
+                             f"{sorted(os.sched_getaffinity(0))}, got {args.pin_cpu!r}")
     if not 0 <= args.instance <= 100:
         raise UsageError("--instance must be in 0..100")
 

@@ -117,6 +117,10 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--home", type=_home, default=Home(), metavar="LAT,LON,ALT",
                    help="geodetic NED origin, deg, deg, m AMSL (default 47.397742,8.545594,488)")
     p.add_argument("--record", metavar="PATH.csv", help="CSV of the true state after each step")
+    p.add_argument("--busy-poll-us", type=lambda t: _number(
+        t, lambda v: 0 <= v <= 1_000_000, "microseconds 0..1000000", int), default=0, metavar="US",
+                   help="poll for the autopilot's answer this long before blocking; for --speed "
+                        "max with the autopilot on another core (default 0)")
     return p
 
 
@@ -194,7 +198,7 @@ def _serve(args) -> int:
             recorder = CsvRecorder(args.record)
             resources.callback(recorder.close)
         try:
-            link = HilLink(args.hil_host, args.hil_port)
+            link = HilLink(args.hil_host, args.hil_port, busy_poll_s=args.busy_poll_us * 1e-6)
         except OSError as exc:
             print(f"sim: error: cannot bind udp {args.hil_host}:{args.hil_port}: {exc}",
                   file=sys.stderr)

@@ -12,7 +12,7 @@ from __future__ import annotations
 import socket
 import struct
 import sys
-from time import monotonic
+from time import monotonic, perf_counter
 
 from .hil_messages import HilEncoder, clamp_controls, decode_datagram
 
@@ -45,10 +45,16 @@ class HilLink:
         Where to bind (``port`` 0: an ephemeral port, see :attr:`address`).
     log : callable
         Receives one line per event (autopilot connected / moved, clamped controls).
+    busy_poll_s : float
+        Before each blocking receive, poll the socket for up to this long (0: block at
+        once). With the autopilot on another core this saves the ~80-100 us wake-up of
+        a blocked process at every step (docs/sitl.md, Speed); a silent autopilot still
+        finds the simulator blocked after the window, not spinning.
     """
 
-    def __init__(self, host: str, port: int, log=_log):
+    def __init__(self, host: str, port: int, log=_log, busy_poll_s: float = 0.0):
         self.log = log
+        self.busy_poll_s = busy_poll_s
         self.autopilot = None
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         try:
@@ -97,12 +103,25 @@ class HilLink:
         except OSError:
             pass    # e.g. no buffer space: the re-send timeout covers it
 
+    def _recvfrom(self):
+        """One datagram: polled for up to :attr:`busy_poll_s`, then waited for (raises
+        OSError, ``TimeoutError`` included, as ``recvfrom`` does)."""
+        if self.busy_poll_s > 0:
+            end = perf_counter() + self.busy_poll_s
+            while True:
+                try:
+                    return self.sock.recvfrom(MAX_DATAGRAM_BYTES, socket.MSG_DONTWAIT)
+                except BlockingIOError:
+                    if perf_counter() >= end:
+                        break
+        return self.sock.recvfrom(MAX_DATAGRAM_BYTES)
+
     def _receive(self):
         """The HIL_ACTUATOR_CONTROLS answers of one received datagram, [] on a timeout,
         a socket error (an ICMP port-unreachable of a gone autopilot) or an invalid
         datagram; a valid datagram also updates :attr:`autopilot`."""
         try:
-            data, source = self.sock.recvfrom(MAX_DATAGRAM_BYTES)
+            data, source = self._recvfrom()
         except OSError:
             return []
         valid, answers = decode_datagram(data)

@@ -10,6 +10,11 @@ from .dialect import mavlink
 
 Address = tuple[str, int]
 
+MAX_DATAGRAM_BYTES = 1200
+"""Queued frames go out together, as PX4 sends them, in datagrams of at most this
+size (a single larger frame alone): one ``sendto`` per link and tick instead of one
+per message, well under an Ethernet MTU and MAVSDK's 2 KiB receive buffer."""
+
 
 class TlogWriter:
     """The standard .tlog: each frame preceded by its 8-byte big-endian timestamp (µs).
@@ -54,13 +59,29 @@ class UdpLink:
         self.parser = mavlink.MAVLink(None)
         self.parser.robust_parsing = True
 
+        self._queue: list[bytes] = []
+        self._queued_bytes = 0
+
     def targets(self) -> set[Address]:
         return self.peers | ({self.remote} if self.remote else set())
 
     def send(self, frame: bytes) -> None:
+        """Queue ``frame``; :meth:`flush` sends the queue."""
+        if self._queued_bytes + len(frame) > MAX_DATAGRAM_BYTES:
+            self.flush()
+        self._queue.append(frame)
+        self._queued_bytes += len(frame)
+
+    def flush(self) -> None:
+        """Send the queued frames as one datagram to every target."""
+        if not self._queue:
+            return
+        datagram = b"".join(self._queue)
+        self._queue.clear()
+        self._queued_bytes = 0
         for address in self.targets():
             try:
-                self.sock.sendto(frame, address)
+                self.sock.sendto(datagram, address)
             except OSError:
                 pass            # nobody listening (ICMP port unreachable) is not an error
 
@@ -93,4 +114,5 @@ class UdpLink:
             return []
 
     def close(self) -> None:
+        self.flush()
         self.sock.close()

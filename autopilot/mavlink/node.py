@@ -2,9 +2,13 @@
 
 Single-threaded: ``select`` on every socket. A sensor datagram from the
 simulator drives one control step (lockstep: the autopilot's clock *is* the
-simulation time in the datagram) and the telemetry due at that time. The wall
-clock is used only to notice that the simulator went silent, to keep a 1 Hz
-heartbeat going meanwhile, and to flush the log.
+simulation time in the datagram): the answer goes out first, then the telemetry
+due at that time, queued per link and sent together when the loop turns. With
+``busy_poll_s`` the simulator socket is polled between steps instead (the
+simulator on another core answers within microseconds at ``--speed max``), and
+the ground-station sockets every :data:`GCS_POLL_S` of wall time. The wall
+clock is used only for that, to notice that the simulator went silent, to keep
+a 1 Hz heartbeat going meanwhile, and to flush the log.
 """
 
 from __future__ import annotations
@@ -12,6 +16,7 @@ from __future__ import annotations
 import select
 import socket
 import time
+from time import perf_counter
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -30,6 +35,9 @@ from .translate import actuator_controls, state_from_hil_state_quaternion, state
 LOCKSTEP_FLAG = 1
 SENSOR_TIMEOUT_S = 1.0
 FALLBACK_PERIOD_S = 1.0
+GCS_POLL_S = 0.001
+"""While busy polling the simulator: wall time between looks at the ground-station
+sockets (and sends of the queued telemetry)."""
 
 
 @dataclass
@@ -44,6 +52,7 @@ class NodeConfig:
     sensor_timeout_s: float = SENSOR_TIMEOUT_S
     identity: str = "px4"                                # or "generic" (MAV_AUTOPILOT_GENERIC)
     telemetry_rates_hz: dict[str, float] = field(default_factory=lambda: dict(DEFAULT_RATES_HZ))
+    busy_poll_s: float = 0.0                             # poll the simulator socket this long before select
 
     @property
     def autopilot_type(self) -> int:
@@ -173,7 +182,10 @@ class AutopilotNode:
 
     # -- input ------------------------------------------------------------------------------
     def _on_hil(self) -> None:
-        for msg in self.hil.receive():
+        self._on_hil_messages(self.hil.receive())
+
+    def _on_hil_messages(self, messages: list) -> None:
+        for msg in messages:
             kind = msg.get_type()
             if kind == "ODOMETRY":
                 self._control_step(msg.time_usec, state_from_odometry(msg))
@@ -222,12 +234,34 @@ class AutopilotNode:
             self.tlog.flush()
             self._last_flush_wall = now
 
+    def _busy_serve(self) -> bool:
+        """Serve simulator datagrams, polling for each up to ``busy_poll_s``, for at most
+        :data:`GCS_POLL_S` of wall time. True if it stopped on that cadence, False if the
+        simulator stayed quiet for a whole poll window (then the caller blocks)."""
+        recv, decode, window = self.hil.sock.recv, self.hil.decoder.decode, self.config.busy_poll_s
+        start = deadline = perf_counter()
+        deadline += window
+        while self.running:
+            try:
+                data = recv(65535)
+            except OSError:     # nothing yet (BlockingIOError), or an ICMP error of a send
+                if perf_counter() >= deadline:
+                    return False
+                continue
+            self._on_hil_messages(decode(data))
+            now = perf_counter()
+            if now - start >= GCS_POLL_S:
+                return True
+            deadline = now + window
+        return True
+
     def run(self) -> None:
         sockets = {self.hil.sock: None, **{link.sock: link for link in self.links}}
         self.hil.heartbeat()
         try:
             while self.running:
-                ready, _, _ = select.select(list(sockets), [], [], 0.2)
+                busy = self.config.busy_poll_s > 0.0 and self._busy_serve()
+                ready, _, _ = select.select(list(sockets), [], [], 0.0 if busy else 0.2)
                 for sock in ready:
                     link = sockets[sock]
                     if link is None:
@@ -235,6 +269,8 @@ class AutopilotNode:
                     else:
                         self._on_gcs(link)
                 self._housekeeping()
+                for link in self.links:
+                    link.flush()
         finally:
             self.close()
 

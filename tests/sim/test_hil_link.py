@@ -171,8 +171,9 @@ def _cpu_s(pid: int) -> float:
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
-def test_a_silent_autopilot_gets_slow_resends_without_spinning(launch):
-    sim, peer = launch()
+@pytest.mark.parametrize("wait", [(), ("--busy-poll-us", "1000")], ids=["blocking", "busy-poll"])
+def test_a_silent_autopilot_gets_slow_resends_without_spinning(launch, wait):
+    sim, peer = launch(*wait)
     peer.heartbeat()
     peer.receive()
     cpu_s, start, times = _cpu_s(sim.proc.pid), time.monotonic(), []
@@ -187,8 +188,9 @@ def test_a_silent_autopilot_gets_slow_resends_without_spinning(launch):
     assert peer.fly(0, [0.0] * 4)["HIL_SENSOR"].time_usec == TS_US
 
 
-def test_hover_thrust_holds_the_hover(launch):
-    sim, peer = launch(*HOVERING_AT_1M)
+@pytest.mark.parametrize("wait", [(), ("--busy-poll-us", "1000")], ids=["blocking", "busy-poll"])
+def test_hover_thrust_holds_the_hover(launch, wait):
+    sim, peer = launch(*HOVERING_AT_1M, *wait)
     peer.heartbeat()
     odom = peer.fly(300, [HOVER] * 4)["ODOMETRY"]
     assert odom.time_usec == 300 * TS_US
@@ -310,6 +312,7 @@ def test_speed_factor_paces_sim_time(launch):
     ("--airframe", "starmac", "--start-ned", "a,b,c"),
     ("--airframe", "starmac", "--speed", "-3"),
     ("--airframe", "starmac", "--state-message", "hil_state"),
+    ("--airframe", "starmac", "--busy-poll-us", "-1"),
     ("--effects", "none"),
 ])
 def test_bad_arguments_exit_2_with_one_line(args):

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import signal
 import subprocess
 import sys
@@ -17,20 +18,36 @@ from .conftest import free_udp_port, recv
 from .test_lockstep import CLIENT_SPEED, arm, connect, fly_to, offboard
 
 
-def start_sim(port: int) -> _Child:
+BUSY_POLL = ("--busy-poll-us", "1000")
+WAITS = pytest.mark.parametrize("wait", [(), BUSY_POLL], ids=["blocking", "busy-poll"])
+
+
+def start_sim(port: int, wait=()) -> _Child:
     child = _Child("simulator", [sys.executable, "-m", "sim", "--airframe", "hummingbird", "--hil-port",
-                                 str(port), "--speed", CLIENT_SPEED], echo=False)
+                                 str(port), "--speed", CLIENT_SPEED, *wait], echo=False)
     child.wait_for(r"sim: listening on udp", 60)
     return child
 
 
-def start_autopilot(hil_port: int, gcs_port: int) -> _Child:
+def start_autopilot(hil_port: int, gcs_port: int, wait=()) -> _Child:
     child = _Child("autopilot", [sys.executable, "-m", "autopilot", "--airframe", "hummingbird", "--hil",
                                  f"127.0.0.1:{hil_port}", "--gcs-port", str(gcs_port), "--api-port",
-                                 str(free_udp_port()), "--gcs-local-port", "0", "--api-local-port", "0"],
-                   echo=False)
+                                 str(free_udp_port()), "--gcs-local-port", "0", "--api-local-port", "0",
+                                 *wait], echo=False)
     child.wait_for(r"autopilot: link api", 60)
     return child
+
+
+def cpu_s(pid: int) -> float:
+    fields = open(f"/proc/{pid}/stat").read().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def cpu_used_s(child: _Child, seconds: float) -> float:
+    """CPU seconds ``child`` uses over the next ``seconds`` of wall time."""
+    before = cpu_s(child.proc.pid)
+    time.sleep(seconds)
+    return cpu_s(child.proc.pid) - before
 
 
 @pytest.fixture
@@ -50,10 +67,11 @@ def no_traceback(child: _Child) -> bool:
     return not any("Traceback" in line for line in child.tail)
 
 
-def test_killing_and_restarting_either_process_leaves_both_running_and_the_vehicle_disarmed(children):
+@WAITS
+def test_killing_and_restarting_either_process_leaves_both_running_and_the_vehicle_disarmed(children, wait):
     hil_port, gcs_port = free_udp_port(), free_udp_port()
-    sim = start_sim(hil_port)
-    autopilot = start_autopilot(hil_port, gcs_port)
+    sim = start_sim(hil_port, wait)
+    autopilot = start_autopilot(hil_port, gcs_port, wait)
     children += [sim, autopilot]
     conn = connect(gcs_port)
     arm(conn)
@@ -66,9 +84,10 @@ def test_killing_and_restarting_either_process_leaves_both_running_and_the_vehic
     recv(conn, "STATUSTEXT", timeout_s=10, condition=lambda m: "sensors unhealthy" in m.text)
     status = recv(conn, "SYS_STATUS", timeout_s=10)
     assert status.onboard_control_sensors_health & mavutil.mavlink.MAV_SYS_STATUS_PREARM_CHECK == 0
+    assert cpu_used_s(autopilot, 1.0) < 0.2                # waiting, not spinning
 
     # it comes back on the same port: time went backwards, the autopilot resets disarmed
-    sim = start_sim(hil_port)
+    sim = start_sim(hil_port, wait)
     children.append(sim)
     recv(conn, "STATUSTEXT", timeout_s=20, condition=lambda m: "restarted" in m.text)
     assert not heartbeat_armed(conn)
@@ -78,7 +97,8 @@ def test_killing_and_restarting_either_process_leaves_both_running_and_the_vehic
     # the autopilot dies and comes back: the simulator follows the new address
     autopilot.proc.send_signal(signal.SIGKILL)
     autopilot.proc.wait()
-    autopilot = start_autopilot(hil_port, gcs_port)
+    assert cpu_used_s(sim, 1.0) < 0.2                      # waiting, not spinning
+    autopilot = start_autopilot(hil_port, gcs_port, wait)
     children.append(autopilot)
     conn = connect(gcs_port)
     assert not heartbeat_armed(conn)
