@@ -63,6 +63,7 @@ class Vehicle:
         self._thrust_cmd_N: np.ndarray | None = None
         self._statuses: tuple[Status, ...] | None = None
         self._pending_config = False
+        self._unfinished_dt_s: float | None = None
 
     def _navigator_config(self, home) -> NavigatorConfig:
         names = {f.name for f in fields(NavigatorConfig)}
@@ -72,7 +73,16 @@ class Vehicle:
     # -- lockstep ---------------------------------------------------------------------------
     def on_sensors(self, time_us: int, state: VehicleState) -> np.ndarray | None:
         """One control step at simulation time ``time_us``; returns rotor thrust commands
-        (None while disarmed). A repeated time gets the same answer without a new step."""
+        (None while disarmed). A repeated time gets the same answer without a new step.
+        The same as :meth:`control` then :meth:`finish_step`."""
+        thrust = self.control(time_us, state)
+        self.finish_step()
+        return thrust
+
+    def control(self, time_us: int, state: VehicleState) -> np.ndarray | None:
+        """The part of :meth:`on_sensors` the answer needs: the navigator and the control
+        law. :meth:`finish_step` must follow before the next step (the node sends the
+        answer in between)."""
         if self.time_us is not None and time_us == self.time_us:
             return self._thrust_cmd_N
         dt = 0.0
@@ -88,9 +98,19 @@ class Vehicle:
         if first and self.flight is not None:
             self._start_flight(state)
         self._thrust_cmd_N = self._control(time_us * 1e-6, state)
-        self.battery.update(dt, None if self._thrust_cmd_N is None
-                            else float(np.sum(self._thrust_cmd_N)) / self.config.hover_thrust_N)
+        self._unfinished_dt_s = dt
         return self._thrust_cmd_N
+
+    def finish_step(self) -> None:
+        """The rest of the step :meth:`control` ran (nothing after a repeated time): the
+        stability monitor on the step's loop signals and the battery."""
+        dt, self._unfinished_dt_s = self._unfinished_dt_s, None
+        if dt is None:
+            return
+        thrust = self._thrust_cmd_N
+        if thrust is not None and self.output is not None:
+            self.monitor.update(self.output.signals)
+        self.battery.update(dt, None if thrust is None else sum(thrust.tolist()) / self.config.hover_thrust_N)
 
     def _control(self, t_s: float, state: VehicleState) -> np.ndarray | None:
         if self.flight is not None:
@@ -109,7 +129,6 @@ class Vehicle:
                 return None
             setpoint = nav.setpoint
         self.output = self.controller.step(state, setpoint)
-        self.monitor.update(self.output.signals)
         return self.output.thrust_cmd_N
 
     def _limit_speed(self, speed_m_s: float | None) -> None:

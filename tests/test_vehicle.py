@@ -89,3 +89,19 @@ def test_a_parameter_change_reaches_the_controller_at_the_next_step(vehicle):
     assert vehicle.controller.config.k_yw == 10.4
     vehicle.on_sensors(20000, state())
     assert vehicle.controller.config.k_yw == 20.0
+
+
+def test_control_then_finish_step_is_on_sensors_split_at_the_answer():
+    """The node answers between the two halves; the monitor and the battery still see
+    every step once, and a repeated time changes neither."""
+    whole, split = (Vehicle(ParamStore(load_airframe("starmac")), load_flight("paper")) for _ in range(2))
+    for k in range(200):
+        s = state(z=-1.0 - 0.001 * k)
+        thrust = whole.on_sensors(k * 20000, s)
+        np.testing.assert_array_equal(split.control(k * 20000, s), thrust)
+        split.finish_step()
+        split.control(k * 20000, s)                 # a re-sent sample: cached, no new step
+        split.finish_step()
+    sums = lambda v: [(e.samples, e.yx, e.xx) for e in v.monitor.loops.values()]  # noqa: E731
+    assert sums(split) == sums(whole) and all(e.samples == 200 for e in split.monitor.loops.values())
+    assert split.battery.consumed_mAh == whole.battery.consumed_mAh > 0

@@ -1,4 +1,5 @@
-"""A fast decoder for the lockstep messages, built on pymavlink's own definitions.
+"""A fast decoder (and the answer's encoder) for the lockstep messages, built on
+pymavlink's own definitions.
 
 pymavlink's ``parse_buffer`` costs about 30 µs for an ODOMETRY frame, a third of
 the whole step budget at 100x real time. The simulator link carries a few
@@ -60,6 +61,25 @@ class _Layout:
             payload += bytes(self.size - len(payload))
         flat = self.unpack(payload[:self.size])
         return self.cls(*[flat[s] for s in self.selectors])
+
+
+class FrameEncoder:
+    """MAVLink 2 frames (unsigned) of one system/component, packed with the generated
+    classes' own ``struct`` layouts and CRC_EXTRA: the same bytes as ``msg.pack``
+    without building a message object (5 us -> 1.5 us for HIL_ACTUATOR_CONTROLS,
+    once per step on the lockstep's critical path)."""
+
+    def __init__(self, system_id: int, component_id: int):
+        self.ids = bytes((system_id, component_id))
+        self.seq = 0
+
+    def frame(self, cls, *wire_fields) -> bytes:
+        """A frame of ``cls`` from its fields in wire order (``cls.ordered_fieldnames``,
+        arrays flattened); trailing zero bytes dropped, as MAVLink 2 requires."""
+        payload = cls.unpacker.pack(*wire_fields).rstrip(b"\0") or b"\0"
+        body = bytes((len(payload), 0, 0, self.seq)) + self.ids + cls.id.to_bytes(3, "little") + payload
+        self.seq = (self.seq + 1) & 0xFF
+        return b"\xfd" + body + _CRC.pack(_crc(body, cls.crc_extra))
 
 
 class FrameDecoder:

@@ -6,7 +6,8 @@ simulation time in the datagram): the answer goes out first, then the telemetry
 due at that time, queued per link and sent together when the loop turns. With
 ``busy_poll_s`` the simulator socket is polled between steps instead (the
 simulator on another core answers within microseconds at ``--speed max``), and
-the ground-station sockets every :data:`GCS_POLL_S` of wall time. The wall
+the ground-station sockets (and the queued telemetry sent) every :data:`GCS_POLL_S`
+of wall time. The wall
 clock is used only for that, to notice that the simulator went silent, to keep
 a 1 Hz heartbeat going meanwhile, and to flush the log.
 """
@@ -24,7 +25,7 @@ from ..navigator.events import (LandedStateChanged, MissionCurrentChanged, Missi
                                 ModeChanged)
 from ..vehicle import Vehicle
 from .dialect import mavlink as mav
-from .fastpath import FrameDecoder
+from .fastpath import FrameDecoder, FrameEncoder
 from .handlers import GcsHandlers
 from .links import Address, TlogWriter, UdpLink
 from .mission_protocol import MissionProtocol
@@ -35,9 +36,11 @@ from .translate import actuator_controls, state_from_hil_state_quaternion, state
 LOCKSTEP_FLAG = 1
 SENSOR_TIMEOUT_S = 1.0
 FALLBACK_PERIOD_S = 1.0
-GCS_POLL_S = 0.001
-"""While busy polling the simulator: wall time between looks at the ground-station
-sockets (and sends of the queued telemetry)."""
+GCS_POLL_S = 0.005
+"""While busy polling the simulator: wall time between looks at the ground-station sockets
+and sends of the queued telemetry (in full datagrams meanwhile). Each datagram wakes a
+ground station, and on the same machine its wake-ups take the CPU from the two polling
+processes: measured, 1 ms gave 80-86x, 5 ms 90-105x for the Hummingbird."""
 
 
 @dataclass
@@ -68,6 +71,7 @@ class HilLink:
         self.sock.setblocking(False)
         self.sock.bind(("127.0.0.1" if sim_address[0] in ("127.0.0.1", "localhost") else "0.0.0.0", 0))
         self.packer = mav.MAVLink(None, srcSystem=sysid, srcComponent=compid)
+        self.encoder = FrameEncoder(sysid, compid)
         fallback = mav.MAVLink(None)
         fallback.robust_parsing = True
         self.decoder = FrameDecoder(
@@ -75,8 +79,16 @@ class HilLink:
             lazy=[mav.MAVLink_hil_sensor_message, mav.MAVLink_hil_gps_message])
 
     def send(self, msg) -> None:
+        self._sendto(msg.pack(self.packer))
+
+    def send_controls(self, time_us: int, controls: list[float], mode: int) -> None:
+        """HIL_ACTUATOR_CONTROLS answering ``time_us``, flagged lockstep."""
+        self._sendto(self.encoder.frame(mav.MAVLink_hil_actuator_controls_message, time_us,
+                                        LOCKSTEP_FLAG, *controls, mode))
+
+    def _sendto(self, frame: bytes) -> None:
         try:
-            self.sock.sendto(msg.pack(self.packer), self.sim_address)
+            self.sock.sendto(frame, self.sim_address)
         except OSError:
             pass                # the simulator is not there (yet)
 
@@ -196,15 +208,15 @@ class AutopilotNode:
         if state is None:
             return              # unusable sample (non-finite): wait for the next one
         restarted = self.vehicle.time_us is not None and time_us < self.vehicle.time_us
-        thrust = self.vehicle.on_sensors(time_us, state)
+        thrust = self.vehicle.control(time_us, state)
         if self._last_sensor_wall is None:
             # one line for the launcher: from now on the vehicle is armable
             print(f"autopilot: simulator data from t = {time_us * 1e-6:.3f} s", flush=True)
         self._last_sensor_wall = time.monotonic()
         mode = mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | (
             mav.MAV_MODE_FLAG_SAFETY_ARMED if self.vehicle.armed else 0)
-        self.hil.send(mav.MAVLink_hil_actuator_controls_message(
-            time_us, actuator_controls(thrust, self._Tmax_N), mode, LOCKSTEP_FLAG))
+        self.hil.send_controls(time_us, actuator_controls(thrust, self._Tmax_N), mode)
+        self.vehicle.finish_step()
         if restarted:
             self.scheduler.reset()
         self.send(self.scheduler.due(time_us))

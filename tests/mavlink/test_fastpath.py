@@ -68,3 +68,16 @@ def test_lazy_messages_are_kept_and_built_only_when_asked():
     imu = d.latest(mav.MAVLink_hil_sensor_message)
     assert imu.zacc == pytest.approx(-9.8) and imu.fields_updated == 7167
     assert d.latest(mav.MAVLink_hil_gps_message) is None
+
+
+@pytest.mark.parametrize("controls", [[0.5, 0.25, 1.0, 0.0] + [0.0] * 12, [0.0] * 16, [1.0] * 16])
+def test_encoded_frames_are_byte_for_byte_pymavlinks_and_count_seq(controls):
+    from autopilot.mavlink.fastpath import FrameEncoder
+    packer, encoder = mav.MAVLink(None, 7, 1), FrameEncoder(7, 1)
+    cls = mav.MAVLink_hil_actuator_controls_message
+    for seq, time_us in enumerate((0, 10_000, 2**40)):
+        ours = encoder.frame(cls, time_us, 1, *controls, 129)
+        packer.seq = seq                        # (pymavlink counts seq in MAVLink.send, not in pack)
+        assert ours == cls(time_us, controls, 129, 1).pack(packer)
+        (msg,) = mav.MAVLink(None).parse_buffer(ours)
+        assert (msg.time_usec, msg.controls, msg.mode, msg.flags) == (time_us, controls, 129, 1)
