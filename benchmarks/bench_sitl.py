@@ -12,7 +12,7 @@ the per-step cost split measured in one process, on the code paths the two
 processes run: physics (``Simulator.advance``), the simulator's MAVLink side
 (``sim.measure()`` + ``HilEncoder.datagram`` + decoding the answer), the
 autopilot's MAVLink side (``FrameDecoder`` on the datagram, ODOMETRY to
-VehicleState, packing HIL_ACTUATOR_CONTROLS), control (controller + monitor),
+VehicleState, ``FrameEncoder`` packing HIL_ACTUATOR_CONTROLS), control (controller + monitor),
 and the remainder (transport, scheduling, telemetry) by difference.
 """
 
@@ -32,7 +32,7 @@ import numpy as np
 from airframes import load_airframe
 from autopilot.core import FlightController, PositionSetpoint, VehicleState
 from autopilot.mavlink.dialect import mavlink as mav
-from autopilot.mavlink.fastpath import FrameDecoder
+from autopilot.mavlink.fastpath import FrameDecoder, FrameEncoder
 from autopilot.mavlink.translate import actuator_controls, state_from_odometry
 from autopilot.params import ParamStore
 from gcs_tools.launcher import Sitl, SitlOptions
@@ -112,7 +112,7 @@ def split(name: str, effects: frozenset) -> dict[str, float]:
     setpoint = PositionSetpoint(np.array([1.0, 0.0, -1.0]), 0.3)
     out = fc.step(state, setpoint)
     encoder = HilEncoder()
-    packer, fallback = mav.MAVLink(None, 1, 1), mav.MAVLink(None)
+    encoder_ap, fallback = FrameEncoder(1, 1), mav.MAVLink(None)
     decoder = FrameDecoder([mav.MAVLink_odometry_message, mav.MAVLink_hil_state_quaternion_message],
                            fallback, lazy=[mav.MAVLink_hil_sensor_message, mav.MAVLink_hil_gps_message])
     time_usec = [0]
@@ -125,8 +125,8 @@ def split(name: str, effects: frozenset) -> dict[str, float]:
         for msg in decoder.decode(datagram):
             if msg.get_type() == "ODOMETRY":
                 state_from_odometry(msg)
-        return mav.MAVLink_hil_actuator_controls_message(
-            time_usec[0], actuator_controls(out.thrust_cmd_N, config.Tmax_N), 129, 1).pack(packer)
+        return encoder_ap.frame(mav.MAVLink_hil_actuator_controls_message, time_usec[0], 1,
+                                *actuator_controls(out.thrust_cmd_N, config.Tmax_N), 129)
 
     datagram = sim_side()
     answer = autopilot_side(datagram)
