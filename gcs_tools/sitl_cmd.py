@@ -65,8 +65,8 @@ def _validate(args) -> None:
             cpus = [int(c) for c in args.pin_cpu.split(",")]
         except ValueError:
             cpus = []
-        if not 1 <= len(cpus) <= 2 or not set(cpus) <= os.sched_getaffinity(0):
-            raise UsageError(f"--pin-cpu must be auto, none, N or A,B with cores from "
+        if not 1 <= len(cpus) <= 2 or len(set(cpus)) != len(cpus) or not set(cpus) <= os.sched_getaffinity(0):
+            raise UsageError(f"--pin-cpu must be auto, none, N or A,B (two different cores) from "
                              f"{sorted(os.sched_getaffinity(0))}, got {args.pin_cpu!r}")
     if not 0 <= args.instance <= 100:
         raise UsageError("--instance must be in 0..100")

@@ -32,12 +32,19 @@ def flies(ep) -> bool:
         conn.close()
 
 
-@pytest.mark.skipif(len(os.sched_getaffinity(0)) < 2, reason="needs two cores")
-def test_speed_max_on_two_cores_gives_each_process_a_core_and_busy_polling(start_sitl):
-    sitl, ep = start_sitl(airframe="hummingbird")
+TWO_CORES = sorted(os.sched_getaffinity(0))[:2]
+
+
+@pytest.mark.skipif(len(TWO_CORES) < 2, reason="needs two cores")
+@pytest.mark.parametrize("pin", ["auto", "given"])
+def test_speed_max_on_two_cores_gives_each_process_a_core_and_busy_polling(start_sitl, pin):
+    a, b = TWO_CORES
+    sitl, ep = start_sitl(airframe="hummingbird", pin_cpu="auto" if pin == "auto" else f"{a},{b}")
     sim, autopilot = sitl.sim.proc.pid, sitl.autopilot.proc.pid
     assert cores(sim) != cores(autopilot)
     assert all(cores(pid).isdigit() for pid in (sim, autopilot))
+    if pin == "given":
+        assert (cores(sim), cores(autopilot)) == (str(a), str(b))
     assert "--busy-poll-us" in argv(sim) and "--busy-poll-us" in argv(autopilot)
     assert flies(ep)
 
@@ -55,6 +62,7 @@ def test_pin_cpu_n_puts_both_processes_on_core_n_blocking(start_sitl):
     ("--pin-cpu", "4096"),
     ("--pin-cpu", "a,b"),
     ("--pin-cpu", "0,0,0"),
+    ("--pin-cpu", f"{min(os.sched_getaffinity(0))},{min(os.sched_getaffinity(0))}"),
     ("--speed", "-1"),
     ("--instance", "500"),
 ])
