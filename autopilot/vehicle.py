@@ -108,7 +108,7 @@ class Vehicle:
         if dt is None:
             return
         thrust = self._thrust_cmd_N
-        if thrust is not None and self.output is not None:
+        if thrust is not None:              # the control law ran: self.output is this step's
             self.monitor.update(self.output.signals)
         self.battery.update(dt, None if thrust is None else sum(thrust.tolist()) / self.config.hover_thrust_N)
 

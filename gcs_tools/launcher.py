@@ -149,10 +149,9 @@ def _placement(options: SitlOptions) -> tuple[list[str], list[str], list[str]]:
         pair = (cpus[-1], cpus[-2]) if len(cpus) >= 2 else (cpus[-1],)
     else:
         pair = tuple(int(c) for c in choice.split(","))
-    if len(pair) == 1:
-        return ["taskset", "-c", str(pair[0])], ["taskset", "-c", str(pair[0])], []
-    return (["taskset", "-c", str(pair[0])], ["taskset", "-c", str(pair[1])],
-            ["--busy-poll-us", str(BUSY_POLL_US)])
+    sim_core, ap_core = pair[0], pair[-1]
+    busy = ["--busy-poll-us", str(BUSY_POLL_US)] if sim_core != ap_core else []
+    return ["taskset", "-c", str(sim_core)], ["taskset", "-c", str(ap_core)], busy
 
 
 def _has_taskset() -> bool:

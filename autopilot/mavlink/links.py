@@ -58,7 +58,6 @@ class UdpLink:
         self.peers: set[Address] = set()
         self.parser = mavlink.MAVLink(None)
         self.parser.robust_parsing = True
-
         self._queue: list[bytes] = []
         self._queued_bytes = 0
 

@@ -6,10 +6,10 @@ simulation time in the datagram): the answer goes out first, then the telemetry
 due at that time, queued per link and sent together when the loop turns. With
 ``busy_poll_s`` the simulator socket is polled between steps instead (the
 simulator on another core answers within microseconds at ``--speed max``), and
-the ground-station sockets (and the queued telemetry sent) every :data:`GCS_POLL_S`
-of wall time. The wall
-clock is used only for that, to notice that the simulator went silent, to keep
-a 1 Hz heartbeat going meanwhile, and to flush the log.
+the ground-station sockets are read and the queued telemetry sent every
+:data:`GCS_POLL_S` of wall time. The wall clock is used only for that, to
+notice that the simulator went silent, to keep a 1 Hz heartbeat going
+meanwhile, and to flush the log.
 """
 
 from __future__ import annotations
