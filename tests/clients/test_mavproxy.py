@@ -83,9 +83,17 @@ class MavProxy:
         raise AssertionError(f"{name} never shown as {value}: " + "\n".join(self.output[-25:]))
 
     def close(self) -> int:
+        """``exit``, then EOF. EOF alone races in MAVProxy 1.8.75: its main thread unloads
+        the modules and exits while the ``main_loop`` thread may still be in
+        ``input_queue.get()``, which then raises "OSError: handle is closed" (seen in about
+        1 run of 6, with or without our changes). ``exit`` (with ``requireexit``) makes
+        ``main_loop`` itself stop first; the EOF then ends the input loop."""
         if self.proc.poll() is None:
             try:
-                self.proc.stdin.close()             # EOF ends MAVProxy
+                self.send("set requireexit True")
+                self.send("exit")
+                time.sleep(1.0)                     # main_loop polls its input every few ms
+                self.proc.stdin.close()
             except BrokenPipeError:
                 pass
             try:
