@@ -148,10 +148,24 @@ def _placement(options: SitlOptions) -> tuple[list[str], list[str], list[str]]:
         cpus = sorted(os.sched_getaffinity(0))
         pair = (cpus[-1], cpus[-2]) if len(cpus) >= 2 else (cpus[-1],)
     else:
-        pair = tuple(int(c) for c in choice.split(","))
+        pair = pinned_cores(choice)
     sim_core, ap_core = pair[0], pair[-1]
     busy = ["--busy-poll-us", str(BUSY_POLL_US)] if sim_core != ap_core else []
     return ["taskset", "-c", str(sim_core)], ["taskset", "-c", str(ap_core)], busy
+
+
+def pinned_cores(choice: str) -> tuple[int, ...]:
+    """The cores of ``--pin-cpu N`` or ``A,B`` (two different ones), each one this process
+    may run on; ValueError naming the allowed cores otherwise."""
+    allowed = os.sched_getaffinity(0)
+    try:
+        cores = tuple(int(c) for c in choice.split(","))
+    except ValueError:
+        cores = ()
+    if not 1 <= len(cores) <= 2 or len(set(cores)) != len(cores) or not set(cores) <= allowed:
+        raise ValueError(f"--pin-cpu must be auto, none, N or A,B (two different cores) from "
+                         f"{sorted(allowed)}, got {choice!r}")
+    return cores
 
 
 def _has_taskset() -> bool:

@@ -60,14 +60,11 @@ def _validate(args) -> None:
         except ValueError:
             raise UsageError(f"--speed must be a positive number or max, got {args.speed!r}") from None
     if args.pin_cpu not in ("auto", "none"):
-        import os
+        from .launcher import pinned_cores
         try:
-            cpus = [int(c) for c in args.pin_cpu.split(",")]
-        except ValueError:
-            cpus = []
-        if not 1 <= len(cpus) <= 2 or len(set(cpus)) != len(cpus) or not set(cpus) <= os.sched_getaffinity(0):
-            raise UsageError(f"--pin-cpu must be auto, none, N or A,B (two different cores) from "
-                             f"{sorted(os.sched_getaffinity(0))}, got {args.pin_cpu!r}")
+            pinned_cores(args.pin_cpu)
+        except ValueError as exc:
+            raise UsageError(str(exc)) from None
     if not 0 <= args.instance <= 100:
         raise UsageError("--instance must be in 0..100")
 

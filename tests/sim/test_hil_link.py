@@ -27,6 +27,8 @@ from airframes import G_M_S2, load_airframe
 from sim.hil_messages import EARTH_RADIUS_M
 from sim.pacing import MAX_LAG_S, Pacer
 
+from ..processes import cpu_s
+
 REPO = Path(__file__).resolve().parents[2]
 HUMMINGBIRD = load_airframe("hummingbird")
 TS_US = round(HUMMINGBIRD.control.Ts_s * 1e6)
@@ -166,24 +168,19 @@ def test_lockstep_resends_ignores_stale_answers_and_advances_by_ts(launch):
     assert msgs["HIL_SENSOR"].time_usec == 200_000 and "HIL_GPS" in msgs
 
 
-def _cpu_s(pid: int) -> float:
-    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
-
-
 @pytest.mark.parametrize("wait", [(), ("--busy-poll-us", "1000")], ids=["blocking", "busy-poll"])
 def test_a_silent_autopilot_gets_slow_resends_without_spinning(launch, wait):
     sim, peer = launch(*wait)
     peer.heartbeat()
     peer.receive()
-    cpu_s, start, times = _cpu_s(sim.proc.pid), time.monotonic(), []
+    before_s, start, times = cpu_s(sim.proc.pid), time.monotonic(), []
     while time.monotonic() - start < 0.6:
         try:
             times.append(peer.receive(timeout_s=0.2)["HIL_SENSOR"].time_usec)
         except socket.timeout:
             pass
     assert times == [0] * len(times) and 3 <= len(times) <= 7
-    assert _cpu_s(sim.proc.pid) - cpu_s < 0.1
+    assert cpu_s(sim.proc.pid) - before_s < 0.1
     peer.answer(0, [0.0] * 4)
     assert peer.fly(0, [0.0] * 4)["HIL_SENSOR"].time_usec == TS_US
 

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import os
 import signal
 import subprocess
 import sys
@@ -14,6 +13,7 @@ from pymavlink import mavutil
 
 from gcs_tools.launcher import _Child
 
+from ..processes import cpu_s
 from .conftest import free_udp_port, recv
 from .test_lockstep import CLIENT_SPEED, arm, connect, fly_to, offboard
 
@@ -36,11 +36,6 @@ def start_autopilot(hil_port: int, gcs_port: int, wait=()) -> _Child:
                                  *wait], echo=False)
     child.wait_for(r"autopilot: link api", 60)
     return child
-
-
-def cpu_s(pid: int) -> float:
-    fields = open(f"/proc/{pid}/stat").read().rsplit(")", 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
 def cpu_used_s(child: _Child, seconds: float) -> float:
