@@ -62,7 +62,6 @@ class Vehicle:
         self.nav_events: list[NavEvent] = []
         self._thrust_cmd_N: np.ndarray | None = None
         self._statuses: tuple[Status, ...] | None = None
-        self._pending_config = False
         self._unfinished_dt_s: float | None = None
 
     def _navigator_config(self, home) -> NavigatorConfig:
@@ -93,8 +92,6 @@ class Vehicle:
         first = self.time_us is None
         self.time_us, self.state = time_us, state
         self.sensors_healthy = True
-        if self._pending_config:
-            self._apply_config()
         if first and self.flight is not None:
             self._start_flight(state)
         self._thrust_cmd_N = self._control(time_us * 1e-6, state)
@@ -122,21 +119,19 @@ class Vehicle:
             nav = self.navigator.step(t_s, state, self.armed)
             self.nav_events += nav.events
             self.events += [Event(e.severity, e.text) for e in nav.events if isinstance(e, StatusText)]
-            self._limit_speed(nav.speed_limit_m_s)
             if nav.disarm and self.armed:
                 self._disarm("Disarmed: landed")
             if not self.armed:
                 return None
-            setpoint = nav.setpoint
+            self.output = self.controller.step(state, nav.setpoint, self._speed_limit(nav.speed_limit_m_s))
+            return self.output.thrust_cmd_N
         self.output = self.controller.step(state, setpoint)
         return self.output.thrust_cmd_N
 
-    def _limit_speed(self, speed_m_s: float | None) -> None:
-        """The navigator's speed (MPC_XY_CRUISE, DO_CHANGE_SPEED) caps the rate limiter, never
-        above the paper's SP_V_MAX."""
-        v_max = self.params.get("SP_V_MAX") if speed_m_s is None else min(speed_m_s, self.params.get("SP_V_MAX"))
-        if v_max != self.controller.config.v_max_m_s:
-            self.controller.configure(self.controller.config.with_values(v_max_m_s=v_max))
+    def _speed_limit(self, speed_m_s: float | None) -> float | None:
+        """The rate limiter's speed this step: the navigator's (MPC_XY_CRUISE, DO_CHANGE_SPEED),
+        never above the paper's SP_V_MAX (None: SP_V_MAX)."""
+        return None if speed_m_s is None else min(speed_m_s, self.config.v_max_m_s)
 
     def _start_flight(self, state: VehicleState) -> None:
         """A scripted flight starts airborne and armed, exactly as `sectorpilot verify` does."""
@@ -294,16 +289,13 @@ class Vehicle:
         return None
 
     def on_param_change(self, name: str, value: float | int) -> None:
-        """A parameter was set: constants change at the next control step."""
-        self._pending_config = True
-
-    def _apply_config(self) -> None:
-        self._pending_config = False
+        """A parameter was set: every user of the table gets its new values now, so that any
+        message handled after the PARAM_VALUE echo sees them (the node is single-threaded and
+        runs a control step only between messages, so gains too change at the next step)."""
         self.config = self.params.controller_config()
         self.controller.configure(self.config)
-        new = self._navigator_config(self.navigator.config.home)
-        self.navigator.config = new
-        self.navigator.planner.config = new
+        self.monitor.configure(*self.params.monitor_settings())
+        self.navigator.configure(self._navigator_config(self.navigator.config.home))
 
     # -- monitor ----------------------------------------------------------------------------
     def sector_reports(self) -> tuple[SectorReport, ...]:

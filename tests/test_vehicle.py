@@ -82,13 +82,16 @@ def test_a_gain_the_measured_sector_coefficient_forbids_is_refused(vehicle):
     assert vehicle.gain_guard("SP_V_MAX", 99.0) is None       # not a gain
 
 
-def test_a_parameter_change_reaches_the_controller_at_the_next_step(vehicle):
+def test_a_parameter_change_is_in_force_at_once_and_flown_from_the_next_step(vehicle):
     vehicle.on_sensors(0, state())
+    vehicle.arm()
     vehicle.params.set("ATT_K_YW", 20.0)
     vehicle.on_param_change("ATT_K_YW", 20.0)
-    assert vehicle.controller.config.k_yw == 10.4
-    vehicle.on_sensors(20000, state())
-    assert vehicle.controller.config.k_yw == 20.0
+    assert vehicle.controller.config.k_yw == vehicle.config.k_yw == 20.0
+    spinning = VehicleState(np.array([0.0, 0.0, -1.0]), np.zeros(3), np.zeros(3), np.array([0.0, 0.0, 1.0]))
+    out = vehicle.on_sensors(20000, spinning) is not None and vehicle.output
+    y_w_z = vehicle.config.I_b_kg_m2[2] * 1.0
+    assert out.Gamma_c_frd_Nm[2] == pytest.approx(20.0 * (out.signals.x_eta[2] - y_w_z))
 
 
 def test_control_then_finish_step_is_on_sensors_split_at_the_answer():

@@ -33,8 +33,14 @@ class RateLimiter:
     """Limit the speed of a vector setpoint to ``v_max`` (norm), sampled at Ts."""
 
     def __init__(self, v_max_m_s: float, Ts_s: float, initial: np.ndarray):
-        self.step_max = v_max_m_s * Ts_s
+        self.Ts_s = Ts_s
+        self.set_speed(v_max_m_s)
         self.reset(initial)
+
+    def set_speed(self, v_max_m_s: float) -> None:
+        """The speed used when a step gives none (its state is kept)."""
+        self.v_max_m_s = v_max_m_s
+        self.step_max = v_max_m_s * self.Ts_s
 
     @property
     def value(self) -> np.ndarray:
@@ -46,15 +52,18 @@ class RateLimiter:
     def update(self, target: np.ndarray) -> np.ndarray:
         return np.array(self.update_xyz(*_floats(target)))
 
-    def update_xyz(self, x: float, y: float, z: float) -> tuple[float, float, float]:
-        """:meth:`update` on a 3-vector given as floats; returns the new value."""
+    def update_xyz(self, x: float, y: float, z: float,
+                   v_max_m_s: float | None = None) -> tuple[float, float, float]:
+        """:meth:`update` on a 3-vector given as floats; returns the new value. ``v_max_m_s``
+        overrides the speed for this step."""
+        step_max = self.step_max if v_max_m_s is None else v_max_m_s * self.Ts_s
         vx, vy, vz = self._value
         dx, dy, dz = x - vx, y - vy, z - vz
         distance_sq = dx * dx + dy * dy + dz * dz
-        if distance_sq <= self.step_max * self.step_max:
+        if distance_sq <= step_max * step_max:
             self._value = (x, y, z)
         else:
-            s = self.step_max / math.sqrt(distance_sq)
+            s = step_max / math.sqrt(distance_sq)
             self._value = (vx + dx * s, vy + dy * s, vz + dz * s)
         return self._value
 
@@ -177,9 +186,11 @@ class SetpointConditioner:
     def update_position(self, zeta_s_ned_m: np.ndarray) -> np.ndarray:
         return np.array(self.update_position_xyz(*_floats(zeta_s_ned_m)))
 
-    def update_position_xyz(self, x: float, y: float, z: float) -> list[float]:
-        """:meth:`update_position` on floats; returns zeta_d as a list of 3 floats."""
-        return self.position_filter.update_xyz(*self.rate_limiter.update_xyz(x, y, z))
+    def update_position_xyz(self, x: float, y: float, z: float,
+                            v_max_m_s: float | None = None) -> list[float]:
+        """:meth:`update_position` on floats; returns zeta_d as a list of 3 floats.
+        ``v_max_m_s`` is the rate limiter's speed this step (None: its own)."""
+        return self.position_filter.update_xyz(*self.rate_limiter.update_xyz(x, y, z, v_max_m_s))
 
     def update_yaw(self, psi_s_rad: float) -> float:
         return self.yaw_filter.update(psi_s_rad)

@@ -61,7 +61,8 @@ class FlightController:
         if _conditioning_key(old) != _conditioning_key(config):
             self.conditioner = _conditioner(config, self.conditioner.position_filter.value,
                                             self.conditioner.yaw_filter.value)
-        if (old.tau_s, old.lead_T_s, old.Ts_s) != (config.tau_s, config.lead_T_s, config.Ts_s):
+        self.conditioner.rate_limiter.set_speed(config.v_max_m_s)
+        if _lead_key(old) != _lead_key(config):
             output = self.lead.output
             self.lead = make_lead(config.tau_s, config.lead_T_s, config.Ts_s, config.lead_enabled)
             self.lead.reset(output)
@@ -73,7 +74,10 @@ class FlightController:
         self._I_b_floats = tuple(float(i) for i in config.I_b_kg_m2)
         self._hover_thrust_N = config.hover_thrust_N
 
-    def step(self, state: VehicleState, setpoint: PositionSetpoint | VelocitySetpoint) -> ControlOutput:
+    def step(self, state: VehicleState, setpoint: PositionSetpoint | VelocitySetpoint,
+             speed_limit_m_s: float | None = None) -> ControlOutput:
+        """One control step. ``speed_limit_m_s`` is the rate limiter's speed for this step
+        (a navigator's cruise speed); None: the configured ``v_max_m_s``."""
         # The hot path works on Python floats: on 3-vectors numpy's fixed cost per
         # operation (~1 us) is many times the arithmetic. Each block's float form
         # (``*_xyz``, ``update_list``, ``mix_floats``) gives the numbers of its array
@@ -86,7 +90,8 @@ class FlightController:
             zeta_d, e_zeta = zeta, (0.0, 0.0, 0.0)
             v_d = _limit_norm(_floats3(setpoint.v_d_ned_m_s), c.v_max_m_s)
         else:
-            zeta_d = self.conditioner.update_position_xyz(*_floats3(setpoint.zeta_s_ned_m))
+            v_max = c.v_max_m_s if speed_limit_m_s is None else speed_limit_m_s
+            zeta_d = self.conditioner.update_position_xyz(*_floats3(setpoint.zeta_s_ned_m), v_max)
             e_zeta, v_d = position_to_velocity_xyz(zeta_d, zeta, c.k_zeta)
         psi_d = self.conditioner.update_yaw(setpoint.psi_s_rad)
         e_v, f_Ic = velocity_to_force_xyz(v_d, v_I, c.k_vI, c.m_kg, c.g_m_s2)
@@ -123,7 +128,7 @@ class FlightController:
 
 
 def _conditioning_key(c: ControllerConfig) -> tuple[float, ...]:
-    return (c.v_max_m_s, c.w_f_rad_s, c.w_f_yaw_rad_s, c.Ts_s)
+    return (c.w_f_rad_s, c.w_f_yaw_rad_s, c.Ts_s)
 
 
 def _lead_key(c: ControllerConfig) -> tuple:

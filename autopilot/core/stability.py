@@ -89,9 +89,16 @@ class SectorEstimate:
         if eps_min <= 0.0 or Ts_s <= 0.0 or window_s <= 0.0:
             raise ValueError("eps_min, Ts and the window time constant must be positive")
         self.loop = loop
-        self.eps_min = eps_min
-        self.forget = math.exp(-Ts_s / window_s)
+        self.Ts_s = Ts_s
+        self.configure(eps_min, window_s)
         self.reset()
+
+    def configure(self, eps_min: float, window_s: float) -> None:
+        """New eps_min and window time constant; the sums are kept."""
+        if eps_min <= 0.0 or window_s <= 0.0:
+            raise ValueError("eps_min and the window time constant must be positive")
+        self.eps_min, self.window_s = eps_min, window_s
+        self.forget = math.exp(-self.Ts_s / window_s)
 
     def reset(self) -> None:
         """Start again: the next sample's y becomes y(0)."""
@@ -153,6 +160,11 @@ class StabilityMonitor:
     def reset(self) -> None:
         for estimate in self.loops.values():
             estimate.reset()
+
+    def configure(self, eps_min: dict[Loop, float], window_s: float) -> None:
+        """New eps_min per loop and window time constant, from the next sample on."""
+        for loop, estimate in self.loops.items():
+            estimate.configure(eps_min[loop], window_s)
 
     def update(self, s: LoopSignals) -> None:
         L = self.loops

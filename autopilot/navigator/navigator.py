@@ -83,6 +83,12 @@ class Navigator:
         self._touchdown_s: float | None = None
         self._landed_state = LandedState.ON_GROUND
 
+    def configure(self, config: NavigatorConfig) -> None:
+        """New constants (a parameter changed), in force for the next command and step."""
+        self.config = config
+        self.planner.config = config
+        self.detector.trigger_time_s = config.land_trigger_s
+
     # -- state -----------------------------------------------------------------------------
     @property
     def landed_state(self) -> LandedState:

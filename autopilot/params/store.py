@@ -64,7 +64,10 @@ class ParamStore:
                 return self._values[d.name]
         raise KeyError(target)
 
+    def monitor_settings(self) -> tuple[dict[Loop, float], float]:
+        """(eps_min per loop, window time constant) of the sector monitor."""
+        return ({loop: self.by_target(target) for loop, target in _EPS_TARGETS.items()},
+                self.by_target("window_s"))
+
     def stability_monitor(self) -> StabilityMonitor:
-        by_target = {d.target: self._values[d.name] for d in self.definitions}
-        eps = {loop: by_target[target] for loop, target in _EPS_TARGETS.items()}
-        return StabilityMonitor(self.airframe.control.Ts_s, eps, by_target["window_s"])
+        return StabilityMonitor(self.airframe.control.Ts_s, *self.monitor_settings())
