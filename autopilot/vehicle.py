@@ -11,8 +11,7 @@ events and state.
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass, fields
 
 import numpy as np
 
@@ -50,7 +49,7 @@ class Vehicle:
         self.config = params.controller_config()
         self.controller = FlightController(self.config)
         self.monitor = params.stability_monitor()
-        self.navigator = Navigator(self._navigator_config(home))
+        self.navigator = Navigator(self._navigator_config(), origin=home)
         self.battery = Battery(self.config.m_kg)
         self.mission_items: list[MissionItem] = []
         self.armed = False
@@ -64,10 +63,10 @@ class Vehicle:
         self._statuses: tuple[Status, ...] | None = None
         self._unfinished_dt_s: float | None = None
 
-    def _navigator_config(self, home) -> NavigatorConfig:
+    def _navigator_config(self) -> NavigatorConfig:
         names = {f.name for f in fields(NavigatorConfig)}
         values = {d.target: self.params.get(d.name) for d in self.params.definitions if d.target in names}
-        return NavigatorConfig(home=tuple(home), **values)
+        return NavigatorConfig(**values)
 
     # -- lockstep ---------------------------------------------------------------------------
     def on_sensors(self, time_us: int, state: VehicleState) -> np.ndarray | None:
@@ -144,7 +143,7 @@ class Vehicle:
         self.armed = False
         self.output = None
         self.time_us = None
-        self.navigator = Navigator(self.navigator.config)
+        self.navigator = Navigator(self.navigator.config, self.origin)
         if self.mission_items:
             self.navigator.set_mission(self.mission_items)
         self.events.append(Event(SEVERITY_WARNING, "Simulator restarted (time went backwards): disarmed"))
@@ -181,9 +180,14 @@ class Vehicle:
         return int(self.navigator.landed_state)
 
     @property
-    def home(self) -> tuple[float, float, float]:
+    def origin(self) -> tuple[float, float, float]:
         """The local NED origin (lat, lon, alt AMSL): positions are reported from it."""
-        return self.navigator.config.home
+        return self.navigator.home.origin
+
+    @property
+    def home(self) -> tuple[float, float, float]:
+        """Home (lat, lon, alt AMSL): the return point and the reference of relative altitudes."""
+        return self.navigator.home.geodetic
 
     @property
     def yaw_rad(self) -> float:
@@ -295,12 +299,18 @@ class Vehicle:
         self.config = self.params.controller_config()
         self.controller.configure(self.config)
         self.monitor.configure(*self.params.monitor_settings())
-        self.navigator.configure(self._navigator_config(self.navigator.config.home))
+        self.navigator.configure(self._navigator_config())
 
     # -- monitor ----------------------------------------------------------------------------
+    @property
+    def running_loops(self) -> frozenset[Loop]:
+        """The loops the control law closes now (all four while armed, none disarmed)."""
+        return frozenset(Loop) if self.armed else frozenset()
+
     def sector_reports(self) -> tuple[SectorReport, ...]:
-        """The four loops' reports; queues a STATUSTEXT when a loop turns violated or recovers."""
-        reports = self.monitor.reports(self.controller.gains)
+        """The four loops' reports (IDLE for a loop that is not running); queues a STATUSTEXT
+        when a running loop turns violated or recovers."""
+        reports = self.monitor.reports(self.controller.gains, self.running_loops)
         statuses = tuple(r.status for r in reports)
         previous, self._statuses = self._statuses, statuses
         if previous is not None:
@@ -308,7 +318,7 @@ class Vehicle:
                 if r.status is Status.VIOLATED and before is not Status.VIOLATED:
                     self.events.append(Event(SEVERITY_WARNING, f"Sector: {LOOP_NAMES[r.loop]} violated "
                                              f"Corollary 1 (margin {r.margin:.2f})"))
-                elif before is Status.VIOLATED and r.status is not Status.VIOLATED:
+                elif before is Status.VIOLATED and r.status not in (Status.VIOLATED, Status.IDLE):
                     self.events.append(Event(SEVERITY_INFO, f"Sector: {LOOP_NAMES[r.loop]} recovered"))
         return reports
 

@@ -25,7 +25,6 @@ from autopilot.flights import FlightError, load_flight
 LOOP_NAMES = ("angular momentum (k_yw)", "attitude (k_eta)", "inertial velocity (k_vI)",
               "position (k_zeta)")
 PAPER_KEYS = ("a_yw", "a_eta", "a_vI", "a_zeta")
-STATUSES = ("insufficient excitation", "satisfied", "violated")
 
 
 def say(text: str) -> None:
@@ -62,20 +61,12 @@ async def fly(api_url: str, flight) -> dict:
 
 
 def sector_table(tlog: Path, airframe) -> str:
-    """Table II from the log: each loop's last SECTOR_STABILITY_STATUS, with the paper's a."""
-    from pymavlink import mavutil
+    """Table II from the log: each loop's last SECTOR_STABILITY_STATUS while it ran, with the
+    paper's a."""
+    from .flightlog import read_log
+    from .plotting import LOOP_NAMES as LOG_LOOPS
 
-    from autopilot.mavlink.dialect import use_dialect
-
-    use_dialect()
-    conn = mavutil.mavlink_connection(str(tlog), dialect="sectorpilot")
-    last = {}
-    while True:
-        m = conn.recv_match(type="SECTOR_STABILITY_STATUS")
-        if m is None:
-            break
-        last[m.loop] = m
-    conn.close()
+    loops = read_log(tlog, progress=False).loops
 
     def num(v) -> str:
         return f"{'-' if v is None or not math.isfinite(v) else format(v, '.4g'):>10}"
@@ -83,12 +74,13 @@ def sector_table(tlog: Path, airframe) -> str:
     rows = ["Table II (from the telemetry log)", head, "-" * len(head)]
     for i, name in enumerate(LOOP_NAMES):
         paper = getattr(airframe.paper, PAPER_KEYS[i], None) if airframe is not None else None
-        m = last.get(i)
-        if m is None:
+        log = loops.get(LOG_LOOPS[i])
+        if log is None or not log.rows:
             rows.append(f"{name:<26}  not in the log")
             continue
-        rows.append(f"{name:<26}{num(m.k)}{num(paper)}{num(m.a)}{num(m.bound)}{num(m.margin)}  "
-                    f"{STATUSES[m.status] if m.status < 3 else m.status}")
+        f = log.final
+        rows.append(f"{name:<26}{num(f['k'])}{num(paper)}{num(f['a'])}{num(f['bound'])}"
+                    f"{num(f['margin'])}  {f['status'].replace('_', ' ')}")
     return "\n".join(rows)
 
 

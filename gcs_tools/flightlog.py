@@ -16,6 +16,9 @@ from pathlib import Path
 
 import numpy as np
 
+from autopilot.core.stability import Status
+
+from .modes import mode_name
 from .plotting import LOOP_NAMES, SectorSeries
 from .progress import Progress
 
@@ -24,8 +27,6 @@ class LogError(ValueError):
     """A log that cannot be used (missing, unreadable, no stability messages)."""
 
 
-STATUS_NAMES = {0: "insufficient excitation", 1: "satisfied", 2: "violated"}
-STATUS_KEYS = {0: "insufficient_excitation", 1: "satisfied", 2: "violated"}
 SECTOR_FIELDS = ("t_s", "k", "a", "bound", "margin", "input_energy", "a_windowed", "status")
 
 
@@ -43,7 +44,7 @@ class LoopLog:
         """The loop's last SECTOR_STABILITY_STATUS as a dict (NaN -> None)."""
         row = dict(zip(SECTOR_FIELDS, self.rows[-1]))
         out = {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in row.items()}
-        out["status"] = STATUS_KEYS.get(int(row["status"]), str(row["status"]))
+        out["status"] = Status.key_of(row["status"])
         return out
 
     def series(self) -> SectorSeries:
@@ -99,11 +100,7 @@ def nearest(t_ref: np.ndarray, t_query: np.ndarray) -> np.ndarray:
 
 
 def _mode(hb) -> str:
-    from pymavlink import mavutil
-    try:
-        return mavutil.mode_string_v10(hb)
-    except Exception:                                  # noqa: BLE001 - an odd heartbeat
-        return f"custom {hb.custom_mode}"
+    return mode_name(hb.custom_mode)
 
 
 def read_log(path: str | os.PathLike, progress: bool = True) -> FlightLog:
@@ -160,7 +157,7 @@ def read_log(path: str | os.PathLike, progress: bool = True) -> FlightLog:
                 att_t.append(m.time_boot_ms * 1e-3)
                 yaw.append(m.yaw)
             elif kind == "SECTOR_STABILITY_STATUS":
-                if 0 <= m.loop < len(LOOP_NAMES):
+                if 0 <= m.loop < len(LOOP_NAMES) and m.status != Status.IDLE:   # idle: no new samples
                     loops[LOOP_NAMES[m.loop]].rows.append(
                         (m.time_boot_ms * 1e-3, m.k, m.a, m.bound, m.margin, m.input_energy, m.a_windowed,
                          m.status))

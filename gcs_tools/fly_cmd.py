@@ -15,6 +15,7 @@ from __future__ import annotations
 import argparse
 import math
 
+from .modes import mavsdk_mode_name
 from .vehicle_link import VehicleError, add_link_args, connect, run_flow, say, wait_until, yaw_error_deg
 
 SETTLED_SPEED_M_S = 0.3
@@ -71,7 +72,7 @@ class State:
         self.armed = await t.armed()
         self.in_air = await t.in_air()
         self.landed = (await t.landed_state()).name
-        self.mode = (await t.flight_mode()).name
+        self.mode = mavsdk_mode_name(await t.flight_mode())
         self.yaw = (await t.attitude_euler()).yaw_deg
         p, v = self.pv.position, self.pv.velocity
         self.ned = (p.north_m, p.east_m, p.down_m)
@@ -119,7 +120,7 @@ async def takeoff(vehicle, args, s: State) -> None:
     async def there():
         await s.read()
         return (s.in_air and abs(s.pos.relative_altitude_m - target) < args.tolerance
-                and s.speed < SETTLED_SPEED_M_S and s.mode != "TAKEOFF")
+                and s.speed < SETTLED_SPEED_M_S and s.mode != "Takeoff")
     await wait_until(there, args.max_wait, f"the takeoff to {target:.2f} m", lambda: say(s.line()))
     say(f"at {s.pos.relative_altitude_m:.2f} m above home, {s.mode}")
 
@@ -166,13 +167,13 @@ async def goto(vehicle, args, s: State) -> None:
 
 
 async def hold(vehicle, args, s: State) -> None:
-    say("switching to HOLD")
+    say("switching to Hold")
     await vehicle.action.hold()
 
     async def holding():
         await s.read()
-        return s.mode == "HOLD"
-    await wait_until(holding, args.max_wait, "HOLD mode", lambda: say(s.line()))
+        return s.mode == "Hold"
+    await wait_until(holding, args.max_wait, "Hold mode", lambda: say(s.line()))
     say("holding")
 
 

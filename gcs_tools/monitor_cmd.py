@@ -15,13 +15,15 @@ import time
 from collections import deque
 from dataclasses import dataclass, field
 
+from .modes import mode_name
 from .plotting import LOOP_NAMES, LOOP_TITLES
 
 DEFAULT_URL = "udpin:127.0.0.1:14550"
 SPARK = "▁▂▃▄▅▆▇█"
 SPARK_MARGIN = 102
 """Terminal columns taken by the panel and the loop table's other columns."""
-STATUS = {0: ("no excitation", "yellow"), 1: ("satisfied", "green"), 2: ("VIOLATED", "bold white on red")}
+STATUS = {0: ("no excitation", "yellow"), 1: ("satisfied", "green"), 2: ("VIOLATED", "bold white on red"),
+          3: ("idle", "dim")}
 MAV_TYPE_GCS = 6
 
 
@@ -98,10 +100,7 @@ class State:
             from pymavlink import mavutil
             self.heartbeat = m
             self.armed = bool(m.base_mode & mavutil.mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
-            try:
-                self.mode = mavutil.mode_string_v10(m)
-            except Exception:                       # noqa: BLE001 - an unusual heartbeat
-                self.mode = f"custom 0x{m.custom_mode:08x}"
+            self.mode = mode_name(m.custom_mode)
         elif kind == "LOCAL_POSITION_NED":
             self.position = m
         elif kind == "POSITION_TARGET_LOCAL_NED":

@@ -4,7 +4,7 @@ The file is ``t,north,east,down,yaw`` (yaw in degrees; :func:`autopilot.flights.
 the same format as ``sectorpilot verify --flight FILE``): each row holds from its t to the
 next, the last row's t ends the flight. The command arms if needed, starts offboard (on
 the ground or in the air), sends the setpoint of the moment at the file's timing, holds the
-last point for ``--hold`` seconds, then stops offboard (the vehicle goes to HOLD).
+last point for ``--hold`` seconds, then stops offboard (the vehicle goes to Hold).
 
 The file's clock is the vehicle's (``--clock vehicle``, the default): the time since boot
 stamped on its ATTITUDE messages, i.e. simulation time in SITL, so the file is flown at
@@ -21,6 +21,7 @@ import math
 import time
 from pathlib import Path
 
+from .modes import mavsdk_mode_name
 from .vehicle_link import VehicleError, add_link_args, connect, first, run_flow, say
 
 SEND_PERIOD_S = 0.05          # wall clock; MAVSDK also re-sends the last setpoint at 20 Hz
@@ -30,7 +31,7 @@ def add_parser(sub) -> None:
     p = sub.add_parser(
         "offboard", help="fly a t,north,east,down,yaw setpoint CSV through offboard position control",
         description="Arm, start offboard, follow the CSV's setpoints at the file's timing, hold the "
-                    "last point, stop offboard (-> HOLD). t in s, north/east/down in m from home, "
+                    "last point, stop offboard (-> Hold). t in s, north/east/down in m from home, "
                     "yaw in degrees.")
     p.add_argument("file", type=Path, metavar="FILE.csv", help="CSV with a header t,north,east,down,yaw")
     add_link_args(p)
@@ -55,7 +56,7 @@ def step_function(times, points, yaws_rad):
 async def fly_setpoints(vehicle, setpoint, duration_s: float, speed: float, hold_s: float,
                         timeout_s: float, label: str = "setpoints", clock: str = "vehicle") -> dict:
     """Arm, offboard, follow ``setpoint(t) -> ((n, e, d), yaw_rad)`` for ``duration_s`` of file time
-    (played ``speed`` times faster), hold the last point ``hold_s``, stop -> HOLD. Returns stats."""
+    (played ``speed`` times faster), hold the last point ``hold_s``, stop -> Hold. Returns stats."""
     from mavsdk.asyncio.plugins.offboard import OffboardError, PositionNedYaw
 
     t, offboard = vehicle.telemetry, vehicle.offboard
@@ -121,14 +122,14 @@ async def fly_setpoints(vehicle, setpoint, duration_s: float, speed: float, hold
     await offboard.stop()
 
     async def holding():
-        return (await t.flight_mode()).name == "HOLD"
+        return mavsdk_mode_name(await t.flight_mode()) == "Hold"
     deadline = time.monotonic() + timeout_s
     while not await holding():
         if time.monotonic() > deadline:
-            raise VehicleError("the vehicle did not switch to HOLD after offboard stopped")
+            raise VehicleError("the vehicle did not switch to Hold after offboard stopped")
         await asyncio.sleep(0.05)
     rms = math.sqrt(sq_err / n_err) if n_err else math.nan
-    say(f"done: {label} flown, now HOLD (distance to the setpoint: rms {rms:.2f} m, max {max_err:.2f} m)")
+    say(f"done: {label} flown, now Hold (distance to the setpoint: rms {rms:.2f} m, max {max_err:.2f} m)")
     return {"rms_m": rms, "max_m": max_err}
 
 

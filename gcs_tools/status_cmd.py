@@ -17,10 +17,12 @@ import asyncio
 import json
 import math
 
+from autopilot.core.stability import Status
+
+from .modes import mavsdk_mode_name
 from .vehicle_link import add_link_args, connect, first, run_flow
 
 LOOPS = ("angular_momentum", "attitude", "velocity", "position")
-STATUSES = ("insufficient_excitation", "satisfied", "violated")
 SECTOR_WAIT_S = 2.0
 
 
@@ -56,7 +58,7 @@ async def read_sector(vehicle, wait_s: float) -> dict:
             loops[name] = {"k": f.get("k"), "a": f.get("a"), "bound": f.get("bound"),
                            "margin": f.get("margin"), "a_windowed": f.get("a_windowed"),
                            "input_energy": f.get("input_energy"),
-                           "status": STATUSES[st] if 0 <= st < len(STATUSES) else str(st),
+                           "status": Status.key_of(st),
                            "time_boot_ms": f.get("time_boot_ms")}
             if len(loops) >= len(LOOPS):
                 return
@@ -79,13 +81,13 @@ async def snapshot(vehicle, timeout_s: float) -> dict:
         first(t.subscribe_attitude_euler(), timeout_s, "attitude (ATTITUDE)"),
         first(t.subscribe_battery(), timeout_s, "battery (BATTERY_STATUS)"))
     autopilot = await vehicle.system.autopilot_type()
-    sector = await read_sector(vehicle, SECTOR_WAIT_S) if armed else {}
+    sector = await read_sector(vehicle, SECTOR_WAIT_S)
     p, v = pv.position, pv.velocity
     return {
         "connect": vehicle.url,
         "system_id": vehicle.system_id,
         "autopilot": autopilot.name,
-        "flight_mode": mode.name,
+        "flight_mode": mavsdk_mode_name(mode),
         "armed": bool(armed),
         "landed_state": landed.name,
         "position_ned": {"north_m": _num(p.north_m), "east_m": _num(p.east_m), "down_m": _num(p.down_m)},
@@ -120,7 +122,7 @@ def human(s: dict) -> str:
         f"battery      {_f(b['voltage_v'], '.2f')} V, {_f(b['remaining_percent'], '.0f')} %",
     ]
     if not s["sector"]:
-        lines.append("sector       not reported (the vehicle sends it while armed)")
+        lines.append("sector       not reported (no SECTOR_STABILITY_STATUS from the vehicle)")
     else:
         lines.append(f"sector       {'loop':<18}{'k':>9}{'a':>11}{'bound':>10}{'margin':>9}  status")
         for name, r in s["sector"].items():

@@ -42,6 +42,25 @@ class Status(IntEnum):
     INSUFFICIENT_EXCITATION = 0
     SATISFIED = 1
     VIOLATED = 2
+    IDLE = 3                    # the loop is not running (disarmed, or not closed in this mode)
+
+    @property
+    def key(self) -> str:
+        """The name in JSON, logs and reports: ``insufficient_excitation``, ``satisfied``, ..."""
+        return self.name.lower()
+
+    @property
+    def label(self) -> str:
+        """The name for people: ``insufficient excitation``, ``satisfied``, ..."""
+        return self.key.replace("_", " ")
+
+    @classmethod
+    def key_of(cls, value: int) -> str:
+        """The key of a status number from the wire (the number itself if unknown)."""
+        try:
+            return cls(int(value)).key
+        except ValueError:
+            return str(value)
 
 
 GAIN_NAME = {Loop.ANGULAR_MOMENTUM: "k_yw", Loop.ATTITUDE: "k_eta",
@@ -142,13 +161,14 @@ class SectorEstimate:
     def a_windowed(self) -> float | None:
         return self.yx_w / self.xx_w if self.xx_w > self.eps_min else None
 
-    def report(self, k: float) -> SectorReport:
+    def report(self, k: float, running: bool = True) -> SectorReport:
+        """Corollary 1 for gain ``k``; a loop that is not ``running`` reports IDLE."""
         a = self.a
         bound = -1.0 / a if a is not None and a < 0.0 else None
         margin = -k * a if a is not None else None
         return SectorReport(loop=self.loop, k=k, a=a, bound=bound, margin=margin,
                             input_energy=self.xx, a_windowed=self.a_windowed,
-                            status=corollary1(k, a))
+                            status=corollary1(k, a) if running else Status.IDLE)
 
 
 class StabilityMonitor:
@@ -173,5 +193,6 @@ class StabilityMonitor:
         L[Loop.VELOCITY].add(_floats(s.x_vI), _floats(s.y_vI))
         L[Loop.POSITION].add(_floats(s.x_zeta), _floats(s.y_zeta))
 
-    def reports(self, gains: dict[Loop, float]) -> tuple[SectorReport, ...]:
-        return tuple(self.loops[loop].report(gains[loop]) for loop in Loop)
+    def reports(self, gains: dict[Loop, float], running=frozenset(Loop)) -> tuple[SectorReport, ...]:
+        """Each loop's report; the loops not in ``running`` report IDLE."""
+        return tuple(self.loops[loop].report(gains[loop], loop in running) for loop in Loop)

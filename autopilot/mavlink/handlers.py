@@ -171,7 +171,7 @@ class GcsHandlers:
                 return UNSUPPORTED
         if (math.isfinite(lat) and not -90 <= lat <= 90) or (math.isfinite(lon) and not -180 <= lon <= 180):
             return DENIED
-        north, east, down = geodetic_to_ned(lat, lon, alt, self.vehicle.home)
+        north, east, down = geodetic_to_ned(lat, lon, alt, self.vehicle.origin)
         yaw = c.p(4) if math.isfinite(c.p(4)) else None
         return self._result(self.vehicle.reposition(north, east, down, yaw))
 
@@ -288,7 +288,7 @@ class GcsHandlers:
                 alt += self.vehicle.home[2]
             elif msg.coordinate_frame not in GLOBAL_AMSL:
                 return []
-            position = geodetic_to_ned(msg.lat_int * 1e-7, msg.lon_int * 1e-7, alt, self.vehicle.home)
+            position = geodetic_to_ned(msg.lat_int * 1e-7, msg.lon_int * 1e-7, alt, self.vehicle.origin)
         sp = self._offboard(msg.type_mask | (POS_IGNORE if position is None else 0), position or (0, 0, 0),
                             (msg.vx, msg.vy, msg.vz), msg.yaw, msg.yaw_rate, mav.MAV_FRAME_LOCAL_NED)
         return self._offboard_result(sp)

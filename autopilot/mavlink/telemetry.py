@@ -145,7 +145,7 @@ class VehicleTelemetry:
     # -- position and attitude ----------------------------------------------------------------
     def _geodetic(self):
         s = self.vehicle.state
-        return ned_to_geodetic(*s.zeta_ned_m, self.vehicle.home)
+        return ned_to_geodetic(*s.zeta_ned_m, self.vehicle.origin)
 
     def global_position_int(self) -> list:
         s = self.vehicle.state
@@ -211,8 +211,9 @@ class VehicleTelemetry:
 
     def home_position(self) -> list:
         lat, lon, alt = self.vehicle.home
+        x, y, z = self.vehicle.navigator.home.ned_m.tolist()
         return [mav.MAVLink_home_position_message(_i32(lat * 1e7), _i32(lon * 1e7), _i32(alt * 1000),
-                                                  0.0, 0.0, 0.0, [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, 0.0,
+                                                  x, y, z, [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, 0.0,
                                                   (self.vehicle.time_us or 0))]
 
     def battery_status(self) -> list:
@@ -242,9 +243,8 @@ class VehicleTelemetry:
 
     # -- sector stability ---------------------------------------------------------------------
     def sector(self) -> list:
-        """SECTOR_STABILITY_STATUS per loop and the NAMED_VALUE_FLOAT mirror."""
-        if not self.vehicle.armed:
-            return []
+        """SECTOR_STABILITY_STATUS per loop and the NAMED_VALUE_FLOAT mirror, always (IDLE for
+        the loops that are not running, e.g. on the ground)."""
         t = self.time_boot_ms
         messages = []
         for report in self.vehicle.sector_reports():

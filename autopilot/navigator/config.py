@@ -2,7 +2,7 @@
 
 Field names match the ``target`` of the PX4-compatibility parameters in
 ``autopilot.params.definitions`` where one exists, so a config can be built
-with ``NavigatorConfig(**{f: store.by_target(f) for f in PARAM_FIELDS}, home=...)``.
+with ``NavigatorConfig(**{f: store.by_target(f) for f in PARAM_FIELDS})``.
 """
 
 from __future__ import annotations
@@ -31,7 +31,6 @@ class NavigatorConfig:
     offboard_loss_s: float = 1.0            # COM_OF_LOSS_T
     land_trigger_s: float = 1.0             # LNDMC_TRIG_TIME
     ground_down_m: float = 0.0              # the ground under the home position (flat)
-    home: tuple[float, float, float] = PX4_SITL_HOME   # local NED origin: lat, lon deg, alt m AMSL
 
 
 PARAM_FIELDS = ("takeoff_alt_m", "rtl_return_alt_m", "acceptance_radius_m", "land_speed_m_s",

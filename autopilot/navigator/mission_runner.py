@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 
 from ..core import VehicleState
 from ..geo import geodetic_to_ned
+from .home import Home
 from .events import MissionCurrentChanged, MissionFinished, MissionItemReached, MissionState, NavEvent
 from .mission_items import (DO_CHANGE_SPEED, FRAME_LOCAL_NED, GLOBAL_FRAMES, NAV_DELAY, NAV_LAND,
                             NAV_LOITER_TIME, NAV_LOITER_UNLIM, NAV_RETURN_TO_LAUNCH, NAV_TAKEOFF,
@@ -130,9 +131,9 @@ class MissionRunner:
 class ItemPlanner:
     """Turns a mission item into an :class:`ItemPlan` with the vehicle state now."""
 
-    def __init__(self, planner: Planner, origin: tuple[float, float, float]):
+    def __init__(self, planner: Planner, home: Home):
         self.planner = planner
-        self.origin = origin
+        self.home = home
 
     def plan(self, item: MissionItem, state: VehicleState, on_ground: bool) -> ItemPlan:
         cmd = item.command
@@ -153,7 +154,7 @@ class ItemPlanner:
 
     def _target(self, item: MissionItem, state: VehicleState) -> list[float]:
         """The item's position, with what it does not give taken from the vehicle's."""
-        position = item_position_ned(item, self.origin, float(self.planner.home_ned_m[2]))
+        position = item_position_ned(item, self.home.origin, self.home.down_m)
         return [float(here) if math.isnan(p) else p for p, here in zip(position, state.zeta_ned_m)]
 
     def _fly_to(self, item: MissionItem, target: list[float]) -> list:

@@ -126,6 +126,23 @@ def standard_mode(mode: FlightMode) -> int:
     return _BY_MODE[mode].standard_mode
 
 
+PX4_MODE_NAMES = {
+    (1, 0): "Manual", (2, 0): "Altitude", (3, 0): "Position", (5, 0): "Acro", (6, 0): "Offboard",
+    (7, 0): "Stabilized", (8, 0): "Rattitude",
+    (4, 1): "Ready", (4, 2): "Takeoff", (4, 3): "Hold", (4, 4): "Mission", (4, 5): "Return",
+    (4, 6): "Land", (4, 8): "Follow Me", (4, 9): "Precision Land",
+}
+"""PX4's mode names as QGroundControl shows them, by (main mode, sub mode); the modes this
+vehicle flies use the same names (``FlightMode`` values)."""
+
+
+def mode_name(custom_mode: int) -> str:
+    """The PX4 name of a packed custom_mode (QGroundControl's), or its hex value if unknown."""
+    main, sub = px4_unpack(int(custom_mode))
+    name = PX4_MODE_NAMES.get((main, sub if main == PX4_MAIN_AUTO else 0))
+    return name if name is not None else f"custom 0x{int(custom_mode):08x}"
+
+
 def mode_from_standard(standard: int) -> FlightMode | None:
     """The mode DO_SET_STANDARD_MODE asks for; None for modes we do not have (ORBIT, CRUISE, ...)."""
     return _BY_STANDARD.get(int(standard))

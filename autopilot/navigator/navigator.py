@@ -24,16 +24,17 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..core import PositionSetpoint, VehicleState, VelocitySetpoint
-from ..geo import geodetic_to_ned, ned_to_geodetic
 from . import offboard as offboard_frames
-from .config import NavigatorConfig
+from .config import PX4_SITL_HOME, NavigatorConfig
 from .events import (SEVERITY_INFO, SEVERITY_WARNING, LandedState, LandedStateChanged, MissionState,
                      ModeChanged, NavEvent, StatusText)
 from .land_detector import LandDetector
 from .mission_items import MissionItem
 from .mission_runner import ItemPlanner, MissionRunner
 from .modes import FlightMode
+from .home import Home
 from .offboard import OffboardInput, OffboardSetpoint
+from .plan import Plan
 from .plans import Planner
 from .tasks import Climb, Land
 
@@ -57,22 +58,28 @@ class NavOutput:
 
 
 class Navigator:
-    def __init__(self, config: NavigatorConfig = NavigatorConfig()):
+    """Flight modes and commands in, the controller's setpoint of each step out.
+
+    Owns the mode, the plan being flown (a :class:`~.plan.Plan` of tasks), the mission's
+    progress, the offboard input, the land detector and :class:`~.home.Home`. Pure: time
+    and state come in with each :meth:`step`; commands answer None (accepted) or why not.
+    """
+
+    def __init__(self, config: NavigatorConfig = NavigatorConfig(),
+                 origin: tuple[float, float, float] = PX4_SITL_HOME):
         self.config = config
         self.mode = FlightMode.HOLD
-        self.home = config.home
-        self.planner = Planner(config)
+        self.home = Home(origin, config.ground_down_m)
+        self.planner = Planner(config, self.home)
         self.mission = MissionRunner()
         self.offboard = OffboardInput()
         self.detector = LandDetector(config.ground_down_m, config.land_trigger_s)
-        self._items = ItemPlanner(self.planner, config.home)
+        self._items = ItemPlanner(self.planner, self.home)
         self._events: list[NavEvent] = []
         self._t_s = -math.inf
         self._state: VehicleState | None = None
         self._armed = False
-        self._tasks: list | None = None         # the plan being flown; None: build one
-        self._plan_done = False
-        self._started_task = None
+        self._plan: Plan | None = None          # the plan being flown; None: build one
         self._target_ned_m = np.zeros(3)
         self._psi_s_rad = 0.0
         self._takeoff_alt_m = config.takeoff_alt_m
@@ -88,6 +95,7 @@ class Navigator:
         self.config = config
         self.planner.config = config
         self.detector.trigger_time_s = config.land_trigger_s
+        self.detector.ground_down_m = config.ground_down_m
 
     # -- state -----------------------------------------------------------------------------
     @property
@@ -108,10 +116,6 @@ class Navigator:
         if self.mode is FlightMode.OFFBOARD:
             return None
         return self._speed_m_s if self._speed_m_s is not None else self.config.cruise_speed_m_s
-
-    @property
-    def home_ned_m(self) -> np.ndarray:
-        return self.planner.home_ned_m.copy()
 
     # -- the control step ------------------------------------------------------------------
     def step(self, t_s: float, state: VehicleState, armed: bool) -> NavOutput:
@@ -135,31 +139,21 @@ class Navigator:
             setpoint = self.offboard.control(t_s, self._psi_s_rad)
             self._psi_s_rad = setpoint.psi_s_rad
             return setpoint
-        for _ in range(self.mission.total + 4):         # each pass either flies or moves on
-            if self._tasks is None:
-                self._tasks, self._plan_done = self._build(state, on_ground), False
-            done = True
-            if self._tasks:
-                done = self._fly_task(t_s, state, on_ground)
-                if done and len(self._tasks) > 1:
-                    self._tasks.pop(0)
-                    continue
-            if not done or self._plan_done:
+        for _ in range(self.mission.total + 4):         # each pass flies, or moves to the next plan
+            if self._plan is None:
+                self._plan = Plan(self._build(state, on_ground))
+            plan = self._plan
+            target, yaw, finished = plan.step(t_s, state, on_ground)
+            if yaw is not None:
+                self._psi_s_rad = yaw
+            if target is not None:
+                self._target_ned_m = target
+            if not finished:
                 break
-            self._plan_done, tasks = True, self._tasks
             self._plan_finished(state, on_ground)
-            if self._tasks is tasks:
+            if self._plan is plan:
                 break
         return PositionSetpoint(self._target_ned_m, self._psi_s_rad)
-
-    def _fly_task(self, t_s: float, state: VehicleState, on_ground: bool) -> bool:
-        task = self._tasks[0]
-        if task is not self._started_task:
-            self._started_task = task
-            if task.yaw_rad is not None:
-                self._psi_s_rad = task.yaw_rad
-        self._target_ned_m, done = task.step(t_s, state, on_ground)
-        return done
 
     def _build(self, state: VehicleState, on_ground: bool) -> list:
         """The plan of the current mode, from the state now."""
@@ -189,7 +183,7 @@ class Navigator:
     def _plan_finished(self, state: VehicleState, on_ground: bool) -> None:
         """The last task of the plan completed (once per plan)."""
         if self.mode is FlightMode.TAKEOFF:
-            if self._tasks:
+            if self._plan.tasks:
                 self._hold_at_target()                # at the takeoff point, as PX4
             else:
                 self._enter(FlightMode.HOLD)
@@ -202,7 +196,7 @@ class Navigator:
     def _mission_item_finished(self, on_ground: bool) -> None:
         self._events += self.mission.item_done()
         if self.mission.state is not MissionState.COMPLETE:
-            self._tasks = None
+            self._plan = None
         elif not (self.mission.ended_on_ground or on_ground):
             self._say(SEVERITY_INFO, "Mission finished, holding")
             self._hold_at_target()                    # at the last item, as PX4
@@ -216,7 +210,7 @@ class Navigator:
     # -- arming, failsafes, landed state ---------------------------------------------------
     def _arming_changed(self, armed: bool, state: VehicleState) -> None:
         self._armed = armed
-        self._tasks, self._reposition = None, None
+        self._plan, self._reposition = None, None
         if armed:
             self._armed_s, self._taken_off, self._touchdown_s = self._t_s, False, None
             self._speed_m_s = None
@@ -246,7 +240,7 @@ class Navigator:
         return True
 
     def _update_landed_state(self, armed: bool, on_ground: bool) -> None:
-        task = self._tasks[0] if armed and self._tasks and self.mode is not FlightMode.OFFBOARD else None
+        task = self._plan.task if armed and self._plan and self.mode is not FlightMode.OFFBOARD else None
         if on_ground:
             landed = LandedState.ON_GROUND
         elif isinstance(task, Climb):
@@ -265,7 +259,7 @@ class Navigator:
         if mode is self.mode:
             return
         self.mode = mode
-        self._tasks, self._reposition = None, None
+        self._plan, self._reposition = None, None
         if mode is FlightMode.OFFBOARD:
             self.offboard.restart()
         self._events.append(ModeChanged(mode))
@@ -318,7 +312,7 @@ class Navigator:
             return f"Takeoff denied: altitude {alt_m!r} m"
         self._takeoff_alt_m = alt
         if self.mode is FlightMode.TAKEOFF:
-            self._tasks = None
+            self._plan = None
         self._enter(FlightMode.TAKEOFF)
         return None
 
@@ -346,7 +340,7 @@ class Navigator:
                            for v, h in zip((north_m, east_m, down_m), here)])
         yaw = None if yaw_rad is None or math.isnan(yaw_rad) else float(yaw_rad)
         self._enter(FlightMode.HOLD)
-        self._reposition, self._tasks = (target, yaw), None
+        self._reposition, self._plan = (target, yaw), None
         return None
 
     def set_yaw(self, yaw_rad: float) -> str | None:
@@ -377,20 +371,17 @@ class Navigator:
                  alt_amsl_m: float | None = None) -> str | None:
         """DO_SET_HOME: the return point and the reference of relative altitudes (None: here).
 
-        The local NED origin stays where it is (``config.home``).
+        The local NED origin stays where it is (``home.origin``).
         """
         if lat_deg is None:
             if self._state is None:
                 return "Set home denied: no position"
-            home_ned = np.array(self._state.zeta_ned_m, dtype=float)
-            self.home = ned_to_geodetic(*home_ned, self.config.home)
-        else:
-            values = (lat_deg, lon_deg, alt_amsl_m)
-            if not all(v is not None and math.isfinite(v) for v in values):
-                return "Set home denied: position not finite"
-            self.home = (float(lat_deg), float(lon_deg), float(alt_amsl_m))
-            home_ned = np.array(geodetic_to_ned(*self.home, self.config.home))
-        self.planner.home_ned_m = home_ned
+            self.home.set_ned(self._state.zeta_ned_m)
+            return None
+        values = (lat_deg, lon_deg, alt_amsl_m)
+        if not all(v is not None and math.isfinite(v) for v in values):
+            return "Set home denied: position not finite"
+        self.home.set_geodetic(float(lat_deg), float(lon_deg), float(alt_amsl_m))
         return None
 
     # -- missions --------------------------------------------------------------------------
@@ -404,7 +395,7 @@ class Navigator:
             if self.mission.total == 0:
                 self._enter(FlightMode.HOLD)
             else:
-                self._tasks = None
+                self._plan = None
                 self._sync_mission()
         return None
 
@@ -414,7 +405,7 @@ class Navigator:
         reason, events = self.mission.set_current(seq, running)
         self._events += events
         if reason is None and running:
-            self._tasks = None
+            self._plan = None
         return reason
 
     def start_mission(self, first: int | None = None) -> str | None:

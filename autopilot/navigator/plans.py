@@ -14,19 +14,20 @@ import numpy as np
 
 from ..core import VehicleState
 from .config import NavigatorConfig
+from .home import Home
 from .tasks import LAND_PUSH_M, Climb, GoTo, HoldAt, Land, landing_speed
 
 
 class Planner:
-    """Builds plans with the config's speeds and radii; ``home_ned_m`` is where RTL goes."""
+    """Builds plans with the config's speeds and radii; RTL goes to ``home``."""
 
-    def __init__(self, config: NavigatorConfig):
+    def __init__(self, config: NavigatorConfig, home: Home):
         self.config = config
-        self.home_ned_m = np.array([0.0, 0.0, config.ground_down_m])
+        self.home = home
 
     def down_at_height(self, height_m: float) -> float:
         """The down of a height above home."""
-        return float(self.home_ned_m[2]) - height_m
+        return self.home.down_at_height(height_m)
 
     def hold(self, state: VehicleState, on_ground: bool, duration_s: float = math.inf) -> list:
         """Stay here: in the air at the current position, on the ground pressed onto it."""
@@ -65,7 +66,7 @@ class Planner:
             return self.land(state)
         zeta = state.zeta_ned_m
         cruise_down = min(float(zeta[2]), self.down_at_height(self.config.rtl_return_alt_m))
-        home_n, home_e = float(self.home_ned_m[0]), float(self.home_ned_m[1])
+        home_n, home_e = float(self.home.ned_m[0]), float(self.home.ned_m[1])
         tasks = []
         if float(zeta[2]) - cruise_down > self.config.alt_acceptance_radius_m:
             tasks.append(self.goto((zeta[0], zeta[1], cruise_down)))

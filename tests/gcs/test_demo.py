@@ -19,7 +19,7 @@ def test_demo_flies_logs_and_summarises(tmp_path):
         assert "satisfied" in line or "violated" in line, line
     logs = list((tmp_path / "demo" / "logs").glob("*.tlog"))
     assert len(logs) == 1 and logs[0].stat().st_size > 10_000
-    assert "landed at" in proc.stderr and "now HOLD" in proc.stderr
+    assert "landed at" in proc.stderr and "now Hold" in proc.stderr
 
 
 def test_demo_bad_flight_exit_2(tmp_path):

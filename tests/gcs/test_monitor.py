@@ -107,7 +107,7 @@ def test_monitor_shows_the_four_loops_updating_and_ctrl_c_leaves_the_terminal_cl
         for screen in (first, second):
             assert "sectorpilot monitor" in screen and "setpoint zeta_d" in screen
             assert all(name in screen for name in LOOPS)
-            assert re.search(r"mode\s+\S+", screen) and "ARMED" in screen
+            assert re.search(r"mode\s+Hold\b", screen) and "ARMED" in screen   # PX4's name
             assert re.search(r"satisfied|VIOLATED|no excitation", screen)
         assert first != second                              # it refreshes in place
         assert any(c in second for c in "▁▂▃▄▅▆▇█")         # sparklines

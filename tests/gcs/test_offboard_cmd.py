@@ -1,4 +1,4 @@
-"""`sectorpilot offboard FILE.csv`: the vehicle follows the file (true trajectory), ends in HOLD."""
+"""`sectorpilot offboard FILE.csv`: the vehicle follows the file (true trajectory), ends in Hold."""
 
 from __future__ import annotations
 
@@ -20,7 +20,7 @@ def test_offboard_follows_the_csv_from_the_ground(vehicle, tmp_path):  # noqa: F
     (tmp_path / "sq.csv").write_text(CSV)
     p = sectorpilot("offboard", tmp_path / "sq.csv", "--connect", vehicle.connect, "--hold", "4")
     assert p.returncode == 0, p.stderr
-    assert "starting offboard" in p.stderr and "now HOLD" in p.stderr
+    assert "starting offboard" in p.stderr and "now Hold" in p.stderr
     assert vehicle.listener.get("HEARTBEAT").custom_mode == 0x03040000        # HOLD
     assert vehicle.listener.seen("HEARTBEAT", lambda m: m.custom_mode == 0x00060000)   # was OFFBOARD
     rows = vehicle.truth()

@@ -23,7 +23,8 @@ def test_status_json_matches_the_telemetry(vehicle):  # noqa: F811
     assert s["system_id"] == L.get("HEARTBEAT").get_srcSystem() == 1
     assert s["autopilot"] == "PX4" and L.get("HEARTBEAT").autopilot == 12
     assert s["armed"] is False and s["landed_state"] == "ON_GROUND"
-    assert s["sector"] == {}
+    assert list(s["sector"]) == list(LOOPS)                 # the dialect is seen on the ground too
+    assert {r["status"] for r in s["sector"].values()} == {"idle"}
     assert s["home"]["lat_deg"] == pytest.approx(HOME[0], abs=1e-7)
 
     assert sectorpilot("fly", "takeoff", "--alt", "3", *c).returncode == 0
@@ -34,7 +35,7 @@ def test_status_json_matches_the_telemetry(vehicle):  # noqa: F811
 
     hb = L.get("HEARTBEAT")
     assert s["armed"] is True and hb.base_mode & 128
-    assert s["flight_mode"] == "HOLD" and hb.custom_mode == 0x03040000
+    assert s["flight_mode"] == "Hold" and hb.custom_mode == 0x03040000
     assert s["landed_state"] == "IN_AIR" and L.get("EXTENDED_SYS_STATE").landed_state == 2
     n, e, d = local_ned(L)
     pn = s["position_ned"]
@@ -57,7 +58,7 @@ def test_status_json_matches_the_telemetry(vehicle):  # noqa: F811
         assert mine["a"] == pytest.approx(theirs.a, rel=0.05, abs=1e-3)   # a drifts slowly in flight
 
     human = sectorpilot("status", *c)
-    assert human.returncode == 0 and "HOLD, armed, IN_AIR" in human.stdout
+    assert human.returncode == 0 and "Hold, armed, IN_AIR" in human.stdout
     for name in LOOPS:
         assert name in human.stdout
 

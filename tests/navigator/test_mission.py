@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from autopilot.mavlink.translate import ned_to_geodetic
+from autopilot.navigator.config import PX4_SITL_HOME
 from autopilot.navigator import (FlightMode, MissionCurrentChanged, MissionFinished,
                                  MissionItemReached, MissionState, NavigatorConfig)
 from autopilot.navigator import mission_items as mi
@@ -13,7 +14,7 @@ from autopilot.navigator.mission_runner import item_position_ned
 
 from .kinematic import KinematicFlight
 
-HOME = NavigatorConfig().home
+HOME = PX4_SITL_HOME
 
 
 def global_item(seq, command, north, east, alt_rel, frame=mi.FRAME_GLOBAL_RELATIVE_ALT_INT,

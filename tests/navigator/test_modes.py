@@ -4,7 +4,7 @@ import pytest
 
 from autopilot.navigator import (MODES, FlightMode, mode_from_custom_mode, mode_from_px4,
                                  mode_from_standard, px4_custom_mode, standard_mode)
-from autopilot.navigator.modes import PROPERTY_NOT_USER_SELECTABLE, mode_info
+from autopilot.navigator.modes import PROPERTY_NOT_USER_SELECTABLE, mode_info, mode_name
 
 PX4 = {  # mavsdk-contract 7.1 / gcs-expectations 2.1
     FlightMode.POSITION: (3, 0, 0x00030000),
@@ -67,3 +67,16 @@ def test_available_modes_table():
     assert hidden == {FlightMode.TAKEOFF, FlightMode.LAND}
     assert {info.name for info in MODES} == {"Position", "Hold", "Mission", "Return", "Land",
                                              "Takeoff", "Offboard"}
+
+
+@pytest.mark.parametrize("custom_mode, name", [(0x03040000, "Hold"), (0x00030000, "Position"),
+                                               (0x05040000, "Return"), (0x00060000, "Offboard"),
+                                               (0x00020000, "Altitude"), (0x00070000, "Stabilized"),
+                                               (0x12340000, "custom 0x12340000")])
+def test_mode_names_are_px4s(custom_mode, name):
+    assert mode_name(custom_mode) == name
+
+
+def test_every_mode_we_fly_is_named_as_px4_names_it():
+    for info in MODES:
+        assert mode_name(info.custom_mode) == info.name

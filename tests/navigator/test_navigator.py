@@ -219,9 +219,10 @@ def test_rtl_on_the_ground_stays_landed():
 
 def test_set_home_moves_the_return_point():
     f = airborne(rtl_return_alt_m=5.0)
-    lat, lon, alt = f.nav.config.home
+    lat, lon, alt = f.nav.home.origin
     assert f.nav.set_home(lat + math.degrees(10.0 / 6378137.0), lon, alt) is None
-    np.testing.assert_allclose(f.nav.home_ned_m, [10.0, 0.0, 0.0], atol=1e-6)
+    np.testing.assert_allclose(f.nav.home.ned_m, [10.0, 0.0, 0.0], atol=1e-6)
+    assert f.nav.home.geodetic == pytest.approx((lat + math.degrees(10.0 / 6378137.0), lon, alt))
     f.nav.return_to_launch()
     f.run(40.0, until=lambda f: not f.armed)
     np.testing.assert_allclose(f.position, [10.0, 0.0, 0.0], atol=0.01)

@@ -12,6 +12,7 @@ from pymavlink import mavutil
 
 from airframes import load_airframe
 from autopilot.flights import load_flight
+from autopilot.mavlink.dialect import mavlink as dialect
 from autopilot.mavlink.dialect import use_dialect
 from gcs_tools.verify import run_verification
 from sim import parse_effects
@@ -100,6 +101,29 @@ def test_hover_and_step_in_lockstep_with_sector_status_for_every_loop(start_sitl
         if m is not None:
             names.add(m.name)
     assert names == {f"SEC_{q}_{loop}" for q in "AMS" for loop in ("YW", "ETA", "VI", "ZETA")}
+
+
+def test_sector_status_is_streamed_on_the_ground_as_idle(start_sitl, restore_mavlink_env):
+    """A ground station that connects before take-off sees the dialect (status IDLE) and its
+    mirror; arming makes the loops run."""
+    extra = free_udp_port()
+    _, ep = start_sitl(airframe="hummingbird", gcs=[f"127.0.0.1:{extra}"], speed=CLIENT_SPEED)
+    stock = connect(ep.gcs_remote[1], dialect="common")
+    use_dialect(make_current=False)
+    custom = connect(extra, dialect="sectorpilot")
+    seen = {}
+    deadline = time.monotonic() + 20
+    while len(seen) < 4 and time.monotonic() < deadline:
+        m = custom.recv_match(type="SECTOR_STABILITY_STATUS", blocking=True, timeout=0.5)
+        if m is not None:
+            seen[m.loop] = m
+    idle = dialect.SECTOR_STATUS_IDLE
+    assert {loop: m.status for loop, m in seen.items()} == {loop: idle for loop in range(4)}
+    mirror = recv(stock, "NAMED_VALUE_FLOAT", condition=lambda m: m.name == "SEC_S_ZETA")
+    assert mirror.value == 3.0
+    arm(stock)
+    running = recv(custom, "SECTOR_STABILITY_STATUS", condition=lambda m: m.loop == 0 and m.status != idle)
+    assert running.status in (0, 1, 2)
 
 
 def read_record(path, until_s):

@@ -385,8 +385,10 @@ SECTOR_STATUS_SATISFIED = 1
 enums["SECTOR_STATUS"][1] = EnumEntry("SECTOR_STATUS_SATISFIED", """Corollary 1 holds: k > 0 and either a >= 0, or a < 0 and k < -1/a (equivalently margin = -k*a < 1).""")
 SECTOR_STATUS_VIOLATED = 2
 enums["SECTOR_STATUS"][2] = EnumEntry("SECTOR_STATUS_VIOLATED", """Corollary 1 does not hold: a < 0 and k >= -1/a (margin >= 1), or k <= 0. Being a sufficient condition, a violation does not by itself mean the loop is unstable.""")
-SECTOR_STATUS_ENUM_END = 3
-enums["SECTOR_STATUS"][3] = EnumEntry("SECTOR_STATUS_ENUM_END", """""")
+SECTOR_STATUS_IDLE = 3
+enums["SECTOR_STATUS"][3] = EnumEntry("SECTOR_STATUS_IDLE", """The loop is not running: the vehicle is disarmed, or the flight mode does not close this loop. The estimate takes no new samples; a, bound, margin and input_energy are those of the last run (NaN if there was none). Sent so that a ground station connected on the ground sees the dialect.""")
+SECTOR_STATUS_ENUM_END = 4
+enums["SECTOR_STATUS"][4] = EnumEntry("SECTOR_STATUS_ENUM_END", """""")
 
 # RADIO_RC_CHANNELS_FLAGS
 enums["RADIO_RC_CHANNELS_FLAGS"] = Enum()

@@ -45,6 +45,9 @@
       <entry value="2" name="SECTOR_STATUS_VIOLATED">
         <description>Corollary 1 does not hold: a &lt; 0 and k &gt;= -1/a (margin &gt;= 1), or k &lt;= 0. Being a sufficient condition, a violation does not by itself mean the loop is unstable.</description>
       </entry>
+      <entry value="3" name="SECTOR_STATUS_IDLE">
+        <description>The loop is not running: the vehicle is disarmed, or the flight mode does not close this loop. The estimate takes no new samples; a, bound, margin and input_energy are those of the last run (NaN if there was none). Sent so that a ground station connected on the ground sees the dialect.</description>
+      </entry>
     </enum>
   </enums>
   <messages>
