@@ -43,6 +43,15 @@ class Event:
 
 
 class Vehicle:
+    """One vehicle's logic, fed by its adapter: one :meth:`control` + :meth:`finish_step`
+    (or :meth:`on_sensors`) per sensor sample, commands in between.
+
+    Owns the parameter table, the control law (:class:`~autopilot.core.FlightController`),
+    the sector-stability monitor, the navigator, the battery reading and the arming state.
+    Commands answer None when accepted, else the reason (the adapter turns it into DENIED
+    and a STATUSTEXT); what the ground station should be told queues as events.
+    """
+
     def __init__(self, params: ParamStore, flight: Flight | None = None, sysid: int = 1,
                  home: tuple[float, float, float] = PX4_SITL_HOME):
         self.params, self.flight, self.sysid = params, flight, sysid

@@ -48,6 +48,9 @@ class Command:
 
 
 class GcsHandlers:
+    """Every ground-station message in, the replies out: ``handle(msg)`` dispatches on the
+    message type to ``on_<TYPE>`` and commands on their id to one small function each."""
+
     def __init__(self, vehicle: Vehicle, sysid: int, compid: int, telemetry: VehicleTelemetry,
                  scheduler: Scheduler, params=None, missions=None,
                  now_wall_s: Callable[[], float] = lambda: 0.0):

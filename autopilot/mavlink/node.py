@@ -112,6 +112,14 @@ class HilLink:
 
 
 class AutopilotNode:
+    """The autopilot process's loop around one :class:`~autopilot.vehicle.Vehicle`.
+
+    Owns the simulator link (lockstep: each sensor datagram is one control step,
+    answered at once), the ground-station links, the telemetry scheduler, the parameter
+    and mission protocols, and the .tlog. :meth:`run` serves them until ``running`` is
+    cleared (SIGINT/SIGTERM); nothing a client sends can stop it.
+    """
+
     def __init__(self, vehicle: Vehicle, config: NodeConfig):
         self.vehicle = vehicle
         self.config = config

@@ -18,6 +18,8 @@ from __future__ import annotations
 import asyncio
 import math
 
+import pytest
+
 from .mavsdk_support import (HOME, eventually, first, grpc_drone, native_system, ned_offset_m,
                              offset_latlon, read_record, run)
 
@@ -508,186 +510,148 @@ def at_velocity(pv, yaw_deg, leg, tol_m_s=0.25, tol_yaw_deg=5.0):
     return err < tol_m_s and yaw_error_deg(yaw_deg, leg[3]) < tol_yaw_deg
 
 
-def test_offboard_position_ned_grpc(start_sitl, tmp_path):
-    from mavsdk_grpc.offboard import OffboardError, PositionNedYaw
+class GrpcOffboard:
+    """The example calls of the gRPC generation (``drone.offboard``, ``drone.telemetry``)."""
 
+    def __init__(self, drone, setpoint_type):
+        self.drone, self.setpoint_type = drone, setpoint_type
+
+    async def arm(self):
+        await self.drone.action.arm()
+
+    async def set(self, *values):
+        kind = self.setpoint_type.__name__
+        setter = self.drone.offboard.set_position_ned if kind == "PositionNedYaw" else \
+            self.drone.offboard.set_velocity_ned
+        await setter(self.setpoint_type(*values))
+
+    async def start(self):
+        from mavsdk_grpc.offboard import OffboardError
+        try:
+            await self.drone.offboard.start()
+        except OffboardError as error:
+            await self.drone.action.disarm()
+            raise AssertionError(f"Starting offboard mode failed: {error._result.result}")
+
+    async def stop(self):
+        await self.drone.offboard.stop()
+
+    async def land_and_wait_disarmed(self):
+        await self.drone.action.land()
+        await grpc_wait_disarmed(self.drone)
+
+    async def mode(self) -> str:
+        return (await first(self.drone.telemetry.flight_mode())).name
+
+    async def position_velocity_yaw(self):
+        t = self.drone.telemetry
+        return await first(t.position_velocity_ned()), (await first(t.attitude_euler())).yaw_deg
+
+
+class NativeOffboard:
+    """The example calls of the 4.x generation (``OffboardAsync``, ``TelemetryAsync``)."""
+
+    def __init__(self, system, setpoint_type):
+        from mavsdk.asyncio.plugins.action import ActionAsync
+        from mavsdk.asyncio.plugins.offboard import OffboardAsync
+        from mavsdk.asyncio.plugins.telemetry import TelemetryAsync
+        self.action, self.offboard = ActionAsync(system), OffboardAsync(system)
+        self.telemetry, self.setpoint_type = TelemetryAsync(system), setpoint_type
+
+    async def arm(self):
+        await self.action.arm()
+
+    async def set(self, *values):
+        kind = self.setpoint_type.__name__
+        setter = self.offboard.set_position_ned if kind == "PositionNedYaw" else self.offboard.set_velocity_ned
+        await setter(self.setpoint_type(*values))
+
+    async def start(self):
+        from mavsdk.asyncio.plugins.offboard import OffboardError
+        try:
+            await self.offboard.start()
+        except OffboardError as error:
+            await self.action.disarm()
+            raise AssertionError(f"Starting offboard mode failed: {error}")
+        assert await self.offboard.is_active()
+
+    async def stop(self):
+        await self.offboard.stop()
+
+    async def land_and_wait_disarmed(self):
+        await self.action.land()
+        await native_wait_disarmed(self.telemetry)
+
+    async def mode(self) -> str:
+        return (await self.telemetry.flight_mode()).name
+
+    async def position_velocity_yaw(self):
+        return await self.telemetry.position_velocity_ned(), (await self.telemetry.attitude_euler()).yaw_deg
+
+
+async def fly_offboard(client, legs, reached, settle_s: float, then_hold: bool):
+    """The offboard examples' flow with either generation: arm, an initial setpoint, start,
+    each leg until ``reached(position_velocity, yaw_deg, leg)``, stop, land, disarmed."""
+    print("-- Arming")
+    await client.arm()
+    print("-- Setting initial setpoint")
+    await client.set(0.0, 0.0, 0.0, 0.0)
+    print("-- Starting offboard")
+    await client.start()
+    for leg in legs:
+        print(f"-- Leg {leg}")
+        await client.set(*leg)
+        await asyncio.sleep(settle_s)
+
+        async def arrived():
+            return reached(*await client.position_velocity_yaw(), leg)
+        await eventually(arrived, LEG_TIMEOUT_S, f"offboard leg {leg}")
+        assert await client.mode() == "OFFBOARD"
+    print("-- Stopping offboard")
+    await client.stop()
+    if then_hold:
+        await asyncio.sleep(0.2)
+        assert await client.mode() == "HOLD"
+    print("-- Landing")
+    await client.land_and_wait_disarmed()
+
+
+def offboard_flow(start_sitl, tmp_path, generation: str, kind: str):
+    """Fly ``kind`` ("position" or "velocity") offboard with ``generation`` ("grpc" or
+    "native"); the true trajectory."""
     sitl, ep, record = start(start_sitl, tmp_path)
+    position = kind == "position"
+    legs, reached = (SQUARE, at_position) if position else (VELOCITY_LEGS, at_velocity)
+    settle_s = 0.3 if position else 0.1
 
     async def flow():
-        async with grpc_drone(ep.api_url) as drone:
-            await grpc_wait_connected_and_healthy(drone)
-            print("-- Arming")
-            await drone.action.arm()
-            print("-- Setting initial setpoint")
-            await drone.offboard.set_position_ned(PositionNedYaw(0.0, 0.0, 0.0, 0.0))
-            print("-- Starting offboard")
-            try:
-                await drone.offboard.start()
-            except OffboardError as error:
-                await drone.action.disarm()
-                raise AssertionError(f"Starting offboard mode failed: {error._result.result}")
-
-            for target in SQUARE:
-                print(f"-- Go {target}")
-                await drone.offboard.set_position_ned(PositionNedYaw(*target))
-                await asyncio.sleep(0.3)
-
-                async def arrived():
-                    pv = await first(drone.telemetry.position_velocity_ned())
-                    yaw = (await first(drone.telemetry.attitude_euler())).yaw_deg
-                    return at_position(pv, yaw, target)
-                await eventually(arrived, LEG_TIMEOUT_S, f"offboard position {target}")
-                assert (await first(drone.telemetry.flight_mode())).name == "OFFBOARD"
-
-            print("-- Stopping offboard")
-            await drone.offboard.stop()
-            await asyncio.sleep(0.2)
-            assert (await first(drone.telemetry.flight_mode())).name == "HOLD"
-            print("-- Landing")
-            await drone.action.land()
-            await grpc_wait_disarmed(drone)
+        if generation == "grpc":
+            from mavsdk_grpc.offboard import PositionNedYaw, VelocityNedYaw
+            async with grpc_drone(ep.api_url) as drone:
+                await grpc_wait_connected_and_healthy(drone)
+                client = GrpcOffboard(drone, PositionNedYaw if position else VelocityNedYaw)
+                await fly_offboard(client, legs, reached, settle_s, then_hold=position)
+        else:
+            from mavsdk.asyncio.plugins.offboard import PositionNedYaw, VelocityNedYaw
+            async with native_system(ep.api_url) as system:
+                client = NativeOffboard(system, PositionNedYaw if position else VelocityNedYaw)
+                await native_wait_healthy(client.telemetry)
+                await fly_offboard(client, legs, reached, settle_s, then_hold=position)
 
     run(flow(), FLOW_TIMEOUT_S)
-    rows = truth(sitl, record)
+    return truth(sitl, record)
+
+
+@pytest.mark.parametrize("generation", ["grpc", "native"])
+def test_offboard_position_ned(start_sitl, tmp_path, generation):
+    rows = offboard_flow(start_sitl, tmp_path, generation, "position")
     assert max(-r["down"] for r in rows) > 2.7
     last = rows[-1]
     assert last["landed"] == 1.0 and math.dist((last["north"], last["east"]), SQUARE[-1][:2]) < 0.5, last
 
 
-def test_offboard_position_ned_native(start_sitl, tmp_path):
-    from mavsdk.asyncio.plugins.action import ActionAsync
-    from mavsdk.asyncio.plugins.offboard import OffboardAsync, OffboardError, PositionNedYaw
-    from mavsdk.asyncio.plugins.telemetry import FlightMode, TelemetryAsync
-
-    sitl, ep, record = start(start_sitl, tmp_path)
-
-    async def flow():
-        async with native_system(ep.api_url) as system:
-            action, offboard, telemetry = ActionAsync(system), OffboardAsync(system), TelemetryAsync(system)
-            await native_wait_healthy(telemetry)
-            print("-- Arming")
-            await action.arm()
-            print("-- Setting initial setpoint")
-            await offboard.set_position_ned(PositionNedYaw(0.0, 0.0, 0.0, 0.0))
-            print("-- Starting offboard")
-            try:
-                await offboard.start()
-            except OffboardError as error:
-                await action.disarm()
-                raise AssertionError(f"Starting offboard mode failed: {error}")
-
-            for target in SQUARE:
-                print(f"-- Go {target}")
-                await offboard.set_position_ned(PositionNedYaw(*target))
-                await asyncio.sleep(0.3)
-
-                async def arrived():
-                    pv = await telemetry.position_velocity_ned()
-                    yaw = (await telemetry.attitude_euler()).yaw_deg
-                    return at_position(pv, yaw, target)
-                await eventually(arrived, LEG_TIMEOUT_S, f"offboard position {target}")
-                assert await telemetry.flight_mode() == FlightMode.OFFBOARD
-                assert await offboard.is_active()
-
-            print("-- Stopping offboard")
-            await offboard.stop()
-            await asyncio.sleep(0.2)
-            assert await telemetry.flight_mode() == FlightMode.HOLD
-            print("-- Landing")
-            await action.land()
-            await native_wait_disarmed(telemetry)
-
-    run(flow(), FLOW_TIMEOUT_S)
-    rows = truth(sitl, record)
-    assert max(-r["down"] for r in rows) > 2.7
-    last = rows[-1]
-    assert last["landed"] == 1.0 and math.dist((last["north"], last["east"]), SQUARE[-1][:2]) < 0.5, last
-
-
-def test_offboard_velocity_ned_grpc(start_sitl, tmp_path):
-    from mavsdk_grpc.offboard import OffboardError, VelocityNedYaw
-
-    sitl, ep, record = start(start_sitl, tmp_path)
-
-    async def flow():
-        async with grpc_drone(ep.api_url) as drone:
-            await grpc_wait_connected_and_healthy(drone)
-            print("-- Arming")
-            await drone.action.arm()
-            print("-- Setting initial setpoint")
-            await drone.offboard.set_velocity_ned(VelocityNedYaw(0.0, 0.0, 0.0, 0.0))
-            print("-- Starting offboard")
-            try:
-                await drone.offboard.start()
-            except OffboardError as error:
-                await drone.action.disarm()
-                raise AssertionError(f"Starting offboard mode failed: {error._result.result}")
-
-            for leg in VELOCITY_LEGS:
-                print(f"-- Velocity {leg}")
-                await drone.offboard.set_velocity_ned(VelocityNedYaw(*leg))
-
-                async def tracking():
-                    pv = await first(drone.telemetry.position_velocity_ned())
-                    yaw = (await first(drone.telemetry.attitude_euler())).yaw_deg
-                    return at_velocity(pv, yaw, leg)
-                await eventually(tracking, LEG_TIMEOUT_S, f"offboard velocity {leg}")
-                assert (await first(drone.telemetry.flight_mode())).name == "OFFBOARD"
-                await asyncio.sleep(0.1)
-
-            print("-- Stopping offboard")
-            await drone.offboard.stop()
-            print("-- Landing")
-            await drone.action.land()
-            await grpc_wait_disarmed(drone)
-
-    run(flow(), FLOW_TIMEOUT_S)
-    rows = truth(sitl, record)
-    assert max(-r["down"] for r in rows) > 1.0
-    assert rows[-1]["landed"] == 1.0
-
-
-def test_offboard_velocity_ned_native(start_sitl, tmp_path):
-    from mavsdk.asyncio.plugins.action import ActionAsync
-    from mavsdk.asyncio.plugins.offboard import OffboardAsync, OffboardError, VelocityNedYaw
-    from mavsdk.asyncio.plugins.telemetry import FlightMode, TelemetryAsync
-
-    sitl, ep, record = start(start_sitl, tmp_path)
-
-    async def flow():
-        async with native_system(ep.api_url) as system:
-            action, offboard, telemetry = ActionAsync(system), OffboardAsync(system), TelemetryAsync(system)
-            await native_wait_healthy(telemetry)
-            print("-- Arming")
-            await action.arm()
-            print("-- Setting initial setpoint")
-            await offboard.set_velocity_ned(VelocityNedYaw(0.0, 0.0, 0.0, 0.0))
-            print("-- Starting offboard")
-            try:
-                await offboard.start()
-            except OffboardError as error:
-                await action.disarm()
-                raise AssertionError(f"Starting offboard mode failed: {error}")
-
-            for leg in VELOCITY_LEGS:
-                print(f"-- Velocity {leg}")
-                await offboard.set_velocity_ned(VelocityNedYaw(*leg))
-
-                async def tracking():
-                    pv = await telemetry.position_velocity_ned()
-                    yaw = (await telemetry.attitude_euler()).yaw_deg
-                    return at_velocity(pv, yaw, leg)
-                await eventually(tracking, LEG_TIMEOUT_S, f"offboard velocity {leg}")
-                assert await telemetry.flight_mode() == FlightMode.OFFBOARD
-                await asyncio.sleep(0.1)
-
-            print("-- Stopping offboard")
-            await offboard.stop()
-            print("-- Landing")
-            await action.land()
-            await native_wait_disarmed(telemetry)
-
-    run(flow(), FLOW_TIMEOUT_S)
-    rows = truth(sitl, record)
+@pytest.mark.parametrize("generation", ["grpc", "native"])
+def test_offboard_velocity_ned(start_sitl, tmp_path, generation):
+    rows = offboard_flow(start_sitl, tmp_path, generation, "velocity")
     assert max(-r["down"] for r in rows) > 1.0
     assert rows[-1]["landed"] == 1.0
