@@ -14,8 +14,7 @@ import sys
 from pathlib import Path
 
 from airframes import AirframeError, load_airframe
-
-DEFAULT_HOME = (47.397742, 8.545594, 488.0)
+from mavkit.geo import PX4_SITL_HOME
 
 
 def address(text: str) -> tuple[str, int]:
@@ -62,7 +61,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="an extra ground station to send to (repeatable)")
     p.add_argument("--sysid", type=int, help="MAVLink system id (default 1+instance)")
     p.add_argument("--compid", type=int, default=1, help="MAVLink component id (default 1)")
-    p.add_argument("--home", type=home, default=DEFAULT_HOME, help="LAT,LON,ALT of the local origin")
+    p.add_argument("--home", type=home, default=PX4_SITL_HOME, help="LAT,LON,ALT of the local origin")
     p.add_argument("--autopilot", choices=("px4", "generic"), default="px4",
                    help="identity announced in HEARTBEAT (default px4, what MAVSDK and QGC expect)")
     p.add_argument("--log-dir", type=Path, help="write a .tlog of the ground-station links here")

@@ -15,11 +15,13 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
+from mavkit.geo import PX4_SITL_HOME
+
 from .battery import Battery
 from .core import (ControlOutput, FlightController, Loop, PositionSetpoint, SectorReport, Status,
                    VehicleState, corollary1)
 from .flights import Flight
-from .navigator.config import PX4_SITL_HOME, NavigatorConfig
+from .navigator.config import NavigatorConfig
 from .navigator.events import LandedState, NavEvent, StatusText
 from .navigator.mission_items import MissionItem
 from .navigator.modes import MODES, FlightMode, mode_info

@@ -126,7 +126,7 @@ async def takeoff(vehicle, args, s: State) -> None:
 
 
 async def goto(vehicle, args, s: State) -> None:
-    from autopilot.geo import geodetic_to_ned, ned_to_geodetic
+    from mavkit.geo import geodetic_to_ned, ned_to_geodetic
 
     from .cli import UsageError
 

@@ -19,6 +19,11 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from mavkit.geo import PX4_SITL_HOME
+
+DEFAULT_HOME = ",".join(map(str, PX4_SITL_HOME))
+"""``--home`` of both processes by default: PX4 SITL's home, as ``LAT,LON,ALT``."""
+
 READY_TIMEOUT_S = 120.0
 """A fresh checkout's first simulator start compiles its kernel (~10 s, more under load)."""
 
@@ -39,7 +44,7 @@ class SitlOptions:
     airframe: str = "starmac"
     speed: str = "1"
     instance: int = 0
-    home: str = "47.397742,8.545594,488"
+    home: str = DEFAULT_HOME
     gcs: list[str] = field(default_factory=list)        # extra HOST:PORT targets
     log_dir: Path | None = Path("logs")
     effects: str = "none"

@@ -150,7 +150,7 @@ def read_mission(path: Path) -> list[Item]:
 
 
 def is_home_row(item: Item, home: tuple[float, float, float]) -> bool:
-    from autopilot.geo import geodetic_to_ned
+    from mavkit.geo import geodetic_to_ned
     if not (item.current == 1 and item.command == NAV_WAYPOINT and item.frame == 0):
         return False
     n, e, _ = geodetic_to_ned(item.x, item.y, item.z, home)

@@ -7,6 +7,8 @@ import signal
 import time
 from pathlib import Path
 
+from .launcher import DEFAULT_HOME
+
 
 def add_parser(sub) -> None:
     p = sub.add_parser(
@@ -18,7 +20,8 @@ def add_parser(sub) -> None:
     p.add_argument("--airframe", default="starmac", metavar="starmac|hummingbird|PATH")
     p.add_argument("--speed", default="1", metavar="N|max", help="times real time (default 1)")
     p.add_argument("--instance", type=int, default=0, metavar="I")
-    p.add_argument("--home", default="47.397742,8.545594,488", metavar="LAT,LON,ALT")
+    p.add_argument("--home", default=DEFAULT_HOME, metavar="LAT,LON,ALT",
+                   help="local NED origin, deg, deg, m AMSL (default %(default)s)")
     p.add_argument("--gcs", action="append", default=[], metavar="HOST:PORT",
                    help="another ground station to send to (repeatable)")
     p.add_argument("--log-dir", type=Path, default=Path("logs"), metavar="DIR",

@@ -115,7 +115,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--state-message", choices=STATE_MESSAGES, default="odometry",
                    help="vehicle state message (default %(default)s)")
     p.add_argument("--home", type=_home, default=Home(), metavar="LAT,LON,ALT",
-                   help="geodetic NED origin, deg, deg, m AMSL (default 47.397742,8.545594,488)")
+                   help="geodetic NED origin, deg, deg, m AMSL (default %s)" % ",".join(map(str, Home())))
     p.add_argument("--record", metavar="PATH.csv", help="CSV of the true state after each step")
     p.add_argument("--busy-poll-us", type=lambda t: _number(
         t, lambda v: 0 <= v <= 1_000_000, "microseconds 0..1000000", int), default=0, metavar="US",

@@ -15,17 +15,18 @@ from __future__ import annotations
 
 import math
 import struct
-from dataclasses import dataclass
+from typing import NamedTuple
 
 from pymavlink.dialects.v20 import common as mavlink
+
+from mavkit.geo import PX4_SITL_HOME, ned_to_geodetic
 
 from .attitude import ned_to_body
 from .measurement import Measurement
 
 __all__ = ["SYSTEM_ID", "COMPONENT_ID", "STATE_MESSAGES", "GPS_PERIOD_US", "FIELDS_UPDATED",
-           "EARTH_FIELD_NED_GAUSS", "EARTH_RADIUS_M", "STANDARD_GRAVITY_M_S2", "Home",
-           "FrameWriter", "HilEncoder", "geodetic_from_ned", "isa_baro", "decode_datagram",
-           "clamp_controls"]
+           "EARTH_FIELD_NED_GAUSS", "STANDARD_GRAVITY_M_S2", "Home", "FrameWriter", "HilEncoder",
+           "isa_baro", "decode_datagram", "clamp_controls"]
 
 SYSTEM_ID = 1
 COMPONENT_ID = mavlink.MAV_COMP_ID_SYSTEM_CONTROL
@@ -37,10 +38,6 @@ FIELDS_UPDATED = 0b111 | 0b111000 | 0b111000000 | 0b1101000000000
 EARTH_FIELD_NED_GAUSS = (0.214, 0.011, 0.430)
 """Fixed earth magnetic field, NED: about the WMM field at Zurich (0.48 G, inclination 63.5 deg,
 declination 3 deg). The same for every ``--home``."""
-
-EARTH_RADIUS_M = 6378137.0
-"""Sphere radius of the flat-earth conversion: the WGS-84 semi-major axis, as the
-autopilot's inverse conversion uses (``autopilot/mavlink/translate.py``)."""
 
 STANDARD_GRAVITY_M_S2 = 9.80665
 """The g of the unit mG (HIL_STATE_QUATERNION accelerations)."""
@@ -65,21 +62,13 @@ _CRC_EXTRA = {msg_id: cls.crc_extra for msg_id, cls in mavlink.mavlink_map.items
 _SIGNATURE_LEN = 13
 
 
-@dataclass(frozen=True, slots=True)
-class Home:
-    """Geodetic position of the NED origin: latitude and longitude in degrees, altitude m AMSL."""
+class Home(NamedTuple):
+    """Geodetic position of the NED origin: latitude and longitude in degrees, altitude m AMSL
+    (a ``(lat, lon, alt)`` tuple for ``mavkit.geo``); PX4 SITL's home by default."""
 
-    lat_deg: float = 47.397742
-    lon_deg: float = 8.545594
-    alt_m: float = 488.0
-
-
-def geodetic_from_ned(home: Home, north_m: float, east_m: float, down_m: float):
-    """``(lat_deg, lon_deg, alt_m AMSL)`` of an NED position, flat earth (equirectangular)
-    on a sphere of :data:`EARTH_RADIUS_M` about ``home``."""
-    lat = home.lat_deg + math.degrees(north_m / EARTH_RADIUS_M)
-    lon = home.lon_deg + math.degrees(east_m / (EARTH_RADIUS_M * math.cos(math.radians(home.lat_deg))))
-    return lat, lon, home.alt_m - down_m
+    lat_deg: float = PX4_SITL_HOME[0]
+    lon_deg: float = PX4_SITL_HOME[1]
+    alt_m: float = PX4_SITL_HOME[2]
 
 
 def isa_baro(alt_m: float):
@@ -203,7 +192,7 @@ class HilEncoder:
                              wind_ned_m_s=(0.0, 0.0, 0.0)) -> bytes:
         """HIL_STATE_QUATERNION: degE7 / mm position, cm/s NED velocity, airspeed
         ``|v - wind|``, specific force in mG."""
-        lat, lon, alt_m = geodetic_from_ned(self.home, *m.position_ned_m)
+        lat, lon, alt_m = ned_to_geodetic(*m.position_ned_m, self.home)
         vn, ve, vd = m.velocity_ned_m_s
         airspeed_cm_s = _int(100.0 * math.dist((vn, ve, vd), wind_ned_m_s), 0, 65535)
         f = 1000.0 / STANDARD_GRAVITY_M_S2
@@ -218,7 +207,7 @@ class HilEncoder:
     def hil_gps(self, time_usec: int, m: Measurement) -> bytes:
         """HIL_GPS id 0: 3D fix, degE7 / mm MSL, cm/s NED velocity and ground speed,
         course over ground (unknown below 1 cm/s)."""
-        lat, lon, alt_m = geodetic_from_ned(self.home, *m.position_ned_m)
+        lat, lon, alt_m = ned_to_geodetic(*m.position_ned_m, self.home)
         vn, ve, vd = m.velocity_ned_m_s
         vel_cm_s = _int(100.0 * math.hypot(vn, ve), 0, 65534)
         cog_cdeg = 65535 if vel_cm_s == 0 else round(100.0 * math.degrees(math.atan2(ve, vn))) % 36000

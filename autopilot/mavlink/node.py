@@ -21,6 +21,8 @@ from time import perf_counter
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from mavkit.geo import PX4_SITL_HOME
+
 from ..navigator.events import (LandedStateChanged, MissionCurrentChanged, MissionItemReached,
                                 ModeChanged)
 from ..vehicle import Vehicle
@@ -49,7 +51,7 @@ class NodeConfig:
     links: list[tuple[str, Address, Address | None]]    # (name, local, remote)
     sysid: int = 1
     compid: int = 1
-    home: tuple[float, float, float] = (47.397742, 8.545594, 488.0)
+    home: tuple[float, float, float] = PX4_SITL_HOME
     log_dir: Path | None = None
     instance: int = 0
     sensor_timeout_s: float = SENSOR_TIMEOUT_S

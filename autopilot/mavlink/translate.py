@@ -12,8 +12,9 @@ import math
 
 import numpy as np
 
+from mavkit.geo import geodetic_to_ned, ned_to_geodetic  # noqa: F401 (ned_to_geodetic re-exported)
+
 from ..core import SectorReport, VehicleState
-from ..geo import EARTH_RADIUS_M, geodetic_to_ned, ned_to_geodetic  # noqa: F401 (re-exported)
 
 def quaternion_to_euler(w: float, x: float, y: float, z: float) -> tuple[float, float, float]:
     """[w, x, y, z] -> (roll, pitch, yaw), 3-2-1."""

@@ -9,9 +9,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-PX4_SITL_HOME = (47.397742, 8.545594, 488.0)
-"""PX4 SITL's default home (lat deg, lon deg, alt m AMSL); the MAVSDK examples fly around it."""
-
 
 @dataclass(frozen=True, slots=True)
 class NavigatorConfig:

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..geo import geodetic_to_ned, ned_to_geodetic
+from mavkit.geo import geodetic_to_ned, ned_to_geodetic
 
 
 class Home:

@@ -14,8 +14,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+from mavkit.geo import geodetic_to_ned
+
 from ..core import VehicleState
-from ..geo import geodetic_to_ned
 from .home import Home
 from .events import MissionCurrentChanged, MissionFinished, MissionItemReached, MissionState, NavEvent
 from .mission_items import (DO_CHANGE_SPEED, FRAME_LOCAL_NED, GLOBAL_FRAMES, NAV_DELAY, NAV_LAND,

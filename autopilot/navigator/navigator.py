@@ -23,9 +23,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from mavkit.geo import PX4_SITL_HOME
+
 from ..core import PositionSetpoint, VehicleState, VelocitySetpoint
 from . import offboard as offboard_frames
-from .config import PX4_SITL_HOME, NavigatorConfig
+from .config import NavigatorConfig
 from .events import (SEVERITY_INFO, SEVERITY_WARNING, LandedState, LandedStateChanged, MissionState,
                      ModeChanged, NavEvent, StatusText)
 from .land_detector import LandDetector

@@ -12,14 +12,14 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import csv
-import math
 import socket
 import time
 from pathlib import Path
 
+from mavkit.geo import PX4_SITL_HOME, geodetic_to_ned, ned_to_geodetic
+
 CONNECT_TIMEOUT_S = 30.0
-HOME = (47.397742, 8.545594, 488.0)
-EARTH_RADIUS_M = 6378137.0
+HOME = PX4_SITL_HOME
 
 
 def free_tcp_port() -> int:
@@ -30,16 +30,12 @@ def free_tcp_port() -> int:
 
 
 def ned_offset_m(lat0: float, lon0: float, lat: float, lon: float) -> tuple[float, float]:
-    """North, east metres of (lat, lon) from (lat0, lon0) (flat earth, fine for < 1 km)."""
-    north = math.radians(lat - lat0) * EARTH_RADIUS_M
-    east = math.radians(lon - lon0) * EARTH_RADIUS_M * math.cos(math.radians(lat0))
-    return north, east
+    """North, east metres of (lat, lon) from (lat0, lon0) (the vehicle's flat earth)."""
+    return geodetic_to_ned(lat, lon, 0.0, (lat0, lon0, 0.0))[:2]
 
 
 def offset_latlon(north_m: float, east_m: float, lat0: float = HOME[0], lon0: float = HOME[1]):
-    lat = lat0 + math.degrees(north_m / EARTH_RADIUS_M)
-    lon = lon0 + math.degrees(east_m / (EARTH_RADIUS_M * math.cos(math.radians(lat0))))
-    return lat, lon
+    return ned_to_geodetic(north_m, east_m, 0.0, (lat0, lon0, 0.0))[:2]
 
 
 def run(coro, timeout_s: float):

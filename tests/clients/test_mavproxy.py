@@ -16,11 +16,13 @@ from pathlib import Path
 
 import pytest
 
+from mavkit.geo import PX4_SITL_HOME
+
 from .common import M, command, listen, wait_until
 from .conftest import free_udp_port
 
 MAVPROXY = Path(sys.executable).with_name("mavproxy.py")
-HOME = (47.397742, 8.545594, 488.0)
+HOME = PX4_SITL_HOME
 DEG_PER_M_LAT = 1 / 111_132.0
 MAVPROXY_SPEED = "5"
 """Slower than the pymavlink clients: at 10x the armed vehicle's telemetry (rates in simulation

@@ -14,6 +14,7 @@ from pymavlink import mavutil
 
 from airframes import load_airframe
 from autopilot.params import ParamStore
+from mavkit.geo import PX4_SITL_HOME
 
 from .common import CLIENT_SPEED, M
 
@@ -164,10 +165,11 @@ def test_qgc_set_mode_and_streamed_telemetry(qgc):
     state = qgc.recv("EXTENDED_SYS_STATE", 5.0)
     assert state.landed_state == M.MAV_LANDED_STATE_ON_GROUND
     pos = qgc.recv("GLOBAL_POSITION_INT", 5.0)
-    assert math.isfinite(pos.alt) and pos.alt / 1000 == pytest.approx(488.0, abs=1.0)
-    assert pos.lat / 1e7 == pytest.approx(47.397742, abs=1e-4) and pos.lon / 1e7 == pytest.approx(8.545594, abs=1e-4)
+    lat0, lon0, alt0 = PX4_SITL_HOME
+    assert math.isfinite(pos.alt) and pos.alt / 1000 == pytest.approx(alt0, abs=1.0)
+    assert pos.lat / 1e7 == pytest.approx(lat0, abs=1e-4) and pos.lon / 1e7 == pytest.approx(lon0, abs=1e-4)
     home = qgc.recv("HOME_POSITION", 5.0)
-    assert home.altitude / 1000 == pytest.approx(488.0) and home.latitude / 1e7 == pytest.approx(47.397742)
+    assert home.altitude / 1000 == pytest.approx(alt0) and home.latitude / 1e7 == pytest.approx(lat0)
     status = qgc.recv("SYS_STATUS", 5.0)
     prearm = M.MAV_SYS_STATUS_PREARM_CHECK
     assert status.onboard_control_sensors_present & prearm

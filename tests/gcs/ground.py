@@ -16,10 +16,11 @@ from pathlib import Path
 import pytest
 
 from gcs_tools.launcher import Sitl, SitlOptions, free_udp_port
+from mavkit.geo import PX4_SITL_HOME
 
 SECTORPILOT = str(Path(sys.executable).with_name("sectorpilot"))
 SPEED = "10"
-HOME = (47.397742, 8.545594, 488.0)
+HOME = PX4_SITL_HOME
 
 
 def sectorpilot(*args, timeout=180, cwd=None) -> subprocess.CompletedProcess:

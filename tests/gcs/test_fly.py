@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import math
 
+from mavkit.geo import ned_to_geodetic
+
 from .ground import HOME, assert_one_line_error, local_ned, sectorpilot, vehicle  # noqa: F401
 
 CUSTOM_HOLD = 0x03040000
@@ -32,8 +34,7 @@ def test_fly_takeoff_goto_hold_land_arm_disarm_rtl(vehicle):  # noqa: F811
     assert L.get("HEARTBEAT").custom_mode == CUSTOM_HOLD
 
     # the same point in geodetic coordinates: alt AMSL
-    lat = HOME[0] + math.degrees(1.0 / 6378137.0)
-    lon = HOME[1] + math.degrees(2.0 / (6378137.0 * math.cos(math.radians(HOME[0]))))
+    lat, lon, _ = ned_to_geodetic(1.0, 2.0, 0.0, HOME)
     p = sectorpilot("fly", "goto", "--lat", f"{lat:.8f}", "--lon", f"{lon:.8f}", "--alt", "492", *c)
     assert p.returncode == 0, p.stderr
     g = L.get("GLOBAL_POSITION_INT")

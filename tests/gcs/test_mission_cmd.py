@@ -9,6 +9,7 @@ import math
 import pytest
 
 from gcs_tools.missionfile import parse_plan, parse_wpl
+from mavkit.geo import ned_to_geodetic
 
 from .ground import HOME, assert_one_line_error, sectorpilot, vehicle  # noqa: F401
 
@@ -16,8 +17,7 @@ ALT = 3.0
 
 
 def latlon(n: float, e: float) -> tuple[float, float]:
-    return (HOME[0] + math.degrees(n / 6378137.0),
-            HOME[1] + math.degrees(e / (6378137.0 * math.cos(math.radians(HOME[0])))))
+    return ned_to_geodetic(n, e, 0.0, HOME)[:2]
 
 
 def write_plan(path, points):

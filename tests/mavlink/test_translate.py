@@ -11,8 +11,9 @@ from autopilot.mavlink.translate import (actuator_controls, euler_to_quaternion,
                                          ned_to_geodetic, quaternion_to_euler, sector_mirror,
                                          sector_status_fields, state_from_hil_state_quaternion,
                                          state_from_odometry)
+from mavkit.geo import PX4_SITL_HOME
 
-HOME = (47.397742, 8.545594, 488.0)
+HOME = PX4_SITL_HOME
 
 
 @pytest.mark.parametrize("euler", [(0.0, 0.0, 0.0), (0.3, -0.2, 2.5), (-0.7, 0.6, -3.0), (0.1, 1.2, 0.4)])

@@ -6,11 +6,11 @@ import numpy as np
 import pytest
 
 from autopilot.mavlink.translate import ned_to_geodetic
-from autopilot.navigator.config import PX4_SITL_HOME
 from autopilot.navigator import (FlightMode, MissionCurrentChanged, MissionFinished,
                                  MissionItemReached, MissionState, NavigatorConfig)
 from autopilot.navigator import mission_items as mi
 from autopilot.navigator.mission_runner import item_position_ned
+from mavkit.geo import PX4_SITL_HOME
 
 from .kinematic import KinematicFlight
 

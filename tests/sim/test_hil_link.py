@@ -24,7 +24,7 @@ import pytest
 from pymavlink.dialects.v20 import common as mavlink
 
 from airframes import G_M_S2, load_airframe
-from sim.hil_messages import EARTH_RADIUS_M
+from mavkit.geo import EARTH_RADIUS_M
 from sim.pacing import MAX_LAG_S, Pacer
 
 from ..processes import cpu_s

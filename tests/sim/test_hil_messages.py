@@ -8,12 +8,12 @@ import random
 import pytest
 from pymavlink.dialects.v20 import common as mavlink
 
+from mavkit.geo import ned_to_geodetic
 from sim import Measurement
 from sim.attitude import quaternion_from_euler
-from sim.hil_messages import (COMPONENT_ID, EARTH_FIELD_NED_GAUSS, EARTH_RADIUS_M,
-                              FIELDS_UPDATED, STANDARD_GRAVITY_M_S2, SYSTEM_ID, FrameWriter,
-                              HilEncoder, Home, clamp_controls, decode_datagram,
-                              geodetic_from_ned, isa_baro)
+from sim.hil_messages import (COMPONENT_ID, EARTH_FIELD_NED_GAUSS, FIELDS_UPDATED,
+                              STANDARD_GRAVITY_M_S2, SYSTEM_ID, FrameWriter, HilEncoder, Home,
+                              clamp_controls, decode_datagram, isa_baro)
 
 HOME = Home(47.0, 8.0, 400.0)
 
@@ -83,14 +83,6 @@ def test_isa_baro():
     assert isa_baro(1e6)[0] == 0.0
 
 
-def test_flat_earth_geodetic():
-    lat, lon, alt = geodetic_from_ned(HOME, 1000.0, -500.0, -20.0)
-    assert math.radians(lat - 47.0) * EARTH_RADIUS_M == pytest.approx(1000.0)
-    assert math.radians(lon - 8.0) * EARTH_RADIUS_M * math.cos(math.radians(47.0)) == \
-        pytest.approx(-500.0)
-    assert alt == 420.0
-
-
 def test_odometry_is_local_ned_float32():
     m = measurement((1.0, 2.0, -3.0), (0.1, -0.2, 0.3), (0.1, -0.2, 0.3), (0.01, 0.02, 0.03))
     o = parse(HilEncoder(HOME).odometry(5, m))["ODOMETRY"]
@@ -106,7 +98,7 @@ def test_hil_state_quaternion_units():
     m = measurement((10.0, -20.0, -5.0), (1.234, -0.5, 0.25), force=(0.0, 0.0, -9.81))
     e = HilEncoder(HOME, "hil_state_quaternion")
     h = parse(e.hil_state_quaternion(0, m, (0.0, 0.5, 0.0)))["HIL_STATE_QUATERNION"]
-    lat, lon, alt = geodetic_from_ned(HOME, 10.0, -20.0, -5.0)
+    lat, lon, alt = ned_to_geodetic(10.0, -20.0, -5.0, HOME)
     assert (h.lat, h.lon, h.alt) == (round(lat * 1e7), round(lon * 1e7), 405000)
     assert (h.vx, h.vy, h.vz) == (123, -50, 25)
     assert h.true_airspeed == h.ind_airspeed == round(100 * math.hypot(1.234, 1.0, 0.25))
