@@ -32,10 +32,10 @@ import numpy as np
 from airframes import load_airframe
 from autopilot.core import FlightController, PositionSetpoint, VehicleState
 from autopilot.mavlink.dialect import mavlink as mav
-from autopilot.mavlink.fastpath import FrameDecoder, FrameEncoder
 from autopilot.mavlink.translate import actuator_controls, state_from_odometry
 from autopilot.params import ParamStore
 from gcs_tools.launcher import Sitl, SitlOptions
+from mavkit.frames import FrameDecoder, FrameEncoder
 from sim import Simulator, parse_effects
 from sim.hil_messages import HilEncoder, clamp_controls, decode_datagram
 

@@ -2,13 +2,18 @@
 
 Encoding: :class:`HilEncoder` turns one :class:`sim.Measurement` into the
 datagram of a lockstep step (HIL_SENSOR, the state message, HIL_GPS at 5 Hz).
-Decoding: :func:`decode_datagram` splits a received datagram into frames,
-checks their CRC and returns the HIL_ACTUATOR_CONTROLS answers in it.
+Decoding: :func:`decode_datagram` returns the HIL_ACTUATOR_CONTROLS answers of a
+received datagram.
 
-Frames are packed directly with the pymavlink message classes' own struct
-layouts and CRC_EXTRA (``pymavlink.dialects.v20.common``); the bytes are
-identical to ``msg.pack(mav)`` (tests check it), at about a third of the cost,
-because no message objects are built on the hot path.
+The frame codec is ``mavkit.frames`` (shared with the autopilot) over
+``pymavlink.dialects.v20.common``: frames are packed with the message classes'
+own struct layouts, no message objects on the hot path. :data:`FROM_AUTOPILOT`
+splits the autopilot's datagrams into the ``(msgid, payload)`` of their
+CRC-checked frames of any common message; the answers are read from those
+(without building message objects), and the other messages of the autopilot on
+this link (HEARTBEAT today; COMMAND_LONG and PARAM_SET to the world as the link
+grows) come out of the same split, to be built with
+``mavkit.frames.MessageLayout`` off the answer's path.
 """
 
 from __future__ import annotations
@@ -19,14 +24,15 @@ from typing import NamedTuple
 
 from pymavlink.dialects.v20 import common as mavlink
 
+from mavkit.frames import FrameEncoder, FrameSplitter, crc_extras
 from mavkit.geo import PX4_SITL_HOME, ned_to_geodetic
 
 from .attitude import ned_to_body
 from .measurement import Measurement
 
 __all__ = ["SYSTEM_ID", "COMPONENT_ID", "STATE_MESSAGES", "GPS_PERIOD_US", "FIELDS_UPDATED",
-           "EARTH_FIELD_NED_GAUSS", "STANDARD_GRAVITY_M_S2", "Home", "FrameWriter", "HilEncoder",
-           "isa_baro", "decode_datagram", "clamp_controls"]
+           "EARTH_FIELD_NED_GAUSS", "STANDARD_GRAVITY_M_S2", "Home", "HilEncoder", "isa_baro",
+           "FROM_AUTOPILOT", "decode_datagram", "clamp_controls"]
 
 SYSTEM_ID = 1
 COMPONENT_ID = mavlink.MAV_COMP_ID_SYSTEM_CONTROL
@@ -52,14 +58,13 @@ _ODOMETRY_TAIL = struct.pack("<42fBBBBb", *(math.nan,) * 42, mavlink.MAV_FRAME_L
                              mavlink.MAV_FRAME_LOCAL_NED, 0, mavlink.MAV_ESTIMATOR_TYPE_MOCAP, 0)
 """ODOMETRY after the body rates: covariances unknown (NaN), frame_id and child_frame_id
 LOCAL_NED, reset_counter 0, estimator MOCAP, quality 0 (unset)."""
-_MARKER_V2 = 0xFD
-_MARKER_V2_BYTE = bytes((_MARKER_V2,))
-_CRC = struct.Struct("<H")
-_ACTUATOR = mavlink.MAVLink_hil_actuator_controls_message
+_ACTUATOR_ID = mavlink.MAVLink_hil_actuator_controls_message.id
 _ACTUATOR_HEAD = struct.Struct("<Q8x4f")
 """The start of HIL_ACTUATOR_CONTROLS on the wire: time_usec, (flags), controls[0..3]."""
-_CRC_EXTRA = {msg_id: cls.crc_extra for msg_id, cls in mavlink.mavlink_map.items()}
-_SIGNATURE_LEN = 13
+
+FROM_AUTOPILOT = FrameSplitter(crc_extras(mavlink.mavlink_map.values()))
+"""Splits the autopilot's datagrams: ``(msgid, payload)`` of each frame of a common
+message whose CRC is right; frames of other messages are skipped."""
 
 
 class Home(NamedTuple):
@@ -91,54 +96,6 @@ def _i32(value: float) -> int:
     return _int(value, -2147483648, 2147483647)
 
 
-class FrameWriter:
-    """Packs MAVLink 2 frames (unsigned) from one system/component, counting ``seq``."""
-
-    def __init__(self, system_id: int = SYSTEM_ID, component_id: int = COMPONENT_ID):
-        self.system_id, self.component_id, self.seq = system_id, component_id, 0
-        self._layouts = {}
-
-    def frame(self, msg_class, *wire_fields) -> bytes:
-        """One frame of ``msg_class`` whose fields are given in wire order
-        (``msg_class.ordered_fieldnames``, arrays flattened)."""
-        pack = (self._layouts.get(msg_class) or self._layout(msg_class))[0]
-        return self.frame_payload(msg_class, pack(*wire_fields))
-
-    def frame_payload(self, msg_class, payload: bytes) -> bytes:
-        """One frame of ``msg_class`` around its packed ``payload``; trailing zero
-        bytes are dropped, as MAVLink 2 requires."""
-        _, ids_and_msg_id, crc_extra = self._layouts.get(msg_class) or self._layout(msg_class)
-        payload = payload.rstrip(b"\0") or b"\0"
-        body = bytes((len(payload), 0, 0, self.seq)) + ids_and_msg_id + payload
-        self.seq = (self.seq + 1) & 0xFF
-        return _MARKER_V2_BYTE + body + _CRC.pack(_mcrf4xx(crc_extra, _mcrf4xx(body, 0xFFFF)))
-
-    def _layout(self, msg_class):
-        """``(pack, sysid compid msgid bytes, CRC_EXTRA byte)`` of ``msg_class``, cached."""
-        layout = (msg_class.unpacker.pack,
-                  bytes((self.system_id, self.component_id)) + msg_class.id.to_bytes(3, "little"),
-                  bytes((msg_class.crc_extra,)))
-        self._layouts[msg_class] = layout
-        return layout
-
-
-def _x25crc(data: bytes, crc: int) -> int:
-    """CRC-16/MCRF4XX of ``data`` from ``crc`` in pure Python (pymavlink's fallback)."""
-    acc = mavlink.x25crc()
-    acc.crc = crc
-    acc.accumulate(data)
-    return acc.crc
-
-
-_mcrf4xx = mavlink.mcrf4xx or _x25crc
-"""``(data, crc) -> crc``: fastcrc's CRC-16/MCRF4XX when installed (a pymavlink dependency)."""
-
-
-def _crc16(data: bytes, crc_extra: int) -> int:
-    """MAVLink's CRC of ``data`` (a frame without its marker and CRC) and CRC_EXTRA."""
-    return _mcrf4xx(bytes((crc_extra,)), _mcrf4xx(data, 0xFFFF))
-
-
 class HilEncoder:
     """Encodes the datagram of each lockstep step from one :class:`sim.Measurement`.
 
@@ -148,17 +105,18 @@ class HilEncoder:
         Geodetic position of the NED origin (GPS, HIL_STATE_QUATERNION, baro).
     state_message : str
         ``"odometry"`` or ``"hil_state_quaternion"`` (:data:`STATE_MESSAGES`).
-    writer : FrameWriter
-        Source ids and sequence counter of the frames.
+    writer : mavkit.frames.FrameEncoder
+        Source ids and sequence counter of the frames (default :data:`SYSTEM_ID`,
+        :data:`COMPONENT_ID`).
     """
 
     def __init__(self, home: Home = Home(), state_message: str = "odometry",
-                 writer: FrameWriter | None = None):
+                 writer: FrameEncoder | None = None):
         if state_message not in STATE_MESSAGES:
             raise ValueError(f"state message must be one of {', '.join(STATE_MESSAGES)}, "
                              f"got {state_message!r}")
         self.home, self.state_message = home, state_message
-        self.writer = writer or FrameWriter()
+        self.writer = writer or FrameEncoder(SYSTEM_ID, COMPONENT_ID)
         self._state = self.odometry if state_message == "odometry" else self.hil_state_quaternion
         self._gps_slot = -1
 
@@ -218,42 +176,21 @@ class HilEncoder:
 
 
 def decode_datagram(data: bytes):
-    """Split a datagram into MAVLink 2 frames: ``(valid, answers)``.
+    """``(valid, answers)`` of a datagram from the autopilot (split by :data:`FROM_AUTOPILOT`).
 
     ``valid`` is True if at least one frame is a message of the common dialect
     with a correct CRC; ``answers`` lists ``(time_usec, controls[0..3])`` of its
-    valid HIL_ACTUATOR_CONTROLS frames. Frames of unknown messages are skipped
-    (their CRC cannot be checked), signatures are not verified. Scanning stops at
-    the first byte that does not start a MAVLink 2 frame, at unknown incompat
-    flags, or at a frame that runs past the end. Never raises on any bytes.
+    valid HIL_ACTUATOR_CONTROLS frames. Signatures are not verified. Never raises
+    on any bytes.
     """
-    valid, answers, i, n = False, [], 0, len(data)
-    while i + 12 <= n and data[i] == _MARKER_V2:
-        length, incompat = data[i + 1], data[i + 2]
-        if incompat & ~mavlink.MAVLINK_IFLAG_SIGNED:
-            break
-        crc_at = i + 10 + length
-        end = crc_at + 2 + (_SIGNATURE_LEN if incompat else 0)
-        if end > n:
-            break
-        msg_id = data[i + 7] | data[i + 8] << 8 | data[i + 9] << 16
-        crc_extra = _CRC_EXTRA.get(msg_id)
-        if crc_extra is not None and _crc16(data[i + 1:crc_at], crc_extra) == \
-                data[crc_at] | data[crc_at + 1] << 8:
-            valid = True
-            if msg_id == _ACTUATOR.id:
-                answers.append(_actuator_answer(data, i + 10, length))
-        i = end
-    return valid, answers
-
-
-def _actuator_answer(data: bytes, start: int, length: int):
-    """``(time_usec, controls[0..3])`` of the HIL_ACTUATOR_CONTROLS payload of ``length``
-    bytes at ``data[start:]`` (zero-filled if MAVLink 2 truncated it)."""
-    if length < _ACTUATOR_HEAD.size:
-        data, start = data[start:start + length].ljust(_ACTUATOR_HEAD.size, b"\0"), 0
-    time_usec, *controls = _ACTUATOR_HEAD.unpack_from(data, start)
-    return time_usec, tuple(controls)
+    frames, answers = FROM_AUTOPILOT.split(data), []
+    for msgid, payload in frames:
+        if msgid == _ACTUATOR_ID:
+            if len(payload) < _ACTUATOR_HEAD.size:      # zero-truncated by MAVLink 2
+                payload = payload.ljust(_ACTUATOR_HEAD.size, b"\0")
+            fields = _ACTUATOR_HEAD.unpack_from(payload)
+            answers.append((fields[0], fields[1:]))
+    return bool(frames), answers
 
 
 def clamp_controls(controls):

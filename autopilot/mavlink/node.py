@@ -21,13 +21,13 @@ from time import perf_counter
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from mavkit.frames import FrameDecoder, FrameEncoder
 from mavkit.geo import PX4_SITL_HOME
 
 from ..navigator.events import (LandedStateChanged, MissionCurrentChanged, MissionItemReached,
                                 ModeChanged)
 from ..vehicle import Vehicle
 from .dialect import mavlink as mav
-from .fastpath import FrameDecoder, FrameEncoder
 from .handlers import GcsHandlers
 from .links import Address, TlogWriter, UdpLink
 from .mission_protocol import MissionProtocol

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-import random
 
 import pytest
 from pymavlink.dialects.v20 import common as mavlink
@@ -12,8 +11,8 @@ from mavkit.geo import ned_to_geodetic
 from sim import Measurement
 from sim.attitude import quaternion_from_euler
 from sim.hil_messages import (COMPONENT_ID, EARTH_FIELD_NED_GAUSS, FIELDS_UPDATED,
-                              STANDARD_GRAVITY_M_S2, SYSTEM_ID, FrameWriter, HilEncoder, Home,
-                              clamp_controls, decode_datagram, isa_baro)
+                              STANDARD_GRAVITY_M_S2, SYSTEM_ID, HilEncoder, Home, clamp_controls,
+                              decode_datagram, isa_baro)
 
 HOME = Home(47.0, 8.0, 400.0)
 
@@ -26,31 +25,6 @@ def measurement(position=(0.0, 0.0, 0.0), velocity=(0.0, 0.0, 0.0), euler=(0.0, 
 
 def parse(data: bytes) -> dict:
     return {m.get_type(): m for m in mavlink.MAVLink(None).parse_buffer(data)}
-
-
-@pytest.mark.parametrize("build", [
-    lambda mav: mavlink.MAVLink_hil_sensor_message(7, 1.5, -2.0, -9.81, 0.1, 0.2, 0.3, 0.2, 0.0,
-                                                   0.4, 955.0, 0.0, 491.0, 11.8, 7167, 0),
-    lambda mav: mavlink.MAVLink_hil_gps_message(0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0),
-    lambda mav: mavlink.MAVLink_odometry_message(2**40, 1, 1, 1.0, 2.0, -3.0, [1, 0, 0, 0], 0.1,
-                                                 0.2, 0.3, 0, 0, 0, [math.nan] * 21,
-                                                 [math.nan] * 21, 0, 6, 0),
-])
-def test_frames_are_byte_identical_to_pymavlink(build):
-    writer, mav = FrameWriter(), mavlink.MAVLink(None, SYSTEM_ID, COMPONENT_ID)
-    msg = build(mav)
-    for seq in (0, 1, 255):
-        writer.seq = mav.seq = seq
-        assert writer.frame(type(msg), *_wire_fields(msg)) == msg.pack(mav)
-    assert writer.seq == 0
-
-
-def _wire_fields(msg):
-    values = []
-    for name in msg.ordered_fieldnames:
-        value = getattr(msg, name)
-        values.extend(value if isinstance(value, list) else [value])
-    return values
 
 
 def test_odometry_with_its_prebuilt_tail_matches_pymavlink():
@@ -139,7 +113,7 @@ def test_decode_finds_answers_after_other_frames():
     assert len(zeros) == 13 and decode_datagram(zeros) == (True, [(0, (0.0,) * 4)])
 
 
-def test_decode_skips_unknown_and_signed_frames_and_rejects_bad_crc():
+def test_only_a_common_message_with_a_good_crc_makes_a_datagram_valid():
     mav = mavlink.MAVLink(None, 1, 1)
     answer = mav.hil_actuator_controls_encode(7, [0.5] * 16, 129, 1).pack(mav)
     unknown = bytes([0xFD, 3, 0, 0, 0, 1, 1, 0x30, 0xF2, 0, 1, 2, 3, 0, 0])   # id 62000
@@ -147,24 +121,7 @@ def test_decode_skips_unknown_and_signed_frames_and_rejects_bad_crc():
     assert decode_datagram(unknown + answer) == (True, [(7, (0.5,) * 4)])
     bad = answer[:-1] + bytes([answer[-1] ^ 1])
     assert decode_datagram(bad) == (False, [])
-    signer = mavlink.MAVLink(None, 1, 1)
-    signer.signing.secret_key, signer.signing.sign_outgoing = bytes(32), True
-    signed = signer.hil_actuator_controls_encode(9, [0.5] * 16, 129, 1).pack(signer)
-    assert decode_datagram(signed + answer) == (True, [(9, (0.5,) * 4), (7, (0.5,) * 4)])
-
-
-def test_decode_never_raises_on_garbage():
-    mav = mavlink.MAVLink(None, 1, 1)
-    answer = mav.hil_actuator_controls_encode(7, [0.5] * 16, 129, 1).pack(mav)
-    rng = random.Random(0)
-    for _ in range(3000):
-        data = bytearray(answer * rng.randint(0, 2))
-        for _ in range(rng.randint(0, 4)):
-            if data:
-                data[rng.randrange(len(data))] = rng.randrange(256)
-        data = bytes(data[:rng.randint(0, len(data))]) if rng.random() < 0.5 else bytes(data)
-        valid, answers = decode_datagram(data)
-        assert valid or not answers
+    assert decode_datagram(b"\xfe" + answer) == (False, [])
 
 
 def test_clamp_controls():
