@@ -1,4 +1,10 @@
-"""The FlightController: the nested PD architecture of Fig. 1, one step per Ts."""
+"""The FlightController: the nested PD architecture of Fig. 1, one step per Ts.
+
+``step`` chains the blocks in the order of docs/control-law.md's table. The
+blocks work on tuples of Python floats (on 3-vectors numpy's fixed cost per
+operation is many times the arithmetic); the state's arrays are read once, and
+the arrays of :class:`ControlOutput` are built once, at the end.
+"""
 
 from __future__ import annotations
 
@@ -6,13 +12,14 @@ import math
 
 import numpy as np
 
-from .attitude import attitude_error_xyz, attitude_torque_xyz
+from .attitude import attitude_error, attitude_torque
 from .conditioning import SetpointConditioner
 from .config import ControllerConfig
-from .inertial import force_to_attitude_xyz, position_to_velocity_xyz, velocity_to_force_xyz
+from .inertial import force_to_attitude, position_to_velocity, velocity_to_force
 from .lead import make_lead
-from .limits import sigma_list, wrap_pi
-from .messages import ControlOutput, LoopSignals, PositionSetpoint, VehicleState, VelocitySetpoint
+from .limits import sigma, wrap_pi
+from .messages import (ControlOutput, LoopSignals, PositionSetpoint, Vector, VehicleState,
+                       VelocitySetpoint, floats)
 from .mixer import Mixer
 from .stability import Loop
 
@@ -30,7 +37,7 @@ class FlightController:
 
     def __init__(self, config: ControllerConfig, zeta0_ned_m=(0.0, 0.0, 0.0), psi0_rad: float = 0.0):
         self.config = config
-        self.conditioner = _conditioner(config, np.asarray(zeta0_ned_m, dtype=float), psi0_rad)
+        self.conditioner = _conditioner(config, zeta0_ned_m, psi0_rad)
         self.lead = make_lead(config.tau_s, config.lead_T_s, config.Ts_s, config.lead_enabled)
         self.mixer = Mixer(config.delta_m, config.Kt_m)
         self._constants(config)
@@ -59,7 +66,7 @@ class FlightController:
         """
         old, self.config = self.config, config
         if _conditioning_key(old) != _conditioning_key(config):
-            self.conditioner = _conditioner(config, self.conditioner.position_filter.value,
+            self.conditioner = _conditioner(config, self.conditioner.zeta_d_ned_m,
                                             self.conditioner.yaw_filter.value)
         self.conditioner.rate_limiter.set_speed(config.v_max_m_s)
         if _lead_key(old) != _lead_key(config):
@@ -78,52 +85,40 @@ class FlightController:
              speed_limit_m_s: float | None = None) -> ControlOutput:
         """One control step. ``speed_limit_m_s`` is the rate limiter's speed for this step
         (a navigator's cruise speed); None: the configured ``v_max_m_s``."""
-        # The hot path works on Python floats: on 3-vectors numpy's fixed cost per
-        # operation (~1 us) is many times the arithmetic. Each block's float form
-        # (``*_xyz``, ``update_list``, ``mix_floats``) gives the numbers of its array
-        # form; arrays are built once, for the outputs.
         c = self.config
-        zeta, v_I = _floats3(state.zeta_ned_m), _floats3(state.v_I_ned_m_s)
-        eta, w = _floats3(state.eta_rad), _floats3(state.w_frd_rad_s)
+        zeta, v_I = floats(state.zeta_ned_m), floats(state.v_I_ned_m_s)
+        eta, w = floats(state.eta_rad), floats(state.w_frd_rad_s)
         if isinstance(setpoint, VelocitySetpoint):
             self.conditioner.hold_position(zeta)
-            zeta_d, e_zeta = zeta, (0.0, 0.0, 0.0)
-            v_d = _limit_norm(_floats3(setpoint.v_d_ned_m_s), c.v_max_m_s)
+            zeta_d, x_zeta = zeta, (0.0, 0.0, 0.0)          # the position loop is bypassed
+            v_d = _limit_norm(floats(setpoint.v_d_ned_m_s), c.v_max_m_s)
         else:
             v_max = c.v_max_m_s if speed_limit_m_s is None else speed_limit_m_s
-            zeta_d = self.conditioner.update_position_xyz(*_floats3(setpoint.zeta_s_ned_m), v_max)
-            e_zeta, v_d = position_to_velocity_xyz(zeta_d, zeta, c.k_zeta)
+            zeta_d = self.conditioner.update_position(floats(setpoint.zeta_s_ned_m), v_max)
+            v_d = x_zeta = position_to_velocity(zeta_d, zeta, c.k_zeta)
         psi_d = self.conditioner.update_yaw(setpoint.psi_s_rad)
-        e_v, f_Ic = velocity_to_force_xyz(v_d, v_I, c.k_vI, c.m_kg, c.g_m_s2)
+        x_vI, f_Ic = velocity_to_force(v_d, v_I, c.k_vI, c.m_kg, c.g_m_s2)
 
-        phi_set, theta_set, T_c, tilt_limited = force_to_attitude_xyz(
-            *f_Ic, *eta, c.tilt_max_rad, self._hover_thrust_N)
+        phi_set, theta_set, T_c, tilt_limited = force_to_attitude(
+            f_Ic, eta, c.tilt_max_rad, self._hover_thrust_N)
         eta_set = (phi_set, theta_set, psi_d)
         I_x, I_y, I_z = self._I_b_floats
         y_w = (I_x * w[0], I_y * w[1], I_z * w[2])
-        x_eta, Gamma_c = attitude_torque_xyz(attitude_error_xyz(eta_set, eta), y_w, c.k_yw, c.k_eta)
+        x_eta, Gamma_c = attitude_torque(attitude_error(eta_set, eta), y_w, c.k_yw, c.k_eta)
 
-        thrust, saturated = sigma_list(self.lead.update_list(self.mixer.mix_floats(*Gamma_c, T_c)),
-                                       c.Tmax_N)
+        thrust, saturated = sigma(self.lead.update(self.mixer.mix(Gamma_c, T_c)), c.Tmax_N)
 
         psi = eta[2]
         self._psi_continuous += wrap_pi(psi - self._psi_prev)
         self._psi_prev = psi
-        k_vI, k_zeta = c.k_vI, c.k_zeta
-        Gamma_c = np.array(Gamma_c)
-        signals = LoopSignals(
-            x_yw=Gamma_c, y_yw=np.array(y_w),
-            x_eta=np.array(x_eta), y_eta=np.array([eta[0], eta[1], self._psi_continuous]),
-            x_vI=np.array([k_vI * e_v[0], k_vI * e_v[1], k_vI * e_v[2]]),
-            y_vI=_array(state.v_I_ned_m_s),
-            x_zeta=np.array([k_zeta * e_zeta[0], k_zeta * e_zeta[1], k_zeta * e_zeta[2]]),
-            y_zeta=_array(state.zeta_ned_m),
-        )
+        signals = LoopSignals(x_yw=Gamma_c, y_yw=y_w, x_eta=x_eta,
+                              y_eta=(eta[0], eta[1], self._psi_continuous),
+                              x_vI=x_vI, y_vI=v_I, x_zeta=x_zeta, y_zeta=zeta)
         return ControlOutput(
             thrust_cmd_N=np.array(thrust), saturated=saturated, zeta_d_ned_m=np.array(zeta_d),
             psi_d_rad=psi_d, v_d_ned_m_s=np.array(v_d), f_Ic_ned_N=np.array(f_Ic),
             eta_set_rad=np.array(eta_set), tilt_limited=tilt_limited, T_c_N=T_c,
-            Gamma_c_frd_Nm=Gamma_c, signals=signals,
+            Gamma_c_frd_Nm=np.array(Gamma_c), signals=signals,
         )
 
 
@@ -135,25 +130,10 @@ def _lead_key(c: ControllerConfig) -> tuple:
     return (c.tau_s, c.lead_T_s, c.Ts_s, c.lead_enabled)
 
 
-def _conditioner(c: ControllerConfig, zeta0: np.ndarray, psi0: float) -> SetpointConditioner:
+def _conditioner(c: ControllerConfig, zeta0: Vector, psi0: float) -> SetpointConditioner:
     return SetpointConditioner(c.v_max_m_s, c.w_f_rad_s, c.w_f_yaw_rad_s, c.Ts_s, zeta0, psi0)
 
 
-def _limit_norm(v: list[float], limit: float) -> list[float]:
+def _limit_norm(v: Vector, limit: float) -> Vector:
     n = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
-    return v if n <= limit else [v[0] * (limit / n), v[1] * (limit / n), v[2] * (limit / n)]
-
-
-_F64 = np.dtype(float)
-
-
-def _floats3(a) -> list[float]:
-    """A 3-vector as a list of Python floats (``tolist`` for a float array, the usual case)."""
-    if type(a) is np.ndarray and a.dtype is _F64:
-        return a.tolist()
-    return np.asarray(a, dtype=float).tolist()
-
-
-def _array(a) -> np.ndarray:
-    """``np.asarray(a, dtype=float)``, without its cost when ``a`` already is a float array."""
-    return a if type(a) is np.ndarray and a.dtype is _F64 else np.asarray(a, dtype=float)
+    return v if n <= limit else (v[0] * (limit / n), v[1] * (limit / n), v[2] * (limit / n))

@@ -1,10 +1,15 @@
-"""Saturations and angle wrapping: sigma_c, sigma, wrap_pi."""
+"""Saturations and angle wrapping: sigma_c, sigma, wrap_pi.
+
+The clamps are comparisons rather than ``min``/``max`` calls (several times
+cheaper). Both comparisons are false for NaN, so a NaN passes through, as it
+does through ``min(max(x, lo), hi)``.
+"""
 
 from __future__ import annotations
 
 import math
 
-import numpy as np
+from .messages import Vector
 
 
 def wrap_pi(angle_rad: float) -> float:
@@ -14,21 +19,12 @@ def wrap_pi(angle_rad: float) -> float:
 
 def sigma_c(angle_rad: float, limit_rad: float) -> float:
     """sigma_c: clamp a roll or pitch setpoint to [-limit, limit] (the paper: pi/4)."""
-    return min(max(angle_rad, -limit_rad), limit_rad)
+    return -limit_rad if angle_rad < -limit_rad else (limit_rad if angle_rad > limit_rad else angle_rad)
 
 
-def sigma(thrust_N: np.ndarray, Tmax_N: float) -> tuple[np.ndarray, tuple[bool, ...]]:
-    """sigma: clamp each rotor thrust command to [0, Tmax]; report which were clipped."""
-    clipped = np.minimum(np.maximum(thrust_N, 0.0), Tmax_N)
-    return clipped, tuple((clipped != thrust_N).tolist())
-
-
-def sigma_list(thrust_N: list[float], Tmax_N: float) -> tuple[list[float], tuple[bool, ...]]:
-    """:func:`sigma` on a list of floats, with comparisons instead of ``min``/``max``
-    calls (4x cheaper). Both comparisons are false for NaN, so a NaN command stays
-    NaN and is reported as clipped, as with ``np.maximum``/``np.minimum``."""
-    clipped = [0.0 if t < 0.0 else (Tmax_N if t > Tmax_N else t) for t in thrust_N]
-    if len(thrust_N) == 4:
-        (c0, c1, c2, c3), (t0, t1, t2, t3) = clipped, thrust_N
-        return clipped, (c0 != t0, c1 != t1, c2 != t2, c3 != t3)
-    return clipped, tuple([c != t for c, t in zip(clipped, thrust_N)])
+def sigma(thrust_N: Vector, Tmax_N: float) -> tuple[list[float], tuple[bool, bool, bool, bool]]:
+    """sigma: clamp each of the four rotor thrust commands to [0, Tmax]; report which
+    were clipped (a NaN command stays NaN and is reported as clipped)."""
+    t0, t1, t2, t3 = thrust_N
+    c0, c1, c2, c3 = clipped = [0.0 if t < 0.0 else (Tmax_N if t > Tmax_N else t) for t in thrust_N]
+    return clipped, (c0 != t0, c1 != t1, c2 != t2, c3 != t3)

@@ -19,12 +19,10 @@ always the paper's cumulative one.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from enum import IntEnum
+from typing import NamedTuple
 
-import numpy as np
-
-from .messages import LoopSignals, _fast_init
+from .messages import LoopSignals, Vector
 
 
 class Loop(IntEnum):
@@ -48,9 +46,10 @@ GAIN_NAME = {Loop.ANGULAR_MOMENTUM: "k_yw", Loop.ATTITUDE: "k_eta",
              Loop.VELOCITY: "k_vI", Loop.POSITION: "k_zeta"}
 
 
-@_fast_init            # built four at a time, at the report rate, by the in-process loop
-@dataclass(frozen=True, slots=True)
-class SectorReport:
+class SectorReport(NamedTuple):
+    """One loop's sector coefficient and Corollary 1's verdict (immutable, like the
+    messages of :mod:`autopilot.core.messages`)."""
+
     loop: Loop
     k: float
     a: float | None             # eq. 18, None until ||x_T||^2 > eps_min
@@ -70,16 +69,6 @@ def corollary1(k: float, a: float | None) -> Status:
     if a >= 0.0:
         return Status.SATISFIED
     return Status.SATISFIED if k < -1.0 / a else Status.VIOLATED
-
-
-_F64 = np.dtype(float)
-
-
-def _floats(a) -> list[float]:
-    """A 1-D signal as a list of Python floats (``tolist`` for a float array, the usual case)."""
-    if type(a) is np.ndarray and a.dtype is _F64:
-        return a.tolist()
-    return np.asarray(a, dtype=float).tolist()
 
 
 class SectorEstimate:
@@ -102,32 +91,23 @@ class SectorEstimate:
 
     def reset(self) -> None:
         """Start again: the next sample's y becomes y(0)."""
-        self._y0: list[float] | None = None
+        self._y0: tuple[float, ...] | None = None
         self.yx = self.xx = 0.0
         self.yx_w = self.xx_w = 0.0
         self.samples = 0
 
-    def update(self, x: np.ndarray, y: np.ndarray) -> None:
-        self.add(_floats(x), _floats(y))
+    def update(self, x: Vector, y: Vector) -> None:
+        """Add one sample of the loop's 3-vectors x and y to the sums.
 
-    def add(self, x: list[float], y: list[float]) -> None:
-        """:meth:`update` on lists of floats.
-
-        Plain Python floats, unrolled for the 3-vectors of Table II's loops: on
-        three elements numpy's fixed cost per call is most of the work. The sums
-        run in index order, as ``@`` does for such short vectors.
+        Plain Python floats, unrolled: on three elements numpy's fixed cost per
+        call is most of the work. The sums run in index order, as ``@`` does for
+        such short vectors.
         """
         if self._y0 is None:
-            self._y0 = list(y)
-        if len(x) == 3:
-            (x0, x1, x2), (y0, y1, y2), (z0, z1, z2) = x, y, self._y0
-            yx = (y0 - z0) * x0 + (y1 - z1) * x1 + (y2 - z2) * x2
-            xx = x0 * x0 + x1 * x1 + x2 * x2
-        else:
-            yx = xx = 0.0
-            for xi, yi, zi in zip(x, y, self._y0, strict=True):
-                yx += (yi - zi) * xi
-                xx += xi * xi
+            self._y0 = tuple(y)
+        (x0, x1, x2), (y0, y1, y2), (z0, z1, z2) = x, y, self._y0
+        yx = (y0 - z0) * x0 + (y1 - z1) * x1 + (y2 - z2) * x2
+        xx = x0 * x0 + x1 * x1 + x2 * x2
         self.yx += yx
         self.xx += xx
         self.yx_w = self.forget * self.yx_w + yx
@@ -168,10 +148,10 @@ class StabilityMonitor:
 
     def update(self, s: LoopSignals) -> None:
         L = self.loops
-        L[Loop.ANGULAR_MOMENTUM].add(_floats(s.x_yw), _floats(s.y_yw))
-        L[Loop.ATTITUDE].add(_floats(s.x_eta), _floats(s.y_eta))
-        L[Loop.VELOCITY].add(_floats(s.x_vI), _floats(s.y_vI))
-        L[Loop.POSITION].add(_floats(s.x_zeta), _floats(s.y_zeta))
+        L[Loop.ANGULAR_MOMENTUM].update(s.x_yw, s.y_yw)
+        L[Loop.ATTITUDE].update(s.x_eta, s.y_eta)
+        L[Loop.VELOCITY].update(s.x_vI, s.y_vI)
+        L[Loop.POSITION].update(s.x_zeta, s.y_zeta)
 
     def reports(self, gains: dict[Loop, float]) -> tuple[SectorReport, ...]:
         return tuple(self.loops[loop].report(gains[loop]) for loop in Loop)

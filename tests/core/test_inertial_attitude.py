@@ -46,15 +46,24 @@ def test_collective_thrust_compensates_the_measured_tilt_and_never_goes_negative
 
 
 def test_inertial_loop_is_fig6_with_gravity_compensation():
-    e_zeta, v_d = position_to_velocity(np.array([1.0, 2.0, -1.0]), np.array([0.0, 0.0, -1.0]), 1.5)
-    np.testing.assert_allclose(v_d, [1.5, 3.0, 0.0])
-    e_v, f = velocity_to_force(v_d, np.array([0.5, 0.0, 0.0]), 2.0, M, G)
-    np.testing.assert_allclose(f, [2.0, 6.0, -M * G])
+    v_d = position_to_velocity((1.0, 2.0, -1.0), (0.0, 0.0, -1.0), 1.5)
+    assert v_d == (1.5, 3.0, 0.0)
+    x_vI, f = velocity_to_force(v_d, (0.5, 0.0, 0.0), 2.0, M, G)
+    assert x_vI == (2.0, 6.0, 0.0)
+    assert f == (2.0, 6.0, -M * G)
 
 
 def test_attitude_loop_wraps_the_yaw_error_and_uses_y_w():
-    e = attitude_error(np.array([0.0, 0.0, np.radians(175)]), np.array([0.0, 0.0, np.radians(-175)]))
-    assert e[2] == pytest.approx(np.radians(-10))
-    x_eta, Gamma = attitude_torque(np.array([0.1, 0.0, 0.0]), np.array([0.0, 0.01, 0.0]), 10.4, 0.314)
-    np.testing.assert_allclose(x_eta, [0.0314, 0.0, 0.0])
-    np.testing.assert_allclose(Gamma, 10.4 * (x_eta - [0.0, 0.01, 0.0]))
+    e = attitude_error((0.1, 0.0, math.radians(175)), (0.0, 0.2, math.radians(-175)))
+    assert e == pytest.approx((0.1, -0.2, math.radians(-10)))
+    x_eta, Gamma = attitude_torque((0.1, 0.0, 0.0), (0.0, 0.01, 0.0), 10.4, 0.314)
+    assert x_eta == pytest.approx((0.0314, 0.0, 0.0))
+    assert Gamma == pytest.approx(tuple(10.4 * (np.array(x_eta) - [0.0, 0.01, 0.0])))
+
+
+def test_a_nan_demand_passes_sigma_c_and_gives_no_thrust():
+    """sigma_c's comparisons let a NaN through, as min/max do; the floor of T_c at 0 takes it."""
+    phi, theta, T_c, _ = force_to_attitude((math.nan, 0.0, -M * G), (0.0, 0.0, 0.0), math.pi / 4, M * G)
+    assert math.isnan(phi) and math.isnan(theta)
+    _, _, T_c, _ = force_to_attitude((0.0, 0.0, math.nan), (0.0, 0.0, 0.0), math.pi / 4, M * G)
+    assert T_c == 0.0

@@ -24,14 +24,14 @@ def test_discrete_lead_matches_the_continuous_response_below_nyquist(tau, Ts):
 def test_lead_has_unit_dc_gain_and_a_steady_reset():
     lead = LeadCompensator(0.1, 0.025, 0.02)
     lead.reset(4.5)
-    out = [lead.update(np.full(4, 4.5)) for _ in range(10)]
+    out = [lead.update([4.5] * 4) for _ in range(10)]
     np.testing.assert_allclose(out[-1], 4.5)
     np.testing.assert_allclose(out[0], 4.5)        # no transient after a steady reset
 
 
 def test_lead_step_response_jumps_by_tau_over_T_then_decays_to_one():
     lead = LeadCompensator(0.1, 0.025, 0.001)
-    y = np.array([lead.update(np.ones(4))[0] for _ in range(1000)])
+    y = np.array([lead.update([1.0] * 4)[0] for _ in range(1000)])
     assert y[0] == pytest.approx(4.0, rel=0.05)    # high-frequency gain tau/T
     assert y[-1] == pytest.approx(1.0, abs=1e-6)
 

@@ -1,5 +1,7 @@
 """Mixer (inverse of eq. 14), sigma and sigma_c."""
 
+import math
+
 import numpy as np
 import pytest
 
@@ -26,10 +28,22 @@ def test_mixer_rotor_geometry_matches_the_paper():
     assert t[3] > t[0] == t[2] > t[1]
 
 
+def test_a_nan_torque_reaches_every_rotor():
+    assert all(math.isnan(t) for t in Mixer(0.3048, 0.47).mix((math.nan, 0.0, 0.0), 17.9))
+
+
 def test_sigma_clamps_and_reports_which_rotors_saturated():
-    clipped, saturated = sigma(np.array([-1.0, 2.0, 12.0, 9.8]), 9.8)
-    np.testing.assert_array_equal(clipped, [0.0, 2.0, 9.8, 9.8])
+    clipped, saturated = sigma([-1.0, 2.0, 12.0, 9.8], 9.8)
+    assert clipped == [0.0, 2.0, 9.8, 9.8]
     assert saturated == (True, False, True, False)
+    clipped, saturated = sigma([math.nan, 0.0, -0.0, 9.9], 9.8)
+    assert math.isnan(clipped[0]) and clipped[1:] == [0.0, -0.0, 9.8]
+    assert saturated == (True, False, False, True)         # a NaN command is reported
+
+
+@pytest.mark.parametrize("angle", [1.0, -1.0, 0.3, math.nan])
+def test_sigma_c_is_min_max(angle):
+    assert sigma_c(angle, 0.7) == pytest.approx(min(max(angle, -0.7), 0.7), nan_ok=True)
 
 
 @pytest.mark.parametrize("angle,expected", [(1.0, np.pi / 4), (-1.0, -np.pi / 4), (0.3, 0.3)])

@@ -7,10 +7,22 @@ from autopilot.core.stability import Loop, SectorEstimate, Status, corollary1
 
 
 def run(xs, ys, eps_min=1e-9, Ts=0.01, window_s=5.0):
+    """Scalar signals on the first axis of a loop's 3-vectors."""
     est = SectorEstimate(Loop.POSITION, eps_min, Ts, window_s)
     for x, y in zip(xs, ys):
-        est.update(np.atleast_1d(x), np.atleast_1d(y))
+        est.update((float(x), 0.0, 0.0), (float(y), 0.0, 0.0))
     return est
+
+
+def test_the_sums_are_the_inner_products_of_the_vectors():
+    rng = np.random.default_rng(3)
+    x, y = rng.normal(size=(50, 3)), rng.normal(size=(50, 3))
+    est = SectorEstimate(Loop.VELOCITY, 1e-9, 0.01, 5.0)
+    for xi, yi in zip(x, y):
+        est.update(tuple(xi), tuple(yi))
+    assert est.yx == pytest.approx(np.sum((y - y[0]) * x))
+    assert est.xx == pytest.approx(np.sum(x * x))
+    assert est.samples == 50
 
 
 def sine(n=2000, Ts=0.01, w=2.0):
