@@ -32,7 +32,7 @@ def setpoint(scenario: str, t: float):
 
 
 def pd_thrusts(af, m, p_sp, yaw_sp):
-    """A small cascaded PD: position -> force -> attitude -> torque -> mixer (NOTES.md)."""
+    """A small cascaded PD: position -> force -> attitude -> torque -> mixer (docs/control-law.md)."""
     ph = af.physical
     f = []
     for i in range(3):

@@ -3,7 +3,7 @@
 Rotor ``i`` (1-based) sits at ``delta (ARM_X[i-1], ARM_Y[i-1])`` in the body
 plane: 1 front (+x), 2 right (+y), 3 back (-x), 4 left (-y). Its reaction torque
 about body z is ``YAW_SIGN[i-1] Kt T_i``, which gives
-``gamma_z = Kt (-T1 + T2 - T3 + T4)`` as in NOTES.md.
+``gamma_z = Kt (-T1 + T2 - T3 + T4)`` as in docs/control-law.md (eq. 14).
 """
 
 from __future__ import annotations

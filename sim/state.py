@@ -1,7 +1,7 @@
 """The vehicle state: named fields, the flat vector the integrator works on, and its layout.
 
-Conventions (see NOTES.md "Frames")
------------------------------------
+Conventions (see docs/control-law.md, "Frames")
+-----------------------------------------------
 - position and velocity: inertial NED, m and m/s; ``down < 0`` is above the ground.
 - attitude: unit quaternion ``q = [w, x, y, z]`` of the body frame FRD with respect
   to NED, the PX4 / HIL_STATE_QUATERNION convention: ``v_ned = R(q) v_frd``, so

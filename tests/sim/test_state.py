@@ -1,4 +1,4 @@
-"""State layout, attitude conventions, and the plant equations against NOTES.md."""
+"""State layout, attitude conventions, and the plant equations against docs/control-law.md."""
 
 from __future__ import annotations
 
