@@ -23,9 +23,8 @@ from airframes import load_airframe
 from autopilot.core import PositionSetpoint
 from autopilot.flights import load_flight
 from autopilot.params import ParamStore
-from gcs_tools.verify import run_verification
-from gcs_tools.verify.run import _state
 from sim import Simulator, parse_effects
+from verification.run import run_verification, vehicle_state
 
 
 def split(name: str, effects: frozenset, steps: int = 5000) -> dict[str, float]:
@@ -36,7 +35,7 @@ def split(name: str, effects: frozenset, steps: int = 5000) -> dict[str, float]:
     from autopilot.core import FlightController
     sim = Simulator(af, effects=effects, initial_position_ned_m=(0, 0, -1), start_hovering=True)
     fc, monitor = FlightController(config, (0, 0, -1)), params.stability_monitor()
-    state = _state(sim.measured_signals()[0])
+    state = vehicle_state(sim.measured_signals()[0])
     setpoint = PositionSetpoint(np.array([1.0, 0.0, -1.0]), 0.3)
     out = fc.step(state, setpoint)
 
@@ -48,7 +47,7 @@ def split(name: str, effects: frozenset, steps: int = 5000) -> dict[str, float]:
     return {"controller": per_step(lambda: fc.step(state, setpoint)),
             "monitor": per_step(lambda: monitor.update(out.signals)),
             "simulator": per_step(lambda: (sim.advance(out.thrust_cmd_N, config.Ts_s),
-                                           _state(sim.measured_signals()[0]), sim.true_signals())),
+                                           vehicle_state(sim.measured_signals()[0]), sim.true_signals())),
             "(measure+truth)": per_step(lambda: (sim.measure(), sim.truth()))}
 
 

@@ -21,10 +21,7 @@ import time
 from pathlib import Path
 
 from autopilot.flights import FlightError, load_flight
-
-LOOP_NAMES = ("angular momentum (k_yw)", "attitude (k_eta)", "inertial velocity (k_vI)",
-              "position (k_zeta)")
-PAPER_KEYS = ("a_yw", "a_eta", "a_vI", "a_zeta")
+from verification.schema import LOOP_NAMES, LOOP_TITLES, paper_a
 
 
 def say(text: str) -> None:
@@ -64,7 +61,6 @@ def sector_table(tlog: Path, airframe) -> str:
     """Table II from the log: each loop's last SECTOR_STABILITY_STATUS while it ran, with the
     paper's a."""
     from .flightlog import read_log
-    from .plotting import LOOP_NAMES as LOG_LOOPS
 
     loops = read_log(tlog, progress=False).loops
 
@@ -72,9 +68,10 @@ def sector_table(tlog: Path, airframe) -> str:
         return f"{'-' if v is None or not math.isfinite(v) else format(v, '.4g'):>10}"
     head = f"{'loop':<26}{'k':>10}{'a paper':>10}{'a':>10}{'-1/a':>10}{'margin':>10}  verdict"
     rows = ["Table II (from the telemetry log)", head, "-" * len(head)]
-    for i, name in enumerate(LOOP_NAMES):
-        paper = getattr(airframe.paper, PAPER_KEYS[i], None) if airframe is not None else None
-        log = loops.get(LOG_LOOPS[i])
+    for key in LOOP_NAMES:
+        name = LOOP_TITLES[key]
+        paper = paper_a(airframe, key) if airframe is not None else None
+        log = loops.get(key)
         if log is None or not log.rows:
             rows.append(f"{name:<26}  not in the log")
             continue

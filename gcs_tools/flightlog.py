@@ -17,9 +17,10 @@ from pathlib import Path
 import numpy as np
 
 from autopilot.core.stability import Status
+from verification.plotting import SectorSeries
+from verification.schema import LOOP_NAMES
 
 from .modes import mode_name
-from .plotting import LOOP_NAMES, SectorSeries
 from .progress import Progress
 
 
@@ -200,7 +201,8 @@ def read_log(path: str | os.PathLike, progress: bool = True) -> FlightLog:
 
 def write_figures(log: FlightLog, out_dir: Path, title: str | None = None, progress: bool = True):
     """trajectory.png, tracking_error.png, sector.png from a log; returns the :class:`Figure` s."""
-    from .plotting import sector_figure, tracking_error_figure, trajectory_figure
+    from verification.plotting import sector_figure, tracking_error_figure, trajectory_figure
+
     out_dir = Path(out_dir)
     title = title or log.path.name
     figures = []

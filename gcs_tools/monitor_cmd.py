@@ -15,8 +15,9 @@ import time
 from collections import deque
 from dataclasses import dataclass, field
 
+from verification.schema import LOOP_NAMES, LOOP_TITLES
+
 from .modes import mode_name
-from .plotting import LOOP_NAMES, LOOP_TITLES
 
 DEFAULT_URL = "udpin:127.0.0.1:14550"
 SPARK = "▁▂▃▄▅▆▇█"

@@ -16,11 +16,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from airframes import BUILTIN, Airframe, AirframeError, load_airframe
-
-from .plotting import LOOP_NAMES, LOOP_TITLES
+from verification.schema import LOOP_NAMES, LOOP_TITLES, PAPER_FIELDS, paper_a
 
 GAIN_FIELDS = {"angular_momentum": "k_yw", "attitude": "k_eta", "velocity": "k_vI", "position": "k_zeta"}
-PAPER_FIELDS = {"angular_momentum": "a_yw", "attitude": "a_eta", "velocity": "a_vI", "position": "a_zeta"}
 STATUS_TEXT = {"satisfied": "satisfied", "violated": "VIOLATED",
                "insufficient_excitation": "insufficient excitation"}
 GAIN_RTOL = 1e-5
@@ -182,7 +180,7 @@ def from_verify_json(doc: dict, source: str, requested_airframe: str | None = No
 
 
 def _paper(airframe: Airframe | None, loop: str) -> float | None:
-    return getattr(airframe.paper, PAPER_FIELDS[loop]) if airframe is not None and loop in PAPER_FIELDS else None
+    return paper_a(airframe, loop) if airframe is not None and loop in PAPER_FIELDS else None
 
 
 TABLE_HEAD = ("loop (gain)", "k", "a paper", "-1/a paper", "a", "-1/a", "margin -k a", "a windowed", "verdict")

@@ -18,11 +18,11 @@ import json
 import math
 
 from autopilot.core.stability import Status
+from verification.schema import LOOP_NAMES as LOOPS
 
 from .modes import mavsdk_mode_name
 from .vehicle_link import add_link_args, connect, first, run_flow
 
-LOOPS = ("angular_momentum", "attitude", "velocity", "position")
 SECTOR_WAIT_S = 2.0
 
 

@@ -1,10 +1,20 @@
-"""``sectorpilot verify``: the in-process verification flight (Table II)."""
+"""``sectorpilot verify``: the in-process verification flight (Table II).
+
+The command line only: the flight, its result, JSON document and figures are in
+:mod:`verification`.
+"""
 
 from __future__ import annotations
 
 import argparse
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
+
+from verification.schema import LOOP_NAMES, LOOP_TITLES, paper_a, write_json
+
+if TYPE_CHECKING:
+    from verification.run import VerificationResult
 
 
 def add_parser(sub) -> None:
@@ -29,11 +39,11 @@ def add_parser(sub) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from airframes import AirframeError, load_airframe
+    from autopilot.flights import FlightError, load_flight
     from sim import parse_effects
+    from verification.run import run_verification
 
     from .cli import UsageError
-    from .verify import FlightError, load_flight, run_verification
-    from .verify.output import summary, write_json
 
     try:
         airframe = load_airframe(args.airframe)
@@ -53,10 +63,48 @@ def run(args: argparse.Namespace) -> int:
         write_json(result, args.json)
         print(f"wrote {args.json}")
     if args.plots:
-        from .verify.plots import write_plots
+        from verification.plots import write_plots
         for path in write_plots(result, args.plots):
             print(f"wrote {path}")
     if not result.stable:
         print("sectorpilot verify: the flight diverged", file=sys.stderr)
         return 1
     return 0
+
+
+def _num(value: float | None, width: int = 10, fmt: str = ".4g") -> str:
+    """Right-aligned in ``width`` with at least one space before it."""
+    return " " + f"{'-' if value is None else format(value, fmt):>{width - 1}}"
+
+
+def table_ii(result: VerificationResult) -> str:
+    """The reproduced Table II next to the paper's, one loop a row."""
+    head = (f"{'loop':<26}{'k':>10}{'a paper':>10}{'a':>10}{'-1/a':>10}{'margin':>10}"
+            f"{'a window':>10}  verdict")
+    rows = [head, "-" * len(head)]
+    for r in result.reports:
+        title = LOOP_TITLES[LOOP_NAMES[r.loop]]
+        rows.append(f"{title:<26}{_num(r.k)}{_num(paper_a(result.airframe, r.loop))}{_num(r.a)}"
+                    f"{_num(r.bound)}{_num(r.margin)}{_num(r.a_windowed)}  "
+                    f"{r.status.label}")
+    return "\n".join(rows)
+
+
+def summary(result: VerificationResult) -> str:
+    tr = result.tracking()
+    effects = ", ".join(sorted(result.effects)) or "none"
+    ratio = result.sim_time_s / result.wall_time_s if result.wall_time_s > 0 else float("inf")
+    lines = [
+        f"{result.airframe.name}, flight '{result.flight.name}' ({result.flight.description}), "
+        f"effects: {effects}, seed {result.seed}",
+        "",
+        table_ii(result),
+        "",
+        f"tracking error |zeta_d - zeta|: rms {tr['rms_m']:.4f} m, max {tr['max_m']:.4f} m, "
+        f"final {tr['final_m']:.4f} m",
+        f"sim time {result.sim_time_s:.2f} s, wall time {result.wall_time_s:.2f} s, "
+        f"{ratio:.1f}x real time",
+    ]
+    if not result.stable:
+        lines.append(f"DIVERGED at t = {result.sim_time_s:.2f} s")
+    return "\n".join(lines)

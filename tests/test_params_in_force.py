@@ -26,7 +26,7 @@ from autopilot.params import ParamStore
 from autopilot.params.definitions import GCS_ONLY
 from autopilot.vehicle import Vehicle
 from sim import Simulator
-from sim.measurement import Y_BODY_RATE, Y_EULER, Y_POSITION, Y_VELOCITY
+from verification.run import vehicle_state
 
 EPS = {"eps_yw": Loop.ANGULAR_MOMENTUM, "eps_eta": Loop.ATTITUDE, "eps_vI": Loop.VELOCITY,
        "eps_zeta": Loop.POSITION}
@@ -76,9 +76,7 @@ class Flying:
         self.node.close()
 
     def state(self) -> VehicleState:
-        y = self.sim.measured_signals()[0]
-        return VehicleState(np.array(y[Y_POSITION]), np.array(y[Y_VELOCITY]),
-                            np.array(y[Y_EULER]), np.array(y[Y_BODY_RATE]))
+        return vehicle_state(self.sim.measured_signals()[0])
 
     def step(self, n: int = 1):
         for _ in range(n):

@@ -17,7 +17,7 @@ from pymavlink import mavutil
 from airframes import load_airframe
 from gcs_tools.cli import main
 from gcs_tools.flightlog import read_log, write_figures
-from gcs_tools.plotting import LOOP_NAMES
+from verification.schema import LOOP_NAMES
 
 from .flight_log_fixture import FLIGHT_CSV, FLIGHT_END_S, flight_log  # noqa: F401 (fixture)
 

@@ -1,6 +1,6 @@
 """The navigator flying the real controller against the real simulator, in one process.
 
-Coupled as `gcs_tools/verify/run.py` couples them, but from the ground: the
+Coupled as `verification/run.py` couples them, but from the ground: the
 simulator starts landed at the origin with the rotors stopped, arming resets
 the controller there with zero rotor thrust, and an auto-disarm request stops
 the rotors, as the vehicle does.

@@ -14,8 +14,7 @@ from airframes import load_airframe
 from autopilot.flights import load_flight
 from autopilot.mavlink.dialect import mavlink as dialect
 from autopilot.mavlink.dialect import use_dialect
-from gcs_tools.verify import run_verification
-from sim import parse_effects
+from verification.run import run_verification
 
 from .conftest import free_udp_port, recv
 

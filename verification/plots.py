@@ -1,6 +1,6 @@
-"""Figures like the paper's Figs. 7-9, and the sector coefficients over time.
+"""A verification flight's figures: like the paper's Figs. 7-9, and the sector coefficients over time.
 
-The drawing is in :mod:`gcs_tools.plotting` (plain arrays), shared with
+The drawing is in :mod:`verification.plotting` (plain arrays), shared with
 ``sectorpilot plot`` and ``sectorpilot report`` for flight logs.
 """
 
@@ -10,13 +10,9 @@ from pathlib import Path
 
 import numpy as np
 
-from autopilot.core import Loop
-
-from ..plotting import SectorSeries, sector_figure, tracking_error_figure, trajectory_figure
-from .output import LOOP_KEYS
+from .plotting import SectorSeries, sector_figure, tracking_error_figure, trajectory_figure
 from .run import VerificationResult
-
-AXES = ("north", "east", "down")
+from .schema import LOOP_NAMES
 
 
 def write_plots(result: VerificationResult, out_dir: Path) -> list[Path]:
@@ -37,15 +33,15 @@ def write_plots(result: VerificationResult, out_dir: Path) -> list[Path]:
 
 
 def sector_series(t_s: np.ndarray, reports) -> dict[str, SectorSeries]:
-    """Monitor reports (one tuple of SectorReport per sample) as per-loop arrays."""
+    """Monitor reports (one tuple of SectorReport per sample, in Loop order) as per-loop arrays."""
     def nan(v):
         return np.nan if v is None else v
     series = {}
-    for loop in Loop:
+    for loop, name in enumerate(LOOP_NAMES):
         a = np.array([nan(r[loop].a) for r in reports], dtype=float)
         aw = np.array([nan(r[loop].a_windowed) for r in reports], dtype=float)
         k = reports[-1][loop].k if reports else np.nan
-        series[LOOP_KEYS[loop]] = SectorSeries(np.asarray(t_s, float), a, aw, k)
+        series[name] = SectorSeries(np.asarray(t_s, float), a, aw, k)
     return series
 
 

@@ -1,4 +1,9 @@
-"""Fly a flight with ``autopilot.core`` against ``sim`` in one process."""
+"""Fly a flight with ``autopilot.core`` against ``sim`` in one process (no MAVLink).
+
+Lockstep by construction: each control step reads the simulator's signal vector,
+runs the controller and the sector monitor, and advances the physics one control
+period.
+"""
 
 from __future__ import annotations
 
@@ -9,12 +14,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from airframes import Airframe
-from autopilot.core import FlightController, Loop, PositionSetpoint, SectorReport, VehicleState
+from autopilot.core import FlightController, PositionSetpoint, SectorReport, VehicleState
+from autopilot.flights import Flight
 from autopilot.params import ParamStore
 from sim import Simulator
 from sim.measurement import Y_BODY_RATE, Y_EULER, Y_POSITION, Y_VELOCITY
-
-from autopilot.flights import Flight
 
 DIVERGED_ERROR_M = 50.0
 """A tracking error this large (or a non-finite state) ends the flight as diverged."""
@@ -57,8 +61,9 @@ class VerificationResult:
         return {"rms_m": float(np.sqrt(np.mean(e**2))), "max_m": float(e.max()), "final_m": float(e[-1])}
 
 
-def _state(y: list[float]) -> VehicleState:
-    """The controller's input from a simulator signal vector (:meth:`Simulator.measured_signals`)."""
+def vehicle_state(y: list[float]) -> VehicleState:
+    """The controller's input from a simulator signal vector (:meth:`Simulator.measured_signals`
+    or :meth:`Simulator.true_signals`, laid out as in :mod:`sim.measurement`)."""
     return VehicleState(zeta_ned_m=np.array(y[Y_POSITION]), v_I_ned_m_s=np.array(y[Y_VELOCITY]),
                         eta_rad=np.array(y[Y_EULER]), w_frd_rad_s=np.array(y[Y_BODY_RATE]))
 
@@ -82,14 +87,14 @@ def run_verification(airframe: Airframe, flight: Flight, effects: frozenset[str]
     ``true_signals``) rather than :class:`sim.Measurement` objects: building those
     twice a step cost about as much as the compiled physics.
     """
-    params = params or ParamStore(airframe)
+    params = ParamStore(airframe) if params is None else params
     config = params.controller_config()
     Ts = config.Ts_s
     sim = Simulator(airframe, effects=effects, seed=seed, physics_rate_hz=physics_rate_hz,
                     initial_position_ned_m=flight.start_ned_m, initial_yaw_rad=flight.start_yaw_rad,
                     start_hovering=True)
     fc = FlightController(config, zeta0_ned_m=flight.start_ned_m, psi0_rad=flight.start_yaw_rad)
-    fc.reset(_state(sim.measured_signals()[0]), rotor_thrust_N=config.hover_thrust_N / 4)
+    fc.reset(vehicle_state(sim.measured_signals()[0]), rotor_thrust_N=config.hover_thrust_N / 4)
     monitor = params.stability_monitor()
     gains = fc.gains
     trace = Trace()
@@ -101,7 +106,7 @@ def run_verification(airframe: Airframe, flight: Flight, effects: frozenset[str]
     wall0 = time.perf_counter()
     for k in range(steps):
         zeta_s, psi_s = flight.setpoint(k * Ts)
-        out = fc.step(_state(sim.measured_signals()[0]), PositionSetpoint(zeta_s, psi_s))
+        out = fc.step(vehicle_state(sim.measured_signals()[0]), PositionSetpoint(zeta_s, psi_s))
         monitor.update(out.signals)
         sim.advance(out.thrust_cmd_N, Ts)
         y = sim.true_signals()[0]
@@ -119,14 +124,6 @@ def run_verification(airframe: Airframe, flight: Flight, effects: frozenset[str]
             stable = False
             break
     wall = time.perf_counter() - wall0
-    return VerificationResult(airframe=airframe, flight=flight, effects=frozenset(effects), seed=seed,
-                              sim_time_s=sim.time_s, wall_time_s=wall, stable=stable,
+    return VerificationResult(airframe=airframe, flight=flight, effects=frozenset(effects),
+                              seed=seed, sim_time_s=sim.time_s, wall_time_s=wall, stable=stable,
                               reports=monitor.reports(gains), trace=trace)
-
-
-PAPER_A = {Loop.ANGULAR_MOMENTUM: "a_yw", Loop.ATTITUDE: "a_eta", Loop.VELOCITY: "a_vI",
-           Loop.POSITION: "a_zeta"}
-
-
-def paper_a(airframe: Airframe, loop: Loop) -> float | None:
-    return getattr(airframe.paper, PAPER_A[loop])

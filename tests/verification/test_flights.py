@@ -5,8 +5,9 @@ import pytest
 
 from airframes import load_airframe
 from autopilot.core import Loop, Status
-from gcs_tools.verify import load_flight, run_verification
-from sim import parse_effects
+from autopilot.flights import load_flight
+from sim import Simulator, parse_effects
+from verification.run import run_verification, vehicle_state
 
 
 @pytest.mark.parametrize("name", ["starmac", "hummingbird"])
@@ -65,3 +66,15 @@ def test_the_same_seed_gives_a_bit_identical_trajectory():
     assert a.shape == b.shape and np.array_equal(a, b)
     other = run_verification(af, flight, effects=effects, seed=8)
     assert not np.array_equal(a, np.array(other.trace.zeta_ned_m))
+
+
+def test_vehicle_state_reads_the_simulators_signal_layout():
+    """The same numbers as the simulator's own Measurement, at a state where all differ."""
+    sim = Simulator("starmac", initial_position_ned_m=(1.0, -2.0, -3.0), initial_yaw_rad=0.4,
+                    start_hovering=True)
+    sim.advance([3.9, 4.6, 4.1, 4.8], 0.3)                # unequal rotors: it moves and turns
+    state, truth = vehicle_state(sim.true_signals()[0]), sim.truth()
+    for got, want in ((state.zeta_ned_m, truth.position_ned_m), (state.v_I_ned_m_s, truth.velocity_ned_m_s),
+                      (state.eta_rad, truth.euler_rad), (state.w_frd_rad_s, truth.body_rate_frd_rad_s)):
+        assert np.all(np.abs(want) > 1e-6), truth
+        np.testing.assert_array_equal(got, want)

@@ -1,7 +1,8 @@
 """Paper-style figures from plain arrays (Figs. 7-9 and the sector coefficients over time).
 
-Used by ``sectorpilot verify --plots`` (an in-process run) and by ``sectorpilot
-plot`` / ``report`` (a flight log). Every function draws with matplotlib's Agg
+Used by ``sectorpilot verify --plots`` (an in-process run, :mod:`verification.plots`) and
+by ``sectorpilot plot`` / ``report`` (a flight log, :mod:`gcs_tools.flightlog`). Imports
+neither the controller nor the simulator. Every function draws with matplotlib's Agg
 backend, writes one PNG and returns a :class:`Figure`: its path and, read
 back from the axes after drawing, the data of every line that was plotted, so a
 caller (or a test) can check that the figure is not empty.
@@ -15,13 +16,9 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
+from .schema import LOOP_NAMES, LOOP_TITLES
+
 AXES = ("north", "east", "down")
-
-LOOP_NAMES = ("angular_momentum", "attitude", "velocity", "position")
-"""The four loops in SECTOR_LOOP order (Table II)."""
-
-LOOP_TITLES = {"angular_momentum": "angular momentum (k_yw)", "attitude": "attitude (k_eta)",
-               "velocity": "inertial velocity (k_vI)", "position": "position (k_zeta)"}
 
 # units of the sector coefficient a = [y]/[x] per loop (docs/mavlink-dialect.md)
 A_UNITS = {"angular_momentum": "s", "attitude": "rad s/(kg m^2)", "velocity": "m/(N s)",
