@@ -14,9 +14,12 @@ import csv
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable
+from typing import TYPE_CHECKING, Callable
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from .core import FlightController, StabilityMonitor, VehicleState
 
 CSV_COLUMNS = ("t", "north", "east", "down", "yaw")
 
@@ -33,6 +36,15 @@ class Flight:
     start_yaw_rad: float
     setpoint: Callable[[float], tuple[np.ndarray, float]]   # t -> (zeta_s_ned_m, psi_s_rad)
     description: str = ""
+
+
+def start_at_hover(controller: FlightController, monitor: StabilityMonitor, state: VehicleState) -> None:
+    """Start a scripted flight airborne at ``state``, hovering: the controller reset there with
+    the lead compensator in steady state at its model's hover thrust m g / 4 per rotor, the
+    sector monitor emptied. `python -m autopilot --flight` (:class:`autopilot.vehicle.Vehicle`)
+    and `sectorpilot verify` (:func:`verification.run.run_verification`) both start this way."""
+    controller.reset(state, rotor_thrust_N=controller.config.hover_thrust_N / 4)
+    monitor.reset()
 
 
 def _steps(times: list[float], points: list[tuple[float, float, float]],

@@ -20,7 +20,7 @@ from mavkit.geo import PX4_SITL_HOME
 from .battery import Battery
 from .core import (ControlOutput, FlightController, Loop, PositionSetpoint, SectorReport, Status,
                    VehicleState, corollary1)
-from .flights import Flight
+from .flights import Flight, start_at_hover
 from .navigator.config import NavigatorConfig
 from .navigator.events import LandedState, NavEvent, StatusText
 from .navigator.mission_items import MissionItem
@@ -145,8 +145,7 @@ class Vehicle:
 
     def _start_flight(self, state: VehicleState) -> None:
         """A scripted flight starts airborne and armed, exactly as `sectorpilot verify` does."""
-        self.controller.reset(state, rotor_thrust_N=self.config.hover_thrust_N / 4)
-        self.monitor.reset()
+        start_at_hover(self.controller, self.monitor, state)
         self.armed = True
         self.events.append(Event(SEVERITY_INFO, f"Flying scripted flight '{self.flight.name}'"))
 

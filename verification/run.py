@@ -15,7 +15,7 @@ import numpy as np
 
 from airframes import Airframe
 from autopilot.core import FlightController, PositionSetpoint, SectorReport, VehicleState
-from autopilot.flights import Flight
+from autopilot.flights import Flight, start_at_hover
 from autopilot.params import ParamStore
 from sim import Simulator
 from sim.measurement import Y_BODY_RATE, Y_EULER, Y_POSITION, Y_VELOCITY
@@ -94,8 +94,8 @@ def run_verification(airframe: Airframe, flight: Flight, effects: frozenset[str]
                     initial_position_ned_m=flight.start_ned_m, initial_yaw_rad=flight.start_yaw_rad,
                     start_hovering=True)
     fc = FlightController(config, zeta0_ned_m=flight.start_ned_m, psi0_rad=flight.start_yaw_rad)
-    fc.reset(vehicle_state(sim.measured_signals()[0]), rotor_thrust_N=config.hover_thrust_N / 4)
     monitor = params.stability_monitor()
+    start_at_hover(fc, monitor, vehicle_state(sim.measured_signals()[0]))
     gains = fc.gains
     trace = Trace()
     t_s, zeta, zeta_s_trace, zeta_d_trace = (trace.t_s, trace.zeta_ned_m, trace.zeta_s_ned_m,
