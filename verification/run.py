@@ -2,7 +2,9 @@
 
 Lockstep by construction: each control step reads the simulator's signal vector,
 runs the controller and the sector monitor, and advances the physics one control
-period.
+period. The controller is built from a :class:`ParamStore` (the airframe it is tuned
+for); the simulator flies ``plant``, by default the same airframe, so that a plant with
+perturbed physical parameters can be flown with the nominal controller.
 """
 
 from __future__ import annotations
@@ -42,7 +44,8 @@ class Trace:
 
 @dataclass
 class VerificationResult:
-    airframe: Airframe
+    airframe: Airframe          # the airframe the controller is tuned for (names, the paper's a)
+    plant: Airframe             # the airframe the simulator flew (``airframe`` unless perturbed)
     flight: Flight
     effects: frozenset[str]
     seed: int
@@ -80,8 +83,13 @@ def _diverged(position: list[float], roll: float, pitch: float, zeta_d: np.ndarr
 
 def run_verification(airframe: Airframe, flight: Flight, effects: frozenset[str] = frozenset(),
                      seed: int = 0, params: ParamStore | None = None,
-                     physics_rate_hz: float = 1000.0, report_every: int = 10) -> VerificationResult:
+                     physics_rate_hz: float = 1000.0, report_every: int = 10,
+                     plant: Airframe | None = None) -> VerificationResult:
     """Fly ``flight`` from a hover at its start point; stop early if the vehicle diverges.
+
+    The controller and the monitor come from ``params`` (default: ``airframe``'s defaults);
+    the simulator flies ``plant`` (default: ``airframe``), e.g. a copy of ``airframe`` with
+    other physical parameters (mass, inertia, tau, Kt), which the controller does not know.
 
     The loop reads the simulator's raw signal vectors (``measured_signals``,
     ``true_signals``) rather than :class:`sim.Measurement` objects: building those
@@ -90,7 +98,8 @@ def run_verification(airframe: Airframe, flight: Flight, effects: frozenset[str]
     params = ParamStore(airframe) if params is None else params
     config = params.controller_config()
     Ts = config.Ts_s
-    sim = Simulator(airframe, effects=effects, seed=seed, physics_rate_hz=physics_rate_hz,
+    plant = airframe if plant is None else plant
+    sim = Simulator(plant, effects=effects, seed=seed, physics_rate_hz=physics_rate_hz,
                     initial_position_ned_m=flight.start_ned_m, initial_yaw_rad=flight.start_yaw_rad,
                     start_hovering=True)
     fc = FlightController(config, zeta0_ned_m=flight.start_ned_m, psi0_rad=flight.start_yaw_rad)
@@ -124,6 +133,6 @@ def run_verification(airframe: Airframe, flight: Flight, effects: frozenset[str]
             stable = False
             break
     wall = time.perf_counter() - wall0
-    return VerificationResult(airframe=airframe, flight=flight, effects=frozenset(effects),
+    return VerificationResult(airframe=airframe, plant=plant, flight=flight, effects=frozenset(effects),
                               seed=seed, sim_time_s=sim.time_s, wall_time_s=wall, stable=stable,
                               reports=monitor.reports(gains), trace=trace)
