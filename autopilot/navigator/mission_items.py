@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 # MAV_CMD values
 NAV_WAYPOINT, NAV_LOITER_UNLIM, NAV_LOITER_TIME, NAV_RETURN_TO_LAUNCH = 16, 17, 19, 20
@@ -38,11 +39,18 @@ SUPPORTED_FRAMES = GLOBAL_FRAMES | {FRAME_LOCAL_NED, FRAME_MISSION}
 
 # MAV_MISSION_RESULT values
 MISSION_ACCEPTED, MISSION_ERROR, MISSION_UNSUPPORTED_FRAME, MISSION_UNSUPPORTED = 0, 1, 2, 3
-MISSION_NO_SPACE, MISSION_INVALID, MISSION_INVALID_PARAM1 = 4, 5, 6
+MISSION_NO_SPACE, MISSION_INVALID, MISSION_INVALID_PARAM1, MISSION_INVALID_PARAM2 = 4, 5, 6, 7
 MISSION_INVALID_PARAM4, MISSION_INVALID_PARAM5_X, MISSION_INVALID_PARAM6_Y = 9, 10, 11
 MISSION_INVALID_PARAM7, MISSION_INVALID_SEQUENCE, MISSION_DENIED = 12, 13, 14
 
 MAX_ITEMS = 500
+
+
+class Refusal(NamedTuple):
+    """Why an uploaded list is refused: the MAV_MISSION_RESULT and a sentence for STATUSTEXT."""
+
+    result: int
+    reason: str
 
 
 @dataclass(frozen=True, slots=True)
@@ -75,13 +83,22 @@ def validate(item: MissionItem) -> int | None:
     if item.command in (NAV_LOITER_TIME, NAV_DELAY) and not (math.isfinite(item.param1) and item.param1 >= 0):
         return MISSION_INVALID_PARAM1
     if item.is_position and item.command != NAV_LAND or item.command == NAV_LAND and (item.x or item.y):
-        if not math.isfinite(float(item.x)):
-            return MISSION_INVALID_PARAM5_X
-        if not math.isfinite(float(item.y)):
-            return MISSION_INVALID_PARAM6_Y
-        if item.frame in GLOBAL_FRAMES:
-            if not (-900_000_000 <= item.x <= 900_000_000 and -1_800_000_000 <= item.y <= 1_800_000_000):
-                return MISSION_INVALID_PARAM5_X
+        error = position_error(item)
+        if error is not None:
+            return error
     if item.is_position and item.command != NAV_LAND and not math.isfinite(item.z):
         return MISSION_INVALID_PARAM7
+    return None
+
+
+def position_error(item: MissionItem) -> int | None:
+    """The MAV_MISSION_RESULT refusing the item's x, y: not finite, or (global frames) not a
+    latitude and longitude in degE7; None if they are a position."""
+    if not math.isfinite(float(item.x)):
+        return MISSION_INVALID_PARAM5_X
+    if not math.isfinite(float(item.y)):
+        return MISSION_INVALID_PARAM6_Y
+    if item.frame in GLOBAL_FRAMES:
+        if not (-900_000_000 <= item.x <= 900_000_000 and -1_800_000_000 <= item.y <= 1_800_000_000):
+            return MISSION_INVALID_PARAM5_X
     return None
