@@ -21,6 +21,7 @@ from .battery import Battery
 from .core import (ControlOutput, FlightController, Loop, PositionSetpoint, SectorReport, Status,
                    VehicleState, corollary1)
 from .flights import Flight, start_at_hover
+from .geofence import Geofence, GeofenceConfig
 from .navigator.config import NavigatorConfig
 from .navigator.events import LandedState, NavEvent, StatusText
 from .navigator.mission_items import MissionItem
@@ -60,7 +61,8 @@ class Vehicle:
         self.config = params.controller_config()
         self.controller = FlightController(self.config)
         self.monitor = params.stability_monitor()
-        self.navigator = Navigator(self._navigator_config(), origin=home)
+        self.navigator = Navigator(self._config(NavigatorConfig), origin=home)
+        self.geofence = Geofence(self._config(GeofenceConfig), origin=home)
         self.battery = Battery(self.config.m_kg)
         self.mission_items: list[MissionItem] = []
         self.armed = False
@@ -74,10 +76,11 @@ class Vehicle:
         self._statuses: tuple[Status, ...] | None = None
         self._unfinished_dt_s: float | None = None
 
-    def _navigator_config(self) -> NavigatorConfig:
-        names = {f.name for f in fields(NavigatorConfig)}
-        values = {d.target: self.params.get(d.name) for d in self.params.definitions if d.target in names}
-        return NavigatorConfig(**values)
+    def _config(self, cls):
+        """A frozen config dataclass from the parameters whose targets are its fields."""
+        names = {f.name for f in fields(cls)}
+        return cls(**{d.target: self.params.get(d.name) for d in self.params.definitions
+                      if d.target in names})
 
     # -- lockstep ---------------------------------------------------------------------------
     def on_sensors(self, time_us: int, state: VehicleState) -> np.ndarray | None:
@@ -118,6 +121,7 @@ class Vehicle:
         if thrust is not None:              # the control law ran: self.output is this step's
             self.monitor.update(self.output.signals)
         self.battery.update(dt, None if thrust is None else sum(thrust.tolist()) / self.config.hover_thrust_N)
+        self.geofence_breach()          # queues the STATUSTEXT of a breach that starts or ends
 
     def _control(self, t_s: float, state: VehicleState) -> np.ndarray | None:
         if self.flight is not None:
@@ -153,9 +157,11 @@ class Vehicle:
         self.armed = False
         self.output = None
         self.time_us = None
+        rally = self.navigator.rally_points
         self.navigator = Navigator(self.navigator.config, self.origin)
         if self.mission_items:
             self.navigator.set_mission(self.mission_items)
+        self.navigator.set_rally_points(rally)
         self.events.append(Event(SEVERITY_WARNING, "Simulator restarted (time went backwards): disarmed"))
 
     def sensors_lost(self) -> None:
@@ -284,6 +290,27 @@ class Vehicle:
             self.mission_items = list(items)
         return refused
 
+    def set_fence(self, items: list[MissionItem]) -> str | None:
+        """A complete fence upload ([] clears it), or why it is refused (nothing changes)."""
+        flying = self.state is not None and self.navigator.landed_state in FLYING
+        return self.geofence.set_items(items, self.navigator.home.ned_m,
+                                       self.state.zeta_ned_m if flying else None)
+
+    def set_rally_points(self, items: list[MissionItem]) -> str | None:
+        return self.navigator.set_rally_points(items)
+
+    def geofence_breach(self) -> str | None:
+        """Why the vehicle breaches its geofence now (GF_MAX_HOR_DIST, GF_MAX_VER_DIST, the
+        uploaded areas; judged on the current position), or None; always None with GF_ACTION
+        0 or before the first sensor sample. A breach that starts or ends queues a STATUSTEXT
+        (CRITICAL "Geofence breached: <reason>", INFO "Geofence: inside again")."""
+        if self.state is None:
+            return None
+        reason, news = self.geofence.check(self.state.zeta_ned_m, self.navigator.home.ned_m)
+        if news is not None:
+            self.events.append(Event(news.severity, news.text))
+        return reason
+
     def offboard_setpoint(self, sp: OffboardSetpoint) -> None:
         t_s = (self.time_us or 0) * 1e-6
         refused = self.navigator.offboard_setpoint(t_s, sp)
@@ -309,7 +336,8 @@ class Vehicle:
         self.config = self.params.controller_config()
         self.controller.configure(self.config)
         self.monitor.configure(*self.params.monitor_settings())
-        self.navigator.configure(self._navigator_config())
+        self.navigator.configure(self._config(NavigatorConfig))
+        self.geofence.configure(self._config(GeofenceConfig))
 
     # -- monitor ----------------------------------------------------------------------------
     @property

@@ -1,5 +1,6 @@
 """The parameter table: one declaration per value, validated, documented."""
 
+from dataclasses import fields
 from pathlib import Path
 
 import pytest
@@ -9,6 +10,7 @@ from autopilot.params import ParamError, ParamStore
 from autopilot.params.definitions import GCS_ONLY
 from autopilot.params.doc import render_markdown
 from autopilot.core import ControllerConfig
+from autopilot.geofence import GeofenceConfig
 
 DOC = Path(__file__).resolve().parents[1] / "docs" / "params.md"
 
@@ -35,10 +37,12 @@ def test_every_parameter_reaches_the_controller_or_the_monitor():
     telemetry_fields = {"sector_rate_hz"}
     guard_fields = {"gain_guard"}               # ParamProtocol: calls the guard only when 1
     navigator_fields = {        # NavigatorConfig (autopilot/navigator/config.py), via by_target
-        "takeoff_alt_m", "rtl_return_alt_m", "acceptance_radius_m", "land_speed_m_s",
-        "takeoff_speed_m_s", "cruise_speed_m_s", "xy_vel_max_m_s",
-        "disarm_land_s", "disarm_preflight_s", "offboard_loss_s"}
-    consumed = config_fields | monitor_fields | telemetry_fields | guard_fields | navigator_fields
+        "takeoff_alt_m", "rtl_return_alt_m", "rtl_descend_alt_m", "rtl_land_delay_s", "rtl_type",
+        "acceptance_radius_m", "land_speed_m_s", "takeoff_speed_m_s", "cruise_speed_m_s",
+        "xy_vel_max_m_s", "disarm_land_s", "disarm_preflight_s", "offboard_loss_s"}
+    geofence_fields = {f.name for f in fields(GeofenceConfig)}      # Vehicle.geofence
+    consumed = (config_fields | monitor_fields | telemetry_fields | guard_fields | navigator_fields
+                | geofence_fields)
     for d in store.definitions:
         assert d.target in consumed | {GCS_ONLY}, d.name
         if d.target == GCS_ONLY:

@@ -46,7 +46,7 @@ def _in_force(node: AutopilotNode, target: str):
         return int(v.params.by_target("gain_guard"))
     if target == "lead_enabled":
         return int(not isinstance(v.controller.lead, NoLead))
-    for config in (v.controller.config, v.navigator.config):
+    for config in (v.controller.config, v.navigator.config, v.geofence.config):
         if hasattr(config, target):
             return getattr(config, target)
     raise AssertionError(f"no consumer known for {target!r}: add it to _in_force")

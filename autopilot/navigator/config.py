@@ -13,7 +13,10 @@ from dataclasses import dataclass
 @dataclass(frozen=True, slots=True)
 class NavigatorConfig:
     takeoff_alt_m: float = 2.5              # MIS_TAKEOFF_ALT, above home
-    rtl_return_alt_m: float = 30.0          # RTL_RETURN_ALT, above home
+    rtl_return_alt_m: float = 30.0          # RTL_RETURN_ALT, above the return destination
+    rtl_descend_alt_m: float = 30.0         # RTL_DESCEND_ALT, above the return destination
+    rtl_land_delay_s: float = 0.0           # RTL_LAND_DELAY; negative: hover, never land
+    rtl_type: int = 0                       # RTL_TYPE (see rtl.py)
     acceptance_radius_m: float = 2.0        # NAV_ACC_RAD, horizontal
     alt_acceptance_radius_m: float = 0.8    # NAV_MC_ALT_RAD, vertical
     land_speed_m_s: float = 0.7             # MPC_LAND_SPEED, below land_alt2_m
@@ -30,7 +33,8 @@ class NavigatorConfig:
     ground_down_m: float = 0.0              # the ground under the home position (flat)
 
 
-PARAM_FIELDS = ("takeoff_alt_m", "rtl_return_alt_m", "acceptance_radius_m", "land_speed_m_s",
+PARAM_FIELDS = ("takeoff_alt_m", "rtl_return_alt_m", "rtl_descend_alt_m", "rtl_land_delay_s",
+                "rtl_type", "acceptance_radius_m", "land_speed_m_s",
                 "takeoff_speed_m_s", "cruise_speed_m_s", "xy_vel_max_m_s", "disarm_land_s",
                 "disarm_preflight_s", "offboard_loss_s")
 """The fields that have a parameter in ``autopilot.params`` today (by target name)."""

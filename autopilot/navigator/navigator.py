@@ -10,7 +10,8 @@ Modes, as PX4 flies them: HOLD (and POSITION, which without sticks is the
 same) holds where the vehicle is, pressed onto the ground when landed;
 TAKEOFF climbs vertically at MPC_TKO_SPEED, then HOLDs at the takeoff point;
 LAND descends on PX4's landing profile until the land detector says on the
-ground; RETURN climbs to RTL_RETURN_ALT if lower, flies home and lands;
+ground; RETURN flies to the destination RTL_TYPE chooses (home, a rally point, the
+mission landing; :mod:`.rtl`) and lands there (:meth:`.plans.Planner.return_to`);
 MISSION flies the mission; OFFBOARD follows offboard setpoints. After a
 touchdown the vehicle is disarmed after COM_DISARM_LAND, and if it never
 took off after COM_DISARM_PRFLT (``NavOutput.disarm``).
@@ -38,6 +39,8 @@ from .home import Home
 from .offboard import OffboardInput, OffboardSetpoint
 from .plan import Plan
 from .plans import Planner
+from .rally import rally_error
+from .rtl import HERE, plan_return
 from .tasks import Climb, Land
 
 SPEED_NO_CHANGE, SPEED_DEFAULT = -1.0, -2.0
@@ -74,6 +77,7 @@ class Navigator:
         self.home = Home(origin, config.ground_down_m)
         self.planner = Planner(config, self.home)
         self.mission = MissionRunner()
+        self.rally_points: list[MissionItem] = []
         self.offboard = OffboardInput()
         self.detector = LandDetector(config.ground_down_m, config.land_trigger_s)
         self._items = ItemPlanner(self.planner, self.home)
@@ -165,12 +169,26 @@ class Navigator:
         if self.mode is FlightMode.LAND:
             return p.land(state)
         if self.mode is FlightMode.RETURN:
-            return p.return_home(state, on_ground)
+            return self._build_return(state, on_ground)
         if self.mode is FlightMode.MISSION:
             return self._build_mission_item(state, on_ground)
         if self._reposition is not None:
             return p.reposition(state, on_ground, *self._reposition)
         return p.hold(state, on_ground)
+
+    def _build_return(self, state: VehicleState, on_ground: bool) -> list:
+        """RETURN from here to where RTL_TYPE says, chosen now (as PX4 does on entering it);
+        on the ground: stay landed."""
+        if on_ground:
+            return self.planner.land(state)
+        route = plan_return(self.config.rtl_type, state.zeta_ned_m, self.home, self.rally_points,
+                            self.mission.items, self.mission.current)
+        where = route.kind if route.index is None else f"{route.kind} {route.index}"
+        self._say(SEVERITY_INFO, f"Return to {where}" if route.kind != HERE else
+                  "Return: no rally point, landing here")
+        if route.kind == HERE:
+            return self.planner.land(state)
+        return self.planner.return_to(state, route)
 
     def _build_mission_item(self, state: VehicleState, on_ground: bool) -> list:
         plan = self._items.plan(self.mission.items[self.mission.current], state, on_ground)
@@ -324,7 +342,7 @@ class Navigator:
         return None
 
     def return_to_launch(self) -> str | None:
-        """RETURN: climb to RTL_RETURN_ALT if lower, fly home, land, disarm (landed: stay)."""
+        """RETURN to where RTL_TYPE says, land there, disarm (landed: stay)."""
         self._enter(FlightMode.RETURN)
         return None
 
@@ -399,6 +417,14 @@ class Navigator:
             else:
                 self._plan = None
                 self._sync_mission()
+        return None
+
+    def set_rally_points(self, items: list[MissionItem]) -> str | None:
+        """New rally points (empty: none), used by the next RETURN."""
+        refused = rally_error(items)
+        if refused is not None:
+            return refused.reason
+        self.rally_points = list(items)
         return None
 
     def set_current(self, seq: int) -> str | None:

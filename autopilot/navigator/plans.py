@@ -19,7 +19,7 @@ from .tasks import LAND_PUSH_M, Climb, GoTo, HoldAt, Land, landing_speed
 
 
 class Planner:
-    """Builds plans with the config's speeds and radii; RTL goes to ``home``."""
+    """Builds plans with the config's speeds and radii; heights are above ``home``."""
 
     def __init__(self, config: NavigatorConfig, home: Home):
         self.config = config
@@ -60,18 +60,34 @@ class Planner:
             tasks.append(self.goto((n, e, down)))
         return tasks + [Land(n, e, down, self.config.ground_down_m, self._landing_speed)]
 
-    def return_home(self, state: VehicleState, on_ground: bool) -> list:
-        """RTL: climb to the return altitude if lower, fly home at it, land (nothing if landed)."""
-        if on_ground:
-            return self.land(state)
-        zeta = state.zeta_ned_m
-        cruise_down = min(float(zeta[2]), self.down_at_height(self.config.rtl_return_alt_m))
-        home_n, home_e = float(self.home.ned_m[0]), float(self.home.ned_m[1])
-        tasks = []
-        if float(zeta[2]) - cruise_down > self.config.alt_acceptance_radius_m:
-            tasks.append(self.goto((zeta[0], zeta[1], cruise_down)))
-        tasks.append(self.goto((home_n, home_e, cruise_down)))
-        tasks.append(Land(home_n, home_e, cruise_down, self.config.ground_down_m, self._landing_speed))
+    def return_to(self, state: VehicleState, route) -> list:
+        """RETURN along ``route`` (an :class:`~.rtl.Return`), as PX4's RtlDirect flies it:
+        climb in place to RTL_RETURN_ALT above the destination if lower, fly there at that
+        altitude, descend to RTL_DESCEND_ALT above the destination if higher, hover
+        RTL_LAND_DELAY (negative: stay there), land. A mission landing lands at once (as its
+        NAV_LAND). A route along the mission (RTL_TYPE 2, 4) flies through its points, each
+        at its own altitude, and on to the destination at the last one's, without the climb."""
+        c = self.config
+        dest = np.array(route.destination_ned_m, dtype=float)
+        n, e = float(dest[0]), float(dest[1])
+        tasks = [self.goto(p) for p in route.via_ned_m]
+        if route.via_ned_m:
+            cruise_down = float(route.via_ned_m[-1][2])
+        else:
+            zeta = state.zeta_ned_m
+            cruise_down = min(float(zeta[2]), float(dest[2]) - c.rtl_return_alt_m)
+            if float(zeta[2]) - cruise_down > c.alt_acceptance_radius_m:
+                tasks.append(self.goto((zeta[0], zeta[1], cruise_down)))
+        tasks.append(self.goto((n, e, cruise_down)))
+        land_from = cruise_down
+        if not route.lands_directly:
+            land_from = max(cruise_down, float(dest[2]) - c.rtl_descend_alt_m)
+            if land_from - cruise_down > c.alt_acceptance_radius_m:
+                tasks.append(self.goto((n, e, land_from)))
+            if c.rtl_land_delay_s != 0.0:
+                tasks.append(HoldAt((n, e, land_from),
+                                    math.inf if c.rtl_land_delay_s < 0.0 else c.rtl_land_delay_s))
+        tasks.append(Land(n, e, land_from, c.ground_down_m, self._landing_speed))
         return tasks
 
     def reposition(self, state: VehicleState, on_ground: bool, target_ned_m,

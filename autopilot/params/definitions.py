@@ -89,6 +89,26 @@ def _px4_compatibility() -> tuple[ParamDef, ...]:
                  "waypoints unless DO_CHANGE_SPEED says otherwise", g, "cruise_speed_m_s"),
         ParamDef("MPC_XY_VEL_MAX", float, 12.0, 0.1, 20.0, "m/s", "Upper limit of any requested "
                  "horizontal speed (QGC offers change-speed when it exists)", g, "xy_vel_max_m_s"),
+        # Return and geofence, as PX4 (RTL_* read by the navigator, GF_* by the geofence; PX4
+        # gives RTL_DESCEND_ALT and RTL_LAND_DELAY no maximum: 10000 stands for none)
+        ParamDef("RTL_TYPE", int, 0, 0, 6, "", "Return destination: 0 closest of home and rally "
+                 "points; 1 closest of mission landing and rally points (home if neither); 2 "
+                 "mission path to the mission landing, else backwards to home; 3 closest of home, "
+                 "mission landing and rally points; 4 as 2, whichever end is fewer items away; 5 "
+                 "closest rally point (none: land here); 6 as 0 (no flight-time estimate)", g,
+                 "rtl_type"),
+        ParamDef("RTL_DESCEND_ALT", float, 30.0, 0.0, 10000.0, "m", "Return: after arriving, "
+                 "descend to this altitude above the destination (if higher), wait RTL_LAND_DELAY, "
+                 "land", g, "rtl_descend_alt_m"),
+        ParamDef("RTL_LAND_DELAY", float, 0.0, -1.0, 10000.0, "s", "Return: hover this long at "
+                 "RTL_DESCEND_ALT before landing; negative (-1): hover there, do not land", g,
+                 "rtl_land_delay_s"),
+        ParamDef("GF_ACTION", int, 2, 0, 5, "", "Geofence breach action: 0 none (no check), "
+                 "1 warning, 2 hold, 3 return, 4 terminate, 5 land", g, "gf_action"),
+        ParamDef("GF_MAX_HOR_DIST", float, 0.0, 0.0, 10000.0, "m", "Geofence: maximum horizontal "
+                 "distance from home; 0: no limit", g, "max_hor_dist_m"),
+        ParamDef("GF_MAX_VER_DIST", float, 0.0, 0.0, 10000.0, "m", "Geofence: maximum height "
+                 "above home; 0: no limit", g, "max_ver_dist_m"),
         # Commander: auto-disarm and offboard loss (also read by the navigator)
         ParamDef("COM_DISARM_LAND", float, 2.0, -1.0, 20.0, "s", "Disarm this long after landing "
                  "is detected; negative: never", g, "disarm_land_s"),
