@@ -15,7 +15,7 @@ import numpy as np
 from ..core import VehicleState
 from .config import NavigatorConfig
 from .home import Home
-from .tasks import LAND_PUSH_M, Climb, GoTo, HoldAt, Land, landing_speed
+from .tasks import LAND_PUSH_M, Climb, GoTo, HoldAt, Land, Ramp, landing_speed
 
 
 class Planner:
@@ -63,7 +63,8 @@ class Planner:
     def return_to(self, state: VehicleState, route) -> list:
         """RETURN along ``route`` (an :class:`~.rtl.Return`), as PX4's RtlDirect flies it:
         climb in place to RTL_RETURN_ALT above the destination if lower, fly there at that
-        altitude, descend to RTL_DESCEND_ALT above the destination if higher, hover
+        altitude, descend (at MPC_Z_VEL_MAX_DN) to RTL_DESCEND_ALT above the destination if
+        higher, hover
         RTL_LAND_DELAY (negative: stay there), land. A mission landing lands at once (as its
         NAV_LAND). A route along the mission (RTL_TYPE 2, 4) flies through its points, each
         at its own altitude, and on to the destination at the last one's, without the climb."""
@@ -83,7 +84,8 @@ class Planner:
         if not route.lands_directly:
             land_from = max(cruise_down, float(dest[2]) - c.rtl_descend_alt_m)
             if land_from - cruise_down > c.alt_acceptance_radius_m:
-                tasks.append(self.goto((n, e, land_from)))
+                tasks.append(Ramp(n, e, cruise_down, land_from, c.descent_speed_m_s,
+                                  c.alt_acceptance_radius_m))
             if c.rtl_land_delay_s != 0.0:
                 tasks.append(HoldAt((n, e, land_from),
                                     math.inf if c.rtl_land_delay_s < 0.0 else c.rtl_land_delay_s))

@@ -4,8 +4,8 @@ Each task turns the vehicle state into the *raw* position setpoint zeta_s of
 one control step and says when it is complete. The controller conditions
 every setpoint (rate limiter at v_max, then the critically damped filter), so
 a task hands a step target and lets the conditioning shape the flight, with
-two exceptions where PX4 prescribes a vertical speed: the takeoff climb and
-the landing descent move their target as a ramp at that speed.
+two exceptions where PX4 prescribes a vertical speed: the takeoff climb, RETURN's
+descent and the landing descent move their target as a ramp at that speed.
 
 A task's ``yaw_rad`` (None: keep the current one) is adopted by the navigator
 when the task starts.
@@ -59,10 +59,10 @@ class GoTo:
         return self.target_ned_m, reached
 
 
-class Climb:
+class Ramp:
     """Move the target vertically from ``start_down_m`` to ``end_down_m`` at ``speed_m_s``
     above (north, east); complete once the ramp has ended and the vehicle is within
-    ``alt_radius_m`` of its end."""
+    ``alt_radius_m`` of its end. (RETURN's descent to RTL_DESCEND_ALT.)"""
 
     yaw_rad = None
 
@@ -85,6 +85,10 @@ class Climb:
         down = self.end_down_m if travel >= abs(span) else self.start_down_m + math.copysign(travel, span)
         done = down == self.end_down_m and abs(float(state.zeta_ned_m[2]) - down) <= self.alt_radius_m
         return np.array([self.north_m, self.east_m, down]), done
+
+
+class Climb(Ramp):
+    """The takeoff climb: a :class:`Ramp` up at MPC_TKO_SPEED (landed state TAKEOFF)."""
 
 
 class Land:

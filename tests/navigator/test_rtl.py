@@ -102,23 +102,26 @@ def flying_at(north_m, east_m, alt_m, **config) -> KinematicFlight:
 
 
 def fly_return(f, seconds=120.0):
-    """RETURN until disarmed: rows of (t, north, east, down, landing)."""
+    """RETURN until disarmed: rows of (t, north, east, down, landing, the setpoint's down)."""
     assert f.nav.return_to_launch() is None
     track = []
     f.run(seconds, until=lambda f: track.append(
-        (f.t_s, *f.position, f.nav.landed_state is LandedState.LANDING)) or not f.armed)
+        (f.t_s, *f.position, f.nav.landed_state is LandedState.LANDING,
+         f.out.setpoint.zeta_s_ned_m[2])) or not f.armed)
     return np.array(track)
 
 
 def hover_before_landing(track, north_m, east_m, down_m):
-    """(time from arriving at ``down_m`` above the point, within the acceptance radii, to the
-    start of the landing; the largest altitude error in between)."""
+    """(time from arriving at ``down_m`` above the point (the descent's target there, the
+    vehicle within the acceptance radii) to the start of the landing; the largest altitude
+    error in between)."""
     t, d = track[:, 0], track[:, 3]
     near = np.hypot(track[:, 1] - north_m, track[:, 2] - east_m) <= 2.0     # NAV_ACC_RAD
-    arrived = np.argmax(near & (np.abs(d - down_m) <= 0.8))                 # NAV_MC_ALT_RAD
+    there = (np.abs(d - down_m) <= 0.8) & (track[:, 5] == down_m)            # NAV_MC_ALT_RAD
+    arrived = np.argmax(near & there)
     landing = np.argmax(track[:, 4] == 1.0)
-    assert 0 < arrived < landing
-    return t[landing] - t[arrived], np.max(np.abs(d[arrived:landing] - down_m))
+    assert 0 < arrived <= landing
+    return t[landing] - t[arrived], np.max(np.abs(d[arrived:landing + 1] - down_m))
 
 
 def test_return_to_the_closest_rally_point_lands_there():
