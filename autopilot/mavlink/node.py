@@ -30,7 +30,7 @@ from ..vehicle import Vehicle
 from .dialect import mavlink as mav
 from .handlers import GcsHandlers
 from .links import Address, TlogWriter, UdpLink
-from .mission_protocol import MissionProtocol
+from .mission_protocol import MissionProtocol, MissionStore
 from .param_protocol import ParamProtocol
 from .telemetry import DEFAULT_RATES_HZ, Scheduler, VehicleTelemetry, statustext
 from .translate import actuator_controls, state_from_hil_state_quaternion, state_from_odometry
@@ -134,7 +134,10 @@ class AutopilotNode:
                                guard=vehicle.gain_guard, on_change=self._param_changed)
         missions = MissionProtocol(config.sysid, config.compid, vehicle.set_mission,
                                    lambda: vehicle.mission_items, vehicle.set_mission_current,
-                                   mission_state=lambda: vehicle.mission_progress()[2])
+                                   mission_state=lambda: vehicle.mission_progress()[2],
+                                   fence=MissionStore(vehicle.set_fence, lambda: vehicle.geofence.items),
+                                   rally=MissionStore(vehicle.set_rally_points,
+                                                      lambda: vehicle.navigator.rally_points))
         self.handlers = GcsHandlers(vehicle, config.sysid, config.compid, self.telemetry,
                                     self.scheduler, params, missions, time.monotonic)
         self.tlog = self._open_tlog()

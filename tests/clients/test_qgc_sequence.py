@@ -73,9 +73,9 @@ def test_qgc_connect_sequence(qgc):
     version = qgc.recv("AUTOPILOT_VERSION", 1.0)
     caps = version.capabilities
     for bit in ("MISSION_INT", "COMMAND_INT", "MAVLINK2", "PARAM_ENCODE_BYTEWISE",
-                "SET_POSITION_TARGET_LOCAL_NED", "SET_POSITION_TARGET_GLOBAL_INT"):
+                "SET_POSITION_TARGET_LOCAL_NED", "SET_POSITION_TARGET_GLOBAL_INT", "MISSION_FENCE",
+                "MISSION_RALLY"):
         assert caps & getattr(M, f"MAV_PROTOCOL_CAPABILITY_{bit}"), bit
-    assert not caps & (M.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE | M.MAV_PROTOCOL_CAPABILITY_MISSION_RALLY)
     sw = version.flight_sw_version
     assert (sw >> 24, (sw >> 16) & 0xFF, (sw >> 8) & 0xFF) >= (1, 4, 1)
     assert sw & 0xFF != 255                 # not OFFICIAL: no update nag
@@ -147,7 +147,7 @@ def test_qgc_connect_sequence(qgc):
         assert item.mission_type == 0
     qgc.mav.mission_ack_send(1, 1, M.MAV_MISSION_ACCEPTED, 0)
 
-    # 6, 7. fence and rally: an empty list, no error
+    # 6, 7. fence and rally (the capability bits are set): nothing stored yet, no error
     for kind in (1, 2):
         qgc.mav.mission_request_list_send(1, 1, kind)
         assert qgc.recv("MISSION_COUNT", 1.5, lambda m: m.mission_type == kind).count == 0

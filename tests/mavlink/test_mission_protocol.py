@@ -5,7 +5,7 @@ import math
 import pytest
 
 from autopilot.mavlink.dialect import mavlink as mav
-from autopilot.mavlink.mission_protocol import MissionProtocol, item_from_int
+from autopilot.mavlink.mission_protocol import MissionProtocol, MissionStore, item_from_int
 from autopilot.navigator import mission_items as mi
 
 GCS = (245, 190)            # MAVSDK
@@ -76,9 +76,9 @@ def mavsdk_mission_py():
     return [item_int(seq, **spec) for seq, spec in enumerate(specs)]
 
 
-def upload(protocol, items, src=GCS, now_s=0.0):
+def upload(protocol, items, src=GCS, now_s=0.0, mission_type=0):
     """A well-behaved client: answer every request with the item asked for; the last answers."""
-    answers = send(protocol, count(len(items)), now_s, src)
+    answers = send(protocol, count(len(items), mission_type), now_s, src)
     requested = []
     while answers and answers[0].get_type() == "MISSION_REQUEST_INT":
         requested.append(answers[0])
@@ -86,12 +86,13 @@ def upload(protocol, items, src=GCS, now_s=0.0):
     return requested, answers
 
 
-def download(protocol, src=QGC):
-    (n,) = send(protocol, mav.MAVLink_mission_request_list_message(1, 1, 0), src=src)
-    assert (n.get_type(), n.target_system, n.target_component) == ("MISSION_COUNT", *src)
-    items = [send(protocol, mav.MAVLink_mission_request_int_message(1, 1, seq, 0), src=src)[0]
-             for seq in range(n.count)]
-    assert send(protocol, mav.MAVLink_mission_ack_message(1, 1, 0, 0), src=src) == []
+def download(protocol, src=QGC, mission_type=0):
+    (n,) = send(protocol, mav.MAVLink_mission_request_list_message(1, 1, mission_type), src=src)
+    assert (n.get_type(), n.target_system, n.target_component, n.mission_type) == (
+        "MISSION_COUNT", *src, mission_type)
+    items = [send(protocol, mav.MAVLink_mission_request_int_message(1, 1, seq, mission_type),
+                  src=src)[0] for seq in range(n.count)]
+    assert send(protocol, mav.MAVLink_mission_ack_message(1, 1, 0, mission_type), src=src) == []
     return items
 
 
@@ -338,7 +339,7 @@ def test_set_current_calls_back_and_answers_mission_current():
 
 
 @pytest.mark.parametrize("mission_type", [1, 2])
-def test_fence_and_rally_are_empty(mission_type):
+def test_fence_and_rally_without_a_store_are_empty(mission_type):
     protocol, _ = make()
     (n,) = send(protocol, mav.MAVLink_mission_request_list_message(1, 1, mission_type))
     assert (n.get_type(), n.count, n.mission_type) == ("MISSION_COUNT", 0, mission_type)
@@ -347,6 +348,159 @@ def test_fence_and_rally_are_empty(mission_type):
     assert ack(send(protocol, count(3, mission_type))) == mav.MAV_MISSION_UNSUPPORTED
     assert ack(send(protocol, mav.MAVLink_mission_clear_all_message(1, 1, mission_type))) == 0
     assert not protocol.uploading
+
+
+# -- fence and rally -------------------------------------------------------------------------
+class Store:
+    """A fence or rally store, recording what the protocol hands over."""
+
+    def __init__(self, refusal=None):
+        self.items, self.lists, self.refusal = [], [], refusal
+
+    def on_items(self, items):
+        if self.refusal:
+            return self.refusal
+        self.items = items
+        self.lists.append(items)
+        return None
+
+    def store(self):
+        return MissionStore(self.on_items, lambda: self.items)
+
+
+def text_of(answers) -> str:
+    """The STATUSTEXT among the answers, its 50-character chunks joined."""
+    return "".join(m.text for m in answers if m.get_type() == "STATUSTEXT")
+
+
+def with_stores(fence=None, rally=None):
+    fence, rally = fence or Store(), rally or Store()
+    protocol, vehicle = make(fence=fence.store(), rally=rally.store())
+    return protocol, vehicle, fence, rally
+
+
+def fence_item(seq, command=5001, n=4.0, group=0.0, x=LAT, y=LON, frame=5):
+    """As MAVSDK's Geofence plugin sends them: GLOBAL_INT, autocontinue 0, z 0."""
+    return mav.MAVLink_mission_item_int_message(1, 1, seq, frame, command, int(seq == 0), 0,
+                                                n, group, 0.0, 0.0, x, y, 0.0, 1)
+
+
+def square(first_seq=0, command=5001, size=1000, n=4.0, group=0.0):
+    corners = [(-size, -size), (-size, size), (size, size), (size, -size)]
+    return [fence_item(first_seq + k, command, n, group, LAT + dx, LON + dy)
+            for k, (dx, dy) in enumerate(corners)]
+
+
+def rally_item(seq, x=LAT + 2000, y=LON, z=15.0, frame=6, command=5100):
+    """As QGroundControl sends them: relative altitude."""
+    return mav.MAVLink_mission_item_int_message(1, 1, seq, frame, command, 0, 1, 0, 0, 0, 0,
+                                                x, y, z, 2)
+
+
+def test_fence_upload_is_stored_and_downloads_as_uploaded_with_its_mission_type():
+    protocol, vehicle, fence, _ = with_stores()
+    items = square() + [fence_item(4, 5004, n=30.0)] + square(5, 5002, 200)
+    requested, final = upload(protocol, items, mission_type=1)
+    assert [r.seq for r in requested] == list(range(9))
+    assert {r.mission_type for r in requested} == {1}
+    assert (final[0].get_type(), final[0].type, final[0].mission_type) == ("MISSION_ACK", 0, 1)
+    assert [i.command for i in fence.items] == [5001] * 4 + [5004] + [5002] * 4
+    assert vehicle.missions == []                                  # the mission is untouched
+    downloaded = download(protocol, mission_type=1)
+    assert all(same(d, wire(u)) for d, u in zip(downloaded, items)) and len(downloaded) == 9
+    assert download(protocol) == []                                # type 0 is still empty
+
+
+@pytest.mark.parametrize("items, at, result, text", [
+    (square(n=2.0)[:2], 0, mav.MAV_MISSION_ERROR, "at least 3 vertices"),          # PX4's result
+    (square()[:2] + [fence_item(2, n=3.0), fence_item(3)], 2, mav.MAV_MISSION_INVALID_PARAM1,
+     "has 4 vertices"),
+    (square()[:3] + [fence_item(3, 5002)], 3, mav.MAV_MISSION_INVALID_PARAM1, "has 4 vertices"),
+    (square()[:3] + [fence_item(3, group=1.0)], 3, mav.MAV_MISSION_INVALID_PARAM1, "has 4 vertices"),
+    ([fence_item(0, 5003, n=0.0)], 0, mav.MAV_MISSION_INVALID_PARAM1, "radius"),
+    ([fence_item(0, 5004, n=math.nan)], 0, mav.MAV_MISSION_INVALID_PARAM1, "radius"),
+    ([fence_item(0, 5003, n=10.0, group=-1.0)], 0, mav.MAV_MISSION_INVALID_PARAM2, "group"),
+    ([fence_item(0, 5003, n=10.0, x=950_000_000)], 0, mav.MAV_MISSION_INVALID_PARAM5_X, "latitude"),
+    ([fence_item(0, 5003, n=10.0, frame=1)], 0, mav.MAV_MISSION_UNSUPPORTED_FRAME, "frame 1"),
+    ([fence_item(0, 16)], 0, mav.MAV_MISSION_UNSUPPORTED, "not a fence item"),
+    ([fence_item(0, 5005, n=10.0)], 0, mav.MAV_MISSION_UNSUPPORTED, "not a fence item"),
+])
+def test_invalid_fence_ends_the_upload_at_the_offending_item(items, at, result, text):
+    protocol, _, fence, _ = with_stores(fence=Store())
+    fence.items = square()
+    requested, final = upload(protocol, items + square(len(items)), mission_type=1)
+    assert [r.seq for r in requested] == list(range(at + 1))
+    assert ack(final) == result and final[0].mission_type == 1
+    warning = text_of(final)
+    assert warning.startswith("Geofence refused:") and text in warning, warning
+    assert fence.lists == [] and len(fence.items) == 4 and not protocol.uploading
+
+
+def test_fence_cut_short_by_the_count_is_refused_at_the_last_item():
+    protocol, _, fence, _ = with_stores()
+    requested, final = upload(protocol, square()[:3], mission_type=1)
+    assert len(requested) == 3 and ack(final) == mav.MAV_MISSION_INVALID_PARAM1 and fence.lists == []
+
+
+def test_legacy_fence_item_with_nan_coordinates_is_refused():
+    protocol, _, fence, _ = with_stores()
+    send(protocol, count(1, 1))
+    answers = send(protocol, mav.MAVLink_mission_item_message(1, 1, 0, 0, 5003, 0, 0, 20.0, 0, 0, 0,
+                                                              math.nan, 8.5, 0.0, 1))
+    assert ack(answers) == mav.MAV_MISSION_INVALID_PARAM5_X and fence.lists == []
+
+
+def test_store_refusal_denies_the_fence_with_its_reason():
+    protocol, _, fence, _ = with_stores(fence=Store("doesn't contain Home position"))
+    _, final = upload(protocol, square(), mission_type=1)
+    assert ack(final) == mav.MAV_MISSION_DENIED
+    assert text_of(final) == "Geofence refused: doesn't contain Home position"
+
+
+def test_too_many_fence_or_rally_items_is_no_space():
+    protocol, *_ = with_stores()
+    assert ack(send(protocol, count(65, 1))) == mav.MAV_MISSION_NO_SPACE
+    assert ack(send(protocol, count(33, 2))) == mav.MAV_MISSION_NO_SPACE
+    assert send(protocol, count(64, 1))[0].get_type() == "MISSION_REQUEST_INT"
+
+
+def test_rally_points_round_trip_and_bad_ones_are_refused():
+    protocol, vehicle, fence, rally = with_stores()
+    items = [rally_item(0), rally_item(1, y=LON + 3000, frame=5, z=500.0)]
+    _, final = upload(protocol, items, mission_type=2)
+    assert (ack(final), final[0].mission_type) == (mav.MAV_MISSION_ACCEPTED, 2)
+    assert [(i.frame, i.z) for i in rally.items] == [(6, 15.0), (5, 500.0)]
+    assert all(same(d, wire(u)) for d, u in zip(download(protocol, mission_type=2), items))
+    for bad, result in [(dict(command=16), mav.MAV_MISSION_UNSUPPORTED),
+                        (dict(frame=1), mav.MAV_MISSION_UNSUPPORTED_FRAME),
+                        (dict(z=math.nan), mav.MAV_MISSION_INVALID_PARAM7),
+                        (dict(y=1_900_000_000), mav.MAV_MISSION_INVALID_PARAM5_X)]:
+        _, final = upload(protocol, [rally_item(0, **bad)], mission_type=2)
+        assert ack(final) == result, bad
+    assert len(rally.items) == 2 and fence.lists == [] and vehicle.missions == []
+
+
+def test_clear_all_types_clears_mission_fence_and_rally():
+    protocol, vehicle, fence, rally = with_stores()
+    upload(protocol, square(), mission_type=1)
+    upload(protocol, [rally_item(0)], mission_type=2)
+    (a,) = send(protocol, mav.MAVLink_mission_clear_all_message(1, 1, 1))
+    assert (a.type, a.mission_type, fence.items) == (0, 1, [])
+    upload(protocol, square(), mission_type=1)
+    (a,) = send(protocol, mav.MAVLink_mission_clear_all_message(1, 1, 255))
+    assert (a.type, a.mission_type) == (0, 255)
+    assert fence.items == [] and rally.items == [] and vehicle.missions == [[]]
+
+
+def test_an_item_of_another_type_during_an_upload_is_ignored():
+    protocol, vehicle, fence, _ = with_stores()
+    send(protocol, count(4, 1))
+    assert send(protocol, item_int(0)) == []                      # a mission item: not ours now
+    requested, final = [], send(protocol, square()[0])
+    while final[0].get_type() == "MISSION_REQUEST_INT":
+        requested.append(final[0].seq)
+        final = send(protocol, square()[final[0].seq])
+    assert requested == [1, 2, 3] and ack(final) == 0 and vehicle.missions == []
 
 
 # -- robustness -----------------------------------------------------------------------------
