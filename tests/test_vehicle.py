@@ -108,3 +108,36 @@ def test_control_then_finish_step_is_on_sensors_split_at_the_answer():
     sums = lambda v: [(e.samples, e.yx, e.xx) for e in v.monitor.loops.values()]  # noqa: E731
     assert sums(split) == sums(whole) and all(e.samples == 200 for e in split.monitor.loops.values())
     assert split.battery.consumed_mAh == whole.battery.consumed_mAh > 0
+
+
+def at(north_m, down_m=-5.0):
+    return VehicleState(np.array([north_m, 0.0, down_m]), np.zeros(3), np.zeros(3), np.zeros(3))
+
+
+def test_geofence_breach_follows_the_parameters_and_is_announced_once_per_transition(vehicle):
+    assert vehicle.geofence_breach() is None                        # no sample yet
+    vehicle.params.set("GF_MAX_HOR_DIST", 50.0)
+    vehicle.on_param_change("GF_MAX_HOR_DIST", 50.0)
+    for k, north in enumerate((10.0, 49.0, 51.0, 60.0, 40.0)):
+        vehicle.on_sensors(k * 20000, at(north))
+    texts = [e.text for e in vehicle.take_events() if "Geofence" in e.text]
+    assert texts == ["Geofence breached: 51.0 m from home, GF_MAX_HOR_DIST is 50 m",
+                     "Geofence: inside again"]
+    vehicle.on_sensors(100000, at(70.0))
+    assert vehicle.geofence_breach() == "70.0 m from home, GF_MAX_HOR_DIST is 50 m"
+    vehicle.params.set("GF_ACTION", 0)
+    vehicle.on_param_change("GF_ACTION", 0)
+    assert vehicle.geofence_breach() is None                        # PX4: no check at all
+
+
+def test_fence_and_rally_points_survive_a_simulator_restart(vehicle):
+    from tests.geofence.test_geofence import box
+    from tests.navigator.test_rtl import rally
+    vehicle.on_sensors(0, state())
+    assert vehicle.set_fence(box(-50, -50, 50, 50)) is None
+    assert vehicle.set_rally_points([rally(40, 0)]) is None
+    vehicle.on_sensors(20000, state())
+    vehicle.on_sensors(0, state())                                   # time went backwards
+    assert len(vehicle.geofence.items) == 4 and len(vehicle.navigator.rally_points) == 1
+    vehicle.on_sensors(20000, at(60.0))
+    assert vehicle.geofence_breach() == "outside the inclusion polygon (items 0-3)"

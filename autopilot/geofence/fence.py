@@ -26,10 +26,9 @@ from typing import Sequence
 
 from mavkit.geo import geodetic_to_ned
 
-from ..navigator.mission_items import (GLOBAL_FRAMES, MISSION_ERROR, MISSION_INVALID_PARAM1,
-                                       MISSION_INVALID_PARAM2, MISSION_UNSUPPORTED,
-                                       MISSION_UNSUPPORTED_FRAME, MissionItem, Refusal,
-                                       position_error)
+from ..navigator.mission_items import (MISSION_ERROR, MISSION_INVALID_PARAM1,
+                                       MISSION_INVALID_PARAM2, MISSION_UNSUPPORTED, MissionItem,
+                                       Refusal, global_position_refusal)
 from .geometry import Point, inside_circle, inside_polygon
 
 FENCE_RETURN_POINT = 5000
@@ -89,11 +88,9 @@ def _item_error(i: int, item: MissionItem) -> Refusal | None:
     """What refuses one item on its own."""
     if item.command not in FENCE_COMMANDS:
         return Refusal(MISSION_UNSUPPORTED, f"item {i}: command {item.command} is not a fence item")
-    if item.frame not in GLOBAL_FRAMES:
-        return Refusal(MISSION_UNSUPPORTED_FRAME, f"item {i}: frame {item.frame} is not a global frame")
-    error = position_error(item)
-    if error is not None:
-        return Refusal(error, f"item {i}: coordinates are not a latitude and longitude")
+    refusal = global_position_refusal(i, item)
+    if refusal is not None:
+        return refusal
     if _group(item) is None:
         return Refusal(MISSION_INVALID_PARAM2, f"item {i}: inclusion group {item.param2!r} "
                           "is not a non-negative integer")

@@ -102,3 +102,13 @@ def position_error(item: MissionItem) -> int | None:
         if not (-900_000_000 <= item.x <= 900_000_000 and -1_800_000_000 <= item.y <= 1_800_000_000):
             return MISSION_INVALID_PARAM5_X
     return None
+
+
+def global_position_refusal(i: int, item: MissionItem) -> Refusal | None:
+    """Why item ``i`` of a fence or rally list is not a global position, or None."""
+    if item.frame not in GLOBAL_FRAMES:
+        return Refusal(MISSION_UNSUPPORTED_FRAME, f"item {i}: frame {item.frame} is not a global frame")
+    error = position_error(item)
+    if error is not None:
+        return Refusal(error, f"item {i}: coordinates are not a latitude and longitude")
+    return None

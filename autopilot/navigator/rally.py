@@ -13,8 +13,8 @@ from __future__ import annotations
 import math
 from typing import Sequence
 
-from .mission_items import (GLOBAL_FRAMES, MISSION_INVALID_PARAM7, MISSION_UNSUPPORTED,
-                            MISSION_UNSUPPORTED_FRAME, MissionItem, Refusal, position_error)
+from .mission_items import (MISSION_INVALID_PARAM7, MISSION_UNSUPPORTED, MissionItem, Refusal,
+                            global_position_refusal)
 
 RALLY_POINT = 5100
 MAX_RALLY_ITEMS = 32
@@ -27,11 +27,9 @@ def rally_error(items: Sequence[MissionItem], complete: bool = True) -> Refusal 
     for i, item in enumerate(items):
         if item.command != RALLY_POINT:
             return Refusal(MISSION_UNSUPPORTED, f"item {i}: command {item.command} is not a rally point")
-        if item.frame not in GLOBAL_FRAMES:
-            return Refusal(MISSION_UNSUPPORTED_FRAME, f"item {i}: frame {item.frame} is not a global frame")
-        error = position_error(item)
-        if error is not None:
-            return Refusal(error, f"item {i}: coordinates are not a latitude and longitude")
+        refusal = global_position_refusal(i, item)
+        if refusal is not None:
+            return refusal
         if not math.isfinite(item.z):
             return Refusal(MISSION_INVALID_PARAM7, f"item {i}: altitude {item.z!r} is not finite")
     return None

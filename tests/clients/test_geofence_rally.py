@@ -14,9 +14,11 @@
 from __future__ import annotations
 
 import asyncio
+import contextlib
 import importlib.util
 import math
 import time
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -47,6 +49,33 @@ def assert_same_fence(downloaded, corners, circle_ll):
                                atol=1.5e-7)
 
 
+@contextlib.asynccontextmanager
+async def native_vehicle(ep):
+    """The 4.x plugins these flows use, on the connected vehicle once it is healthy."""
+    from mavsdk.asyncio.plugins.action import ActionAsync
+    from mavsdk.asyncio.plugins.geofence import GeofenceAsync
+    from mavsdk.asyncio.plugins.mission_raw import MissionRawAsync
+    from mavsdk.asyncio.plugins.param import ParamAsync
+    from mavsdk.asyncio.plugins.telemetry import TelemetryAsync
+
+    async with native_system(ep.api_url) as system:
+        v = SimpleNamespace(action=ActionAsync(system), telemetry=TelemetryAsync(system),
+                            param=ParamAsync(system), geofence=GeofenceAsync(system),
+                            mission_raw=MissionRawAsync(system))
+        await native_wait_healthy(v.telemetry)
+        yield v
+
+
+async def take_off(v) -> None:
+    await v.action.arm()
+    await v.action.takeoff()
+    await eventually(v.telemetry.in_air, 20.0, "in the air")
+
+
+def north_m(position) -> float:
+    return math.radians(position.latitude_deg - HOME[0]) * 6378137.0
+
+
 # =========================================================================== Geofence plugin
 
 def test_geofence_plugin_grpc_uploads_downloads_and_clears(start_sitl, tmp_path):
@@ -73,13 +102,9 @@ def test_geofence_plugin_grpc_uploads_downloads_and_clears(start_sitl, tmp_path)
 
 
 def test_geofence_plugin_native_fence_is_breached_by_a_goto_past_it(start_sitl, tmp_path):
-    """The breach is judged on the true crossing: the vehicle's STATUSTEXT arrives when the
-    reported position crosses the fence line, not before (GF_ACTION 1: warn, keep flying)."""
-    from mavsdk.asyncio.plugins.action import ActionAsync
-    from mavsdk.asyncio.plugins.geofence import (Circle, FenceType, GeofenceAsync, GeofenceData,
-                                                 Point, Polygon)
-    from mavsdk.asyncio.plugins.param import ParamAsync
-    from mavsdk.asyncio.plugins.telemetry import TelemetryAsync
+    """The vehicle's breach STATUSTEXT arrives when its reported position crosses the fence
+    line, not before, and once (GF_ACTION 1: warn, keep flying)."""
+    from mavsdk.asyncio.plugins.geofence import Circle, FenceType, GeofenceData, Point, Polygon
 
     sitl, ep, record = start(start_sitl, tmp_path, speed="4")
     corners, circle_ll = fence_corners(), offset_latlon(*EXCLUSION_NE_M)
@@ -87,36 +112,29 @@ def test_geofence_plugin_native_fence_is_breached_by_a_goto_past_it(start_sitl, 
     norths: list[tuple[float, float]] = []
 
     async def flow():
-        async with native_system(ep.api_url) as system:
-            action, telemetry = ActionAsync(system), TelemetryAsync(system)
-            geofence, param = GeofenceAsync(system), ParamAsync(system)
-
+        async with native_vehicle(ep) as v:
             async def watch():
-                async for status in telemetry.subscribe_status_text():
+                async for status in v.telemetry.subscribe_status_text():
                     texts.append((time.monotonic(), status.text))
 
             async def track():
-                async for p in telemetry.subscribe_position():
-                    n = math.radians(p.latitude_deg - HOME[0]) * 6378137.0
-                    norths.append((time.monotonic(), n))
+                async for p in v.telemetry.subscribe_position():
+                    norths.append((time.monotonic(), north_m(p)))
             tasks = [asyncio.ensure_future(watch()), asyncio.ensure_future(track())]
 
-            await native_wait_healthy(telemetry)
             polygon = Polygon([Point(lat, lon) for lat, lon in corners], FenceType.INCLUSION)
             circle = Circle(Point(*circle_ll), EXCLUSION_R_M, FenceType.EXCLUSION)
             print("Uploading geofence...")
-            await geofence.upload_geofence(GeofenceData([polygon], [circle]))
-            assert_same_fence(await geofence.download_geofence(), corners, circle_ll)
-            await param.set_param_int("GF_ACTION", 1)                  # warning only
-            await param.set_param_float("MPC_XY_CRUISE", 1.0)          # a slow, precise crossing
-            await action.arm()
-            await action.takeoff()
-            await eventually(telemetry.in_air, 20.0, "in the air")
+            await v.geofence.upload_geofence(GeofenceData([polygon], [circle]))
+            assert_same_fence(await v.geofence.download_geofence(), corners, circle_ll)
+            await v.param.set_param_int("GF_ACTION", 1)                # warning only
+            await v.param.set_param_float("MPC_XY_CRUISE", 1.0)        # a slow, precise crossing
+            await take_off(v)
             await asyncio.sleep(2.0)
             assert not [t for _, t in texts if t.startswith("Geofence")], texts
 
             target_lat, target_lon = offset_latlon(FENCE_HALF_M + 8.0, 0.0)
-            await action.goto_location(target_lat, target_lon, HOME[2] + 5.0, 0.0)
+            await v.action.goto_location(target_lat, target_lon, HOME[2] + 5.0, 0.0)
 
             def breached():
                 return [w for w, t in texts if t == "Geofence breached: outside the inclusion "
@@ -129,7 +147,7 @@ def test_geofence_plugin_native_fence_is_breached_by_a_goto_past_it(start_sitl, 
             north_then = min(norths, key=lambda s: abs(s[0] - at))[1]
             assert FENCE_HALF_M - 0.5 < north_then < FENCE_HALF_M + 1.5, north_then
 
-            await action.goto_location(*offset_latlon(0.0, 0.0), HOME[2] + 5.0, 0.0)
+            await v.action.goto_location(*offset_latlon(0.0, 0.0), HOME[2] + 5.0, 0.0)
 
             async def back_inside():
                 return "Geofence: inside again" in [t for _, t in texts]
@@ -147,30 +165,23 @@ def test_geofence_plugin_native_fence_is_breached_by_a_goto_past_it(start_sitl, 
                     reason="GF_ACTION is acted on by the commander's failsafes (branch commander)")
 def test_goto_past_the_fence_triggers_gf_action_return(start_sitl, tmp_path):
     """GF_ACTION 3: the breach ends in Return (after COM_FAIL_ACT_T), home, landed, disarmed."""
-    from mavsdk.asyncio.plugins.action import ActionAsync
-    from mavsdk.asyncio.plugins.geofence import FenceType, GeofenceAsync, GeofenceData, Point, Polygon
-    from mavsdk.asyncio.plugins.param import ParamAsync
-    from mavsdk.asyncio.plugins.telemetry import FlightMode, TelemetryAsync
+    from mavsdk.asyncio.plugins.geofence import FenceType, GeofenceData, Point, Polygon
+    from mavsdk.asyncio.plugins.telemetry import FlightMode
 
     sitl, ep, record = start(start_sitl, tmp_path)
 
     async def flow():
-        async with native_system(ep.api_url) as system:
-            action, telemetry = ActionAsync(system), TelemetryAsync(system)
-            geofence, param = GeofenceAsync(system), ParamAsync(system)
-            await native_wait_healthy(telemetry)
+        async with native_vehicle(ep) as v:
             polygon = Polygon([Point(lat, lon) for lat, lon in fence_corners()], FenceType.INCLUSION)
-            await geofence.upload_geofence(GeofenceData([polygon], []))
-            await param.set_param_int("GF_ACTION", 3)
-            await action.arm()
-            await action.takeoff()
-            await eventually(telemetry.in_air, 20.0, "in the air")
-            await action.goto_location(*offset_latlon(3 * FENCE_HALF_M, 0.0), HOME[2] + 5.0, 0.0)
+            await v.geofence.upload_geofence(GeofenceData([polygon], []))
+            await v.param.set_param_int("GF_ACTION", 3)
+            await take_off(v)
+            await v.action.goto_location(*offset_latlon(3 * FENCE_HALF_M, 0.0), HOME[2] + 5.0, 0.0)
 
             async def returning():
-                return await telemetry.flight_mode() == FlightMode.RETURN_TO_LAUNCH
+                return await v.telemetry.flight_mode() == FlightMode.RETURN_TO_LAUNCH
             await eventually(returning, 40.0, "Return after the breach")
-            await native_wait_disarmed(telemetry, 90.0)
+            await native_wait_disarmed(v.telemetry, 90.0)
 
     run(flow(), FLOW_TIMEOUT_S)
     rows = truth(sitl, record)
@@ -221,39 +232,31 @@ def test_mission_raw_grpc_rally_points_round_trip(start_sitl, tmp_path):
 
 
 def test_return_to_the_closest_rally_point_with_descend_alt_and_land_delay(start_sitl, tmp_path):
-    from mavsdk.asyncio.plugins.action import ActionAsync
-    from mavsdk.asyncio.plugins.mission_raw import MissionItem, MissionRawAsync
-    from mavsdk.asyncio.plugins.param import ParamAsync
-    from mavsdk.asyncio.plugins.telemetry import FlightMode, TelemetryAsync
+    from mavsdk.asyncio.plugins.mission_raw import MissionItem
+    from mavsdk.asyncio.plugins.telemetry import FlightMode
 
     sitl, ep, record = start(start_sitl, tmp_path)
 
     async def flow():
-        async with native_system(ep.api_url) as system:
-            action, telemetry = ActionAsync(system), TelemetryAsync(system)
-            raw, param = MissionRawAsync(system), ParamAsync(system)
-            await native_wait_healthy(telemetry)
+        async with native_vehicle(ep) as v:
             items = rally_items(MissionItem)
-            await raw.upload_rally_points(items)
-            assert [raw_fields(d) for d in await raw.download_rallypoints()] == [
+            await v.mission_raw.upload_rally_points(items)
+            assert [raw_fields(d) for d in await v.mission_raw.download_rallypoints()] == [
                 raw_fields(u) for u in items]
-            await param.set_param_int("RTL_TYPE", 3)
-            await param.set_param_float("RTL_RETURN_ALT", RETURN_ALT_M)
-            await param.set_param_float("RTL_DESCEND_ALT", DESCEND_ALT_M)
-            await param.set_param_float("RTL_LAND_DELAY", LAND_DELAY_S)
-            await action.arm()
-            await action.takeoff()
-            await eventually(telemetry.in_air, 20.0, "in the air")
-            await action.goto_location(*offset_latlon(*AWAY_NE_M), HOME[2] + 10.0, 0.0)
+            await v.param.set_param_int("RTL_TYPE", 3)
+            await v.param.set_param_float("RTL_RETURN_ALT", RETURN_ALT_M)
+            await v.param.set_param_float("RTL_DESCEND_ALT", DESCEND_ALT_M)
+            await v.param.set_param_float("RTL_LAND_DELAY", LAND_DELAY_S)
+            await take_off(v)
+            await v.action.goto_location(*offset_latlon(*AWAY_NE_M), HOME[2] + 10.0, 0.0)
 
             async def arrived():
-                p = await telemetry.position()
-                n = math.radians(p.latitude_deg - HOME[0]) * 6378137.0
-                return abs(n - AWAY_NE_M[0]) < 1.0 and abs(p.relative_altitude_m - 10.0) < 0.5
+                p = await v.telemetry.position()
+                return abs(north_m(p) - AWAY_NE_M[0]) < 1.0 and abs(p.relative_altitude_m - 10.0) < 0.5
             await eventually(arrived, 40.0, "arrival away from home")
-            await action.return_to_launch()
-            assert await first(telemetry.subscribe_flight_mode()) == FlightMode.RETURN_TO_LAUNCH
-            await native_wait_disarmed(telemetry, 120.0)
+            await v.action.return_to_launch()
+            assert await first(v.telemetry.subscribe_flight_mode()) == FlightMode.RETURN_TO_LAUNCH
+            await native_wait_disarmed(v.telemetry, 120.0)
 
     run(flow(), FLOW_TIMEOUT_S)
     rows = truth(sitl, record)

@@ -351,21 +351,11 @@ def test_fence_and_rally_without_a_store_are_empty(mission_type):
 
 
 # -- fence and rally -------------------------------------------------------------------------
-class Store:
-    """A fence or rally store, recording what the protocol hands over."""
-
-    def __init__(self, refusal=None):
-        self.items, self.lists, self.refusal = [], [], refusal
-
-    def on_items(self, items):
-        if self.refusal:
-            return self.refusal
-        self.items = items
-        self.lists.append(items)
-        return None
+class Store(Vehicle):
+    """A fence or rally store: the same recording callbacks (``missions``: the lists handed over)."""
 
     def store(self):
-        return MissionStore(self.on_items, lambda: self.items)
+        return MissionStore(self.on_mission, lambda: self.items)
 
 
 def text_of(answers) -> str:
@@ -433,13 +423,13 @@ def test_invalid_fence_ends_the_upload_at_the_offending_item(items, at, result, 
     assert ack(final) == result and final[0].mission_type == 1
     warning = text_of(final)
     assert warning.startswith("Geofence refused:") and text in warning, warning
-    assert fence.lists == [] and len(fence.items) == 4 and not protocol.uploading
+    assert fence.missions == [] and len(fence.items) == 4 and not protocol.uploading
 
 
 def test_fence_cut_short_by_the_count_is_refused_at_the_last_item():
     protocol, _, fence, _ = with_stores()
     requested, final = upload(protocol, square()[:3], mission_type=1)
-    assert len(requested) == 3 and ack(final) == mav.MAV_MISSION_INVALID_PARAM1 and fence.lists == []
+    assert len(requested) == 3 and ack(final) == mav.MAV_MISSION_INVALID_PARAM1 and fence.missions == []
 
 
 def test_legacy_fence_item_with_nan_coordinates_is_refused():
@@ -447,11 +437,11 @@ def test_legacy_fence_item_with_nan_coordinates_is_refused():
     send(protocol, count(1, 1))
     answers = send(protocol, mav.MAVLink_mission_item_message(1, 1, 0, 0, 5003, 0, 0, 20.0, 0, 0, 0,
                                                               math.nan, 8.5, 0.0, 1))
-    assert ack(answers) == mav.MAV_MISSION_INVALID_PARAM5_X and fence.lists == []
+    assert ack(answers) == mav.MAV_MISSION_INVALID_PARAM5_X and fence.missions == []
 
 
 def test_store_refusal_denies_the_fence_with_its_reason():
-    protocol, _, fence, _ = with_stores(fence=Store("doesn't contain Home position"))
+    protocol, _, fence, _ = with_stores(fence=Store(refusal="doesn't contain Home position"))
     _, final = upload(protocol, square(), mission_type=1)
     assert ack(final) == mav.MAV_MISSION_DENIED
     assert text_of(final) == "Geofence refused: doesn't contain Home position"
@@ -477,7 +467,7 @@ def test_rally_points_round_trip_and_bad_ones_are_refused():
                         (dict(y=1_900_000_000), mav.MAV_MISSION_INVALID_PARAM5_X)]:
         _, final = upload(protocol, [rally_item(0, **bad)], mission_type=2)
         assert ack(final) == result, bad
-    assert len(rally.items) == 2 and fence.lists == [] and vehicle.missions == []
+    assert len(rally.items) == 2 and fence.missions == [] and vehicle.missions == []
 
 
 def test_clear_all_types_clears_mission_fence_and_rally():
