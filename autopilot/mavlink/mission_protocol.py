@@ -10,8 +10,9 @@ all send MISSION_COUNT with the mission_type, as PX4 expects); what differs is
 the validation of the items: missions item by item
 (:func:`~autopilot.navigator.mission_items.validate`), fences as a list
 (:func:`~autopilot.geofence.fence_error`: vertex counts, radii, groups) and
-rally points (:func:`~autopilot.navigator.rally.rally_error`), each with the
-MISSION_ACK result PX4 gives, and a STATUSTEXT saying why for fence and rally.
+rally points (:func:`~autopilot.navigator.rally.rally_error`), refused with
+PX4's MISSION_ACK result where PX4 checks and the specific INVALID_PARAMn where
+it does not, and a STATUSTEXT saying why for fence and rally.
 
 Upload (GCS -> vehicle): MISSION_COUNT, then MISSION_REQUEST_INT for seq
 0..n-1 (always the _INT form: MAVSDK refuses a plain MISSION_REQUEST from a
