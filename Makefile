@@ -24,6 +24,7 @@ demo: $(STAMP)
 	$(BIN)/python -m gcs_tools.demo
 
 test: $(STAMP)
+	$(BIN)/ruff check .
 	$(BIN)/python -m pytest
 
 clean:

@@ -24,7 +24,6 @@ and MAVSDK/MAVProxy see the write did not take.
 
 from __future__ import annotations
 
-import math
 import struct
 from typing import Callable
 

@@ -6,7 +6,7 @@ import math
 import time
 
 from pymavlink import mavutil
-from pymavlink.dialects.v20 import all as M
+from pymavlink.dialects.v20 import all as M  # noqa: F401 (the tests import it from here)
 
 from tests.sitl.conftest import recv
 

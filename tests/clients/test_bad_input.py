@@ -324,7 +324,7 @@ def test_unknown_param_set_gets_a_statustext(flying):
     drain(conn)
     for raw_name in (b"NO_SUCH_PARAM", b"\xff\xfe\x01", b""):
         conn.mav.param_set_send(1, 1, raw_name, 1.0, M.MAV_PARAM_TYPE_REAL32)
-        text = wait_until(conn, "STATUSTEXT", lambda m: "unknown" in m.text.lower(), 3, "unknown parameter")
+        wait_until(conn, "STATUSTEXT", lambda m: "unknown" in m.text.lower(), 3, "unknown parameter")
     conn.mav.param_request_read_send(1, 1, b"NO_SUCH_PARAM", -1)
     conn.mav.param_request_read_send(1, 1, b"", 30000)
     assert conn.recv_match(type="PARAM_VALUE", blocking=True, timeout=0.5) is None
