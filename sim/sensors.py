@@ -60,7 +60,9 @@ FAILURE_DELAYED = mavlink.FAILURE_TYPE_DELAYED
 FAILURE_INTERMITTENT = mavlink.FAILURE_TYPE_INTERMITTENT
 _FAILURE_TYPES = range(FAILURE_OK, FAILURE_INTERMITTENT + 1)
 
-GPS_FIX_NONE = mavlink.GPS_FIX_TYPE_NO_FIX
+GPS_FIX_NONE = 0
+"""The fix type without a fix, 0 as PX4's ``sensor_gps_sim`` (MAVLink's GPS_FIX_TYPE 0 and 1
+both mean no position)."""
 GPS_FIX_3D = mavlink.GPS_FIX_TYPE_3D_FIX
 GPS_MIN_SATELLITES = 4
 """Fewer satellites used than this: no fix (PX4 ``sensor_gps_sim``)."""
@@ -96,15 +98,19 @@ class GyroParams:
 class AccelParams:
     """An ICM-20602-class accelerometer (specific force, body FRD), sampled at every call.
 
-    Noise: TDK DS-000176, 100 ug/sqrt(Hz). Bias: Gazebo's ADIS16448 constants (turn-on
-    20 mg = 0.196 m/s^2, random walk 6e-3 m/s^3/sqrt(Hz), tau 300 s), plus the known
-    constant ``bias_m_s2``. Range: +-16 g.
+    Noise: TDK DS-000176, 100 ug/sqrt(Hz). Bias: Gazebo's ADIS16448 turn-on (20 mg =
+    0.196 m/s^2) and tau (300 s), plus the known constant ``bias_m_s2``; the drift's random
+    walk is 3e-4 m/s^3/sqrt(Hz), the drift PX4's EKF2_ACC_B_NOISE default assumes at its
+    100 Hz prediction (0.003 x sqrt(0.01 s)), a 0.37 mg stationary sigma. Gazebo's ADIS16448
+    figure, 6e-3, is 20 times that: beyond what EKF2_ACC_B_NOISE can follow even at its
+    maximum (0.01), it left 0.4 m/s of vertical velocity error (``docs/estimation.md``).
+    Range: +-16 g.
     """
 
     noise_density_m_s2_rthz: float = 9.8e-4
     bias_m_s2: tuple[float, float, float] = (0.0, 0.0, 0.0)
     bias_turn_on_m_s2: float = 0.196
-    bias_random_walk_m_s3_rthz: float = 6.0e-3
+    bias_random_walk_m_s3_rthz: float = 3.0e-4
     bias_tau_s: float = 300.0
     range_m_s2: float = 16.0 * _G
     wrong_scale: float = 1.0

@@ -9,6 +9,7 @@ from autopilot.params import ParamError, ParamStore
 from autopilot.params.definitions import GCS_ONLY
 from autopilot.params.doc import render_markdown
 from autopilot.core import ControllerConfig
+from autopilot.estimation import EstimatorConfig
 
 DOC = Path(__file__).resolve().parents[1] / "docs" / "params.md"
 
@@ -38,13 +39,25 @@ def test_every_parameter_reaches_the_controller_or_the_monitor():
         "takeoff_alt_m", "rtl_return_alt_m", "acceptance_radius_m", "land_speed_m_s",
         "takeoff_speed_m_s", "cruise_speed_m_s", "xy_vel_max_m_s",
         "disarm_land_s", "disarm_preflight_s", "offboard_loss_s"}
-    consumed = config_fields | monitor_fields | telemetry_fields | guard_fields | navigator_fields
+    estimator_fields = set(EstimatorConfig.field_names())     # ParamStore.build(EstimatorConfig)
+    consumed = (config_fields | monitor_fields | telemetry_fields | guard_fields | navigator_fields
+                | estimator_fields)
     for d in store.definitions:
         assert d.target in consumed | {GCS_ONLY}, d.name
         if d.target == GCS_ONLY:
             assert d.description.endswith("no effect"), d.name
     effective = [d.target for d in store.definitions if d.target != GCS_ONLY]
     assert len(effective) == len(set(effective)), "by_target needs one parameter per target"
+
+
+def test_the_estimator_config_is_built_from_the_ekf2_parameters():
+    store = ParamStore(load_airframe("hummingbird"))
+    assert store.build(EstimatorConfig) == EstimatorConfig()       # PX4's defaults
+    store.set("EKF2_HGT_REF", 0)
+    store.set("EKF2_GPS_DELAY", 200.0)
+    store.set("EKF2_NOAID_TOUT", 1_000_000)
+    config = store.build(EstimatorConfig)
+    assert (config.hgt_ref, config.gps_delay_ms, config.noaid_tout_us) == (0, 200.0, 1_000_000)
 
 
 def test_set_changes_the_controller_config():

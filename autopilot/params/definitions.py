@@ -67,7 +67,7 @@ def param_definitions(airframe: Airframe) -> tuple[ParamDef, ...]:
         ParamDef("SEC_GAIN_GUARD", int, 1, 0, 1, "", "1: a gain change that the measured sector "
                  "coefficient says would violate Corollary 1 is refused; 0: gains are set unchecked",
                  "Monitor", "gain_guard"),
-    ) + _px4_compatibility()
+    ) + _px4_compatibility() + _estimator()
 
 
 def _px4_compatibility() -> tuple[ParamDef, ...]:
@@ -109,4 +109,62 @@ def _px4_compatibility() -> tuple[ParamDef, ...]:
                  f"calibrated; {_NO_EFFECT}", g, GCS_ONLY),
         ParamDef("COM_RC_IN_MODE", int, 1, 0, 4, "", "1: no RC needed (QGC's Radio page is then "
                  f"complete); {_NO_EFFECT}", g, GCS_ONLY),
+    )
+
+
+def _estimator() -> tuple[ParamDef, ...]:
+    """PX4 EKF2's parameters (names, units, defaults and ranges of PX4; docs/estimation.md)."""
+    from ..estimation.config import EstimatorConfig
+
+    d, g = EstimatorConfig(), "Estimator (EKF2)"
+    return (
+        ParamDef("EKF2_GYR_NOISE", float, d.gyr_noise_rad_s, 0.0001, 0.1, "rad/s", "Rate gyro "
+                 "noise for covariance prediction", g, "gyr_noise_rad_s"),
+        ParamDef("EKF2_ACC_NOISE", float, d.acc_noise_m_s2, 0.01, 1.0, "m/s^2", "Accelerometer "
+                 "noise for covariance prediction", g, "acc_noise_m_s2"),
+        ParamDef("EKF2_GYR_B_NOISE", float, d.gyr_b_noise_rad_s2, 0.0, 0.01, "rad/s^2", "Process "
+                 "noise for IMU rate gyro bias prediction", g, "gyr_b_noise_rad_s2"),
+        ParamDef("EKF2_ACC_B_NOISE", float, d.acc_b_noise_m_s3, 0.0, 0.01, "m/s^3", "Process "
+                 "noise for IMU accelerometer bias prediction", g, "acc_b_noise_m_s3"),
+        ParamDef("EKF2_GPS_P_NOISE", float, d.gps_p_noise_m, 0.01, 10.0, "m", "Measurement noise "
+                 "for GNSS position (floor of the reported eph)", g, "gps_p_noise_m"),
+        ParamDef("EKF2_GPS_V_NOISE", float, d.gps_v_noise_m_s, 0.01, 5.0, "m/s", "Measurement noise "
+                 "for GNSS velocity (floor of the reported speed accuracy)", g, "gps_v_noise_m_s"),
+        ParamDef("EKF2_BARO_NOISE", float, d.baro_noise_m, 0.01, 15.0, "m", "Measurement noise for "
+                 "barometric altitude", g, "baro_noise_m"),
+        ParamDef("EKF2_HEAD_NOISE", float, d.head_noise_rad, 0.01, 1.0, "rad", "Measurement noise "
+                 "for magnetic heading fusion", g, "head_noise_rad"),
+        ParamDef("EKF2_GPS_P_GATE", float, d.gps_p_gate_sd, 1.0, 10.0, "SD", "Gate size for GNSS "
+                 "position fusion", g, "gps_p_gate_sd"),
+        ParamDef("EKF2_GPS_V_GATE", float, d.gps_v_gate_sd, 1.0, 10.0, "SD", "Gate size for GNSS "
+                 "velocity fusion", g, "gps_v_gate_sd"),
+        ParamDef("EKF2_BARO_GATE", float, d.baro_gate_sd, 1.0, 10.0, "SD", "Gate size for "
+                 "barometric and GNSS height fusion", g, "baro_gate_sd"),
+        ParamDef("EKF2_HDG_GATE", float, d.hdg_gate_sd, 1.0, 10.0, "SD", "Gate size for magnetic "
+                 "heading fusion", g, "hdg_gate_sd"),
+        ParamDef("EKF2_GPS_DELAY", float, d.gps_delay_ms, 0.0, 300.0, "ms", "GNSS measurement "
+                 "delay relative to IMU measurements", g, "gps_delay_ms"),
+        ParamDef("EKF2_HGT_REF", int, d.hgt_ref, 0, 1, "", "Height reference: 0 barometer, "
+                 "1 GNSS (PX4's 2 range and 3 vision are not modelled)", g, "hgt_ref"),
+        ParamDef("EKF2_GPS_CTRL", int, d.gps_ctrl, 0, 7, "", "GNSS aiding bitmask: 1 lon/lat, "
+                 "2 altitude, 4 3D velocity", g, "gps_ctrl"),
+        ParamDef("EKF2_BARO_CTRL", int, d.baro_ctrl, 0, 1, "", "Barometric height fusion: "
+                 "0 disabled, 1 enabled", g, "baro_ctrl"),
+        ParamDef("EKF2_NOAID_TOUT", int, d.noaid_tout_us, 500_000, 10_000_000, "us", "Maximum "
+                 "inertial dead-reckoning time: then horizontal position is invalid", g,
+                 "noaid_tout_us"),
+        ParamDef("EKF2_NOAID_NOISE", float, d.noaid_noise_m, 0.5, 50.0, "m", "Measurement noise "
+                 "of the fake position fused without aiding", g, "noaid_noise_m"),
+        ParamDef("EKF2_REQ_NSATS", int, d.req_nsats, 4, 12, "", "Required satellite count for "
+                 "GNSS use", g, "req_nsats"),
+        ParamDef("EKF2_REQ_EPH", float, d.req_eph_m, 2.0, 100.0, "m", "Required horizontal "
+                 "accuracy (eph) for GNSS use", g, "req_eph_m"),
+        ParamDef("EKF2_REQ_EPV", float, d.req_epv_m, 2.0, 100.0, "m", "Required vertical "
+                 "accuracy (epv) for GNSS use", g, "req_epv_m"),
+        ParamDef("EKF2_REQ_SACC", float, d.req_sacc_m_s, 0.5, 5.0, "m/s", "Required speed "
+                 "accuracy for GNSS use", g, "req_sacc_m_s"),
+        ParamDef("EKF2_REQ_GPS_H", float, d.req_gps_h_s, 0.1, 30.0, "s", "Required GNSS health "
+                 "time: the checks pass this long before GNSS is used", g, "req_gps_h_s"),
+        ParamDef("EKF2_MAG_DECL", float, d.mag_decl_deg, -180.0, 180.0, "deg", "Magnetic "
+                 "declination used by the heading fusion", g, "mag_decl_deg"),
     )

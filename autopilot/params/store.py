@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 from airframes import Airframe
 
 from ..core.config import ControllerConfig
@@ -56,6 +58,14 @@ class ParamStore:
         fields = {d.target: values[d.name] for d in self.definitions if d.target in config_fields}
         fields["lead_enabled"] = bool(fields["lead_enabled"])
         return ControllerConfig.from_airframe(self.airframe, **fields)
+
+    def build(self, config_class, values: dict[str, float | int] | None = None):
+        """A frozen config dataclass from the parameters whose targets are its fields
+        (fields no parameter sets keep their defaults)."""
+        values = self._values if values is None else values
+        names = {f.name for f in dataclasses.fields(config_class)}
+        return config_class(**{d.target: values[d.name] for d in self.definitions
+                               if d.target in names})
 
     def by_target(self, target: str) -> float | int:
         """The value of the parameter that sets ``target`` (a config or monitor field)."""
