@@ -332,6 +332,11 @@ class _Sensor:
     def _emit(self, t_us: int, values: tuple | None):
         """Apply the failure to a fresh sample (None: no new sample) and the latency."""
         failure = self._failure
+        if failure == FAILURE_OK and not self._latency_us and not self._pending:
+            if values is None:
+                return None
+            self._held = values
+            return t_us, values
         if failure == FAILURE_OFF:
             self._pending.clear()
             return None
@@ -405,13 +410,15 @@ class _Inertial(_Sensor):
 
     def sample(self, t_us: int, truth) -> tuple[float, float, float] | None:
         n = self._noise.take(6).tolist()
-        phi, sb, s, r = self._phi, self._sigma_bias, self._sigma, self._range
+        phi, sb, s = self._phi, self._sigma_bias, self._sigma
         b, b0 = self._bias, self._turn_on
-        out = []
-        for i in range(3):
-            b[i] = phi * b[i] + sb * n[3 + i]
-            out.append(min(max(truth[i] + b0[i] + b[i] + s * n[i], -r), r))
-        delivered = self._emit(t_us, tuple(out))
+        b[0], b[1], b[2] = phi * b[0] + sb * n[3], phi * b[1] + sb * n[4], phi * b[2] + sb * n[5]
+        out = (truth[0] + b0[0] + b[0] + s * n[0], truth[1] + b0[1] + b[1] + s * n[1],
+               truth[2] + b0[2] + b[2] + s * n[2])
+        r = self._range
+        if max(out) > r or min(out) < -r:
+            out = tuple(min(max(c, -r), r) for c in out)
+        delivered = self._emit(t_us, out)
         return None if delivered is None else delivered[1]
 
 

@@ -316,12 +316,10 @@ class Estimator:
 
     def vehicle_state(self) -> VehicleState:
         """What the controller flies on: position, velocity, 3-2-1 Euler angles and the
-        bias-corrected body rates."""
-        x = self.x.tolist()
-        g = self._gyro
-        return VehicleState(zeta_ned_m=np.array(x[7:10]), v_I_ned_m_s=np.array(x[4:7]),
-                            eta_rad=np.array(_euler(*x[0:4])),
-                            w_frd_rad_s=np.array((g[0] - x[10], g[1] - x[11], g[2] - x[12])))
+        bias-corrected body rates (views of one new array)."""
+        out = k.outputs(self.x, *self._gyro)
+        return VehicleState(zeta_ned_m=out[0:3], v_I_ned_m_s=out[3:6], eta_rad=out[6:9],
+                            w_frd_rad_s=out[9:12])
 
     @property
     def ready(self) -> bool:

@@ -208,3 +208,18 @@ def heading_innovation(x, mx, my, mz, declination, H):
     for j in range(3):
         H[j] = h0 * R[0, j] + h1 * R[1, j] + R[2, j]
     return innov, n * n + e * e
+
+
+@kernel
+def outputs(x, wx, wy, wz):
+    """``[position (3), velocity (3), 3-2-1 Euler angles (3), gyro - bias (3)]``, one new
+    array (the controller's VehicleState takes views of it)."""
+    out = np.empty(12)
+    out[0:3] = x[7:10]
+    out[3:6] = x[4:7]
+    qw, qx, qy, qz = x[0], x[1], x[2], x[3]
+    out[6] = math.atan2(2.0 * (qw * qx + qy * qz), 1.0 - 2.0 * (qx * qx + qy * qy))
+    out[7] = math.asin(min(1.0, max(-1.0, 2.0 * (qw * qy - qx * qz))))
+    out[8] = math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
+    out[9], out[10], out[11] = wx - x[10], wy - x[11], wz - x[12]
+    return out
