@@ -73,30 +73,30 @@ def speed(repeats: int) -> None:
 
 
 def memory() -> None:
-    code = ("import autopilot.estimation as e, sim.sensors as s; "
+    code = ("import autopilot.core, autopilot.estimation as e; "
             "est = e.Estimator(); est.step(0.0, (0, 0, 0), (0, 0, -9.8)); "
             "est.step(0.01, (0, 0, 0), (0, 0, -9.8)); import sys; "
             "rss = [l for l in open('/proc/self/status') if l.startswith('VmRSS')][0].split()[1]; "
             "print(e.NUMBA, 'numba' in sys.modules, int(rss) // 1024)")
-    base = ("import autopilot.core, sim.hil_messages, sys; "
+    base = ("import autopilot.core, sys; "
             "rss = [l for l in open('/proc/self/status') if l.startswith('VmRSS')][0].split()[1]; "
             "print(int(rss) // 1024)")
     env0 = dict(os.environ, SECTORPILOT_NO_NUMBA="1", PYTHONPATH=str(REPO))
     before = subprocess.run([sys.executable, "-c", base], env=env0, capture_output=True, text=True,
                             check=True).stdout.split()
-    print(f"autopilot.core + sim.hil_messages (no numba): {before[0]} MB")
+    print(f"autopilot.core alone: {before[0]} MB resident")
     for flag in ("0", "1"):
         env = dict(os.environ, SECTORPILOT_NO_NUMBA=flag, PYTHONPATH=str(REPO))
         out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
                              check=True).stdout.split()
-        print(f"estimator {'numba' if out[0] == 'True' else 'numpy'} (numba imported: {out[1]}): "
-              f"{out[2]} MB resident")
+        print(f"autopilot.core + estimator, {'numba' if out[0] == 'True' else 'numpy'} "
+              f"(numba imported: {out[1]}): {out[2]} MB resident")
 
 
 def error(seeds: range) -> None:
     from tests.estimation.flying import fly
-    print("airframe seed | horiz max | horiz-gps max | vert-gps max | vel h/v max m/s | "
-          "roll,pitch / yaw max deg | bias err gyro rad/s, accel m/s^2")
+    print("airframe seed | horiz max m | horiz-gps max | vert max (gps) | vert-gps max | "
+          "vel h/v max m/s | roll,pitch / yaw max deg | bias err gyro rad/s, accel m/s^2")
     for airframe in ("hummingbird", "starmac"):
         for seed in seeds:
             run = fly(airframe, seed=seed)
@@ -104,7 +104,8 @@ def error(seeds: range) -> None:
             g = run.arrays(run.align_s)["gps_error"]
             e = run.estimator.estimate()
             print(f"{airframe:11s} {seed} | {np.hypot(dp[:, 0], dp[:, 1]).max():.2f} | "
-                  f"{np.hypot(*(dp - g)[:, :2].T).max():.2f} | {np.abs((dp - g)[:, 2]).max():.2f} | "
+                  f"{np.hypot(*(dp - g)[:, :2].T).max():.2f} | {np.abs(dp[:, 2]).max():.2f} "
+                  f"({np.abs(g[:, 2]).max():.2f}) | {np.abs((dp - g)[:, 2]).max():.2f} | "
                   f"{np.abs(dv[:, :2]).max():.3f}/{np.abs(dv[:, 2]).max():.3f} | "
                   f"{np.abs(de[:, :2]).max():.2f} / {np.abs(de[:, 2]).max():.2f} | "
                   f"{np.abs(np.subtract(e.gyro_bias_rad_s, run.sensors.gyro.bias)).max():.1e}, "

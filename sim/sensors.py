@@ -387,8 +387,12 @@ class _Inertial(_Sensor):
     """A 3-axis inertial sensor: truth + turn-on bias + Gauss-Markov bias + white noise,
     saturated to its range (Gazebo's IMU model, ``gazebo_imu_plugin.cpp``)."""
 
-    def __init__(self, density, bias, turn_on, random_walk, tau_s, range_, wrong_scale,
-                 wrong_offset, period_s: float, rngs, effects: FailureEffects):
+    fields: tuple[str, ...]     # the parameter names of: density, constant bias, turn-on
+                                # sigma, random walk, tau, range, wrong scale, wrong offset
+
+    def __init__(self, p, period_s: float, rngs, effects: FailureEffects):
+        density, bias, turn_on, random_walk, tau_s, range_, wrong_scale, wrong_offset = (
+            getattr(p, name) for name in self.fields)
         noise_rng, failure_rng = rngs
         super().__init__(None, 0.0, (-range_,) * 3, (range_,) * 3, wrong_scale, wrong_offset,
                          effects, failure_rng)
@@ -424,20 +428,16 @@ class _Inertial(_Sensor):
 
 class Gyro(_Inertial):
     unit = mavlink.FAILURE_UNIT_SENSOR_GYRO
-
-    def __init__(self, p: GyroParams, period_s: float, rngs, effects: FailureEffects):
-        super().__init__(p.noise_density_rad_s_rthz, p.bias_rad_s, p.bias_turn_on_rad_s,
-                         p.bias_random_walk_rad_s2_rthz, p.bias_tau_s, p.range_rad_s,
-                         p.wrong_scale, p.wrong_offset_rad_s, period_s, rngs, effects)
+    fields = ("noise_density_rad_s_rthz", "bias_rad_s", "bias_turn_on_rad_s",
+              "bias_random_walk_rad_s2_rthz", "bias_tau_s", "range_rad_s", "wrong_scale",
+              "wrong_offset_rad_s")
 
 
 class Accel(_Inertial):
     unit = mavlink.FAILURE_UNIT_SENSOR_ACCEL
-
-    def __init__(self, p: AccelParams, period_s: float, rngs, effects: FailureEffects):
-        super().__init__(p.noise_density_m_s2_rthz, p.bias_m_s2, p.bias_turn_on_m_s2,
-                         p.bias_random_walk_m_s3_rthz, p.bias_tau_s, p.range_m_s2,
-                         p.wrong_scale, p.wrong_offset_m_s2, period_s, rngs, effects)
+    fields = ("noise_density_m_s2_rthz", "bias_m_s2", "bias_turn_on_m_s2",
+              "bias_random_walk_m_s3_rthz", "bias_tau_s", "range_m_s2", "wrong_scale",
+              "wrong_offset_m_s2")
 
 
 class Magnetometer(_Sensor):

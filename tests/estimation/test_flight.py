@@ -139,7 +139,7 @@ def test_a_gps_jump_is_rejected_and_reported_then_believed_after_the_reset_timeo
 def test_the_controller_flies_the_paper_flight_on_the_estimate(airframe, bound_m):
     """Closed loop from the end of alignment through the step to (2, 0, -1) at 10 s: the
     vehicle holds the estimate on the setpoint, so the truth is off by the receiver's error.
-    On the truth the same segment tracks within 1.0 m (Hummingbird) and 1.4 m (STARMAC)."""
+    On the truth the same segment tracks within 1.05 m (Hummingbird) and 1.44 m (STARMAC)."""
     run = fly(airframe, duration_s=35.0, estimate_from_s=ALIGN_S, seed=7)
     a = run.arrays(ALIGN_S)
     assert np.linalg.norm(a["setpoint"] - a["true_position"], axis=1).max() < bound_m

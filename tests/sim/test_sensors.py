@@ -14,7 +14,7 @@ from sim.hil_messages import isa_baro
 from sim.measurement import N_Y, Y_BODY_RATE, Y_POSITION, Y_QUATERNION, Y_SPECIFIC_FORCE, Y_VELOCITY
 from sim.sensors import (FAILURE_DELAYED, FAILURE_GARBAGE, FAILURE_INTERMITTENT, FAILURE_OFF,
                          FAILURE_OK, FAILURE_SLOW, FAILURE_STUCK, FAILURE_WRONG, GPS_FIX_3D,
-                         GPS_FIX_NONE, FailureEffects, GpsParams, SensorParams, Sensors,
+                         GPS_FIX_NONE, FailureEffects, SensorParams, Sensors,
                          isa_altitude_m)
 
 G = 9.80665
