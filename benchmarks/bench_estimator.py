@@ -102,7 +102,7 @@ def error(seeds: range) -> None:
             run = fly(airframe, seed=seed)
             dp, dv, de = run.errors(run.align_s)
             g = run.arrays(run.align_s)["gps_error"]
-            e = run.estimator.estimate()
+            e = run.estimator.status()
             print(f"{airframe:11s} {seed} | {np.hypot(dp[:, 0], dp[:, 1]).max():.2f} | "
                   f"{np.hypot(*(dp - g)[:, :2].T).max():.2f} | {np.abs(dp[:, 2]).max():.2f} "
                   f"({np.abs(g[:, 2]).max():.2f}) | {np.abs((dp - g)[:, 2]).max():.2f} | "

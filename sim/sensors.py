@@ -39,6 +39,8 @@ from typing import NamedTuple
 import numpy as np
 from pymavlink.dialects.v20 import common as mavlink
 
+from mavkit.geo import PX4_SITL_HOME
+
 from .attitude import ned_to_body
 from .hil_messages import isa_baro
 from .measurement import Y_BODY_RATE, Y_POSITION, Y_QUATERNION, Y_SPECIFIC_FORCE, Y_VELOCITY
@@ -562,7 +564,7 @@ class Sensors:
     """
 
     def __init__(self, params: SensorParams = SensorParams(), seed: int = 0,
-                 home=(47.397742, 8.545594, 488.0), imu_period_s: float = 0.01):
+                 home=PX4_SITL_HOME, imu_period_s: float = 0.01):
         self.params = params
         self.home = tuple(float(c) for c in home)
         keys = iter(range(_SENSOR_SPAWN_KEY, _SENSOR_SPAWN_KEY + 10))

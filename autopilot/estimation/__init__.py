@@ -8,7 +8,7 @@ logging: every sample comes in with its time (``docs/estimation.md``).
 from ._jit import NUMBA
 from .config import HGT_REF_BARO, HGT_REF_GNSS, EstimatorConfig, EstimatorConstants
 from .ekf import Estimator
-from .status import Estimate, EstimatorFlags, GpsFix, SensorHealth
+from .status import EstimatorStatus, EstimatorFlags, GpsFix, SensorHealth
 
 __all__ = ["NUMBA", "HGT_REF_BARO", "HGT_REF_GNSS", "Estimator", "EstimatorConfig",
-           "EstimatorConstants", "Estimate", "EstimatorFlags", "GpsFix", "SensorHealth"]
+           "EstimatorConstants", "EstimatorStatus", "EstimatorFlags", "GpsFix", "SensorHealth"]

@@ -15,10 +15,11 @@ import math
 import numpy as np
 
 from ..core.messages import VehicleState
+from ..state_source import Validity
 from . import kernel as k
 from .config import (GPS_CTRL_ALT, GPS_CTRL_POS, GPS_CTRL_VEL, HGT_REF_BARO, HGT_REF_GNSS,
                      EstimatorConfig, EstimatorConstants)
-from .status import Estimate, EstimatorFlags, SensorHealth
+from .status import EstimatorStatus, EstimatorFlags, SensorHealth
 
 __all__ = ["Estimator"]
 
@@ -321,6 +322,14 @@ class Estimator:
         return VehicleState(zeta_ned_m=out[0:3], v_I_ned_m_s=out[3:6], eta_rad=out[6:9],
                             w_frd_rad_s=out[9:12])
 
+    def validity(self) -> Validity:
+        """Which parts of :meth:`vehicle_state` can be trusted now (PX4's attitude, v_xy,
+        xy and z validity: section 3 of ``docs/estimation.md``)."""
+        t = self.t_s
+        xy = self._xy_valid(t)
+        return Validity(attitude=self._attitude_valid(t), horizontal_velocity=xy,
+                        horizontal_position=xy, vertical=self._z_valid(t))
+
     @property
     def ready(self) -> bool:
         """Aligned and aided: arming may proceed (:attr:`reason` says why not)."""
@@ -350,8 +359,9 @@ class Estimator:
             return "estimator: height not valid"
         return ""
 
-    def estimate(self) -> Estimate:
-        """Everything the estimator knows now (built on demand: telemetry, logs, tests)."""
+    def status(self) -> EstimatorStatus:
+        """Everything the estimator knows now, ESTIMATOR_STATUS and more (built on demand,
+        about 30 us: for telemetry, logs and tests)."""
         t, c, x = self.t_s, self.constants, self.x.tolist()
         P = self.P.copy()
         g = self._gyro
@@ -392,7 +402,7 @@ class Estimator:
         if self._accel_clipping(t) or self._accel_stuck(t):
             flags |= EstimatorFlags.ACCEL_ERROR
         reason = self.reason
-        return Estimate(
+        return EstimatorStatus(
             time_s=t, quaternion_wxyz=tuple(x[0:4]), eta_rad=_euler(*x[0:4]),
             zeta_ned_m=tuple(x[7:10]), v_I_ned_m_s=tuple(x[4:7]),
             w_frd_rad_s=(g[0] - x[10], g[1] - x[11], g[2] - x[12]),

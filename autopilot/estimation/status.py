@@ -41,7 +41,7 @@ class GpsFix(NamedTuple):
 
 @dataclass(frozen=True)
 class SensorHealth:
-    """One aiding source (or the IMU): data, gating and fusion, as of ``Estimate.time_s``.
+    """One aiding source (or the IMU): data, gating and fusion, as of ``EstimatorStatus.time_s``.
 
     ``innovation`` and ``innovation_variance`` are per axis (GPS: velocity N, E, D then
     position N, E, D); ``test_ratio`` is ``sqrt(innov^2 / (gate^2 S))`` of the worst
@@ -67,7 +67,7 @@ class SensorHealth:
 
 
 @dataclass(frozen=True)
-class Estimate:
+class EstimatorStatus:
     """The full estimate at ``time_s``: state, validity, covariance, innovations, health."""
 
     time_s: float

@@ -15,18 +15,13 @@ from typing import Callable
 import numpy as np
 
 from airframes import load_airframe
-from autopilot.core import FlightController, PositionSetpoint, VehicleState
-from autopilot.estimation import Estimate, Estimator, EstimatorConfig
-from autopilot.flights import load_flight
+from autopilot.core import FlightController, PositionSetpoint
+from autopilot.estimation import Estimator, EstimatorConfig, EstimatorStatus
+from autopilot.flights import load_flight, start_at_hover
 from autopilot.params import ParamStore
 from sim import Simulator
-from sim.measurement import Y_BODY_RATE, Y_EULER, Y_POSITION, Y_VELOCITY
 from sim.sensors import SensorParams, Sensors
-
-
-def truth_state(y) -> VehicleState:
-    return VehicleState(zeta_ned_m=np.array(y[Y_POSITION]), v_I_ned_m_s=np.array(y[Y_VELOCITY]),
-                        eta_rad=np.array(y[Y_EULER]), w_frd_rad_s=np.array(y[Y_BODY_RATE]))
+from verification.run import vehicle_state
 
 
 def wrap_deg(a):
@@ -46,7 +41,7 @@ class Run:
     euler: list = field(default_factory=list)
     gps_error: list = field(default_factory=list)      # the receiver's own position error
     setpoint: list = field(default_factory=list)
-    estimates: list = field(default_factory=list)      # (t_s, Estimate)
+    statuses: list = field(default_factory=list)      # (t_s, EstimatorStatus)
     estimator: Estimator | None = None
     sensors: Sensors | None = None
     align_s: float = 0.0
@@ -60,34 +55,33 @@ class Run:
                  "euler", "gps_error", "setpoint")}
 
     def errors(self, after_s: float = -math.inf, before_s: float = math.inf):
-        """Estimate minus truth: position, velocity (m, m/s), Euler angles (deg, wrapped)."""
+        """EstimatorStatus minus truth: position, velocity (m, m/s), Euler angles (deg, wrapped)."""
         a = self.arrays(after_s, before_s)
         return (a["position"] - a["true_position"], a["velocity"] - a["true_velocity"],
                 wrap_deg(np.degrees(a["euler"] - a["true_euler"])))
 
-    def estimate_at(self, t_s: float) -> Estimate:
-        return min(self.estimates, key=lambda e: abs(e[0] - t_s))[1]
+    def status_at(self, t_s: float) -> EstimatorStatus:
+        return min(self.statuses, key=lambda e: abs(e[0] - t_s))[1]
 
 
 def fly(airframe: str = "hummingbird", flight: str = "paper", duration_s: float | None = None,
         align_s: float = 12.0, sensor_params: SensorParams = SensorParams(),
         config: EstimatorConfig | None = None, seed: int = 1, estimate_from_s: float | None = None,
-        hook: Callable[[float, Sensors, Estimator], None] | None = None, every: int = 10,
-        start_ned_m=None) -> Run:
-    """Fly ``flight`` (its first ``duration_s`` s) after ``align_s`` s of hover."""
+        hook: Callable[[float, Sensors, Estimator], None] | None = None, every: int = 10) -> Run:
+    """Fly ``flight`` (its first ``duration_s`` s) after ``align_s`` s of hover at its start."""
     af = load_airframe(airframe)
     fl = load_flight(flight)
     Ts = af.control.Ts_s
-    start = tuple(start_ned_m or fl.start_ned_m)
-    sim = Simulator(af, seed=seed, initial_position_ned_m=start, start_hovering=start[2] < 0.0)
+    start = tuple(fl.start_ned_m)
+    sim = Simulator(af, seed=seed, initial_position_ned_m=start, initial_yaw_rad=fl.start_yaw_rad,
+                    start_hovering=True)
     sensors = Sensors(sensor_params, seed=seed, imu_period_s=Ts)
     if config is None:      # the geo lookup PX4 does: the declination at home
         config = EstimatorConfig(mag_decl_deg=sensors.declination_deg)
     est = Estimator(config, initial_height_m=-start[2])
-    controller_config = ParamStore(af).controller_config()
-    fc = FlightController(controller_config, zeta0_ned_m=start, psi0_rad=fl.start_yaw_rad)
-    fc.reset(truth_state(sim.true_signals()[0]),
-             rotor_thrust_N=controller_config.hover_thrust_N / 4 if start[2] < 0.0 else 0.0)
+    params = ParamStore(af)
+    fc = FlightController(params.controller_config(), zeta0_ned_m=start, psi0_rad=fl.start_yaw_rad)
+    start_at_hover(fc, params.stability_monitor(), vehicle_state(sim.true_signals()[0]))
     run = Run(estimator=est, sensors=sensors, align_s=align_s)
     steps = round((align_s + (fl.duration_s if duration_s is None else duration_s)) / Ts)
     for k in range(steps):
@@ -100,7 +94,7 @@ def fly(airframe: str = "hummingbird", flight: str = "paper", duration_s: float 
                          None if r.baro is None else r.baro.pressure_alt_m, r.gps)
         zeta_s, psi_s = fl.setpoint(t - align_s) if t >= align_s else (np.array(start), 0.0)
         on_estimate = estimate_from_s is not None and t >= estimate_from_s
-        out = fc.step(state if on_estimate else truth_state(y), PositionSetpoint(zeta_s, psi_s))
+        out = fc.step(state if on_estimate else vehicle_state(y), PositionSetpoint(zeta_s, psi_s))
         run.t_s.append(t)
         run.true_position.append(y[0:3])
         run.true_velocity.append(y[3:6])
@@ -108,10 +102,10 @@ def fly(airframe: str = "hummingbird", flight: str = "paper", duration_s: float 
         x = est.x.tolist()
         run.position.append(x[7:10])
         run.velocity.append(x[4:7])
-        run.euler.append(state.eta_rad.tolist())
+        run.euler.append(list(state.eta_rad))
         run.gps_error.append(sensors.gps.position_error_ned_m)
         run.setpoint.append(out.zeta_d_ned_m.tolist())
         if k % every == 0:
-            run.estimates.append((t, est.estimate()))
+            run.statuses.append((t, est.status()))
         sim.advance(out.thrust_cmd_N, Ts)
     return run

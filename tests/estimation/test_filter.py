@@ -16,6 +16,7 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from autopilot.estimation import Estimator, EstimatorConfig, EstimatorFlags, GpsFix
 from autopilot.estimation import kernel as k
+from autopilot.state_source import Validity
 
 G = 9.80665
 TS = 0.01
@@ -79,7 +80,7 @@ def test_alignment_takes_tilt_from_gravity_and_heading_from_the_field(attitude_d
     assert not est.ready and "aligning" in est.reason
     synthetic(est, 1.2, attitude=attitude)
     assert est.initialised and est.yaw_align
-    eta = est.estimate().eta_rad
+    eta = est.status().eta_rad
     np.testing.assert_allclose(np.degrees(eta), attitude_deg, atol=1e-6)
 
 
@@ -108,7 +109,7 @@ def test_predict_integrates_constant_acceleration_and_rotation_exactly():
     np.testing.assert_allclose(est.x[k.X_P:k.X_P + 3] - x0[k.X_P:k.X_P + 3], (0.5, 0.0, 0.0), atol=1e-12)
     for i in range(200):                 # 2 s at 0.5 rad/s about body z
         est.predict(t + 1.0 + (i + 1) * TS, (0.0, 0.0, 0.5), (0.0, 0.0, -G))
-    assert est.estimate().eta_rad[2] == pytest.approx(1.0, abs=1e-12)
+    assert est.status().eta_rad[2] == pytest.approx(1.0, abs=1e-12)
     assert np.all(est.P == 0.0)          # no noise, no uncertainty: nothing grows
 
 
@@ -187,7 +188,7 @@ def test_gps_is_fused_against_the_state_at_its_measurement_time(delay_ms, lag_m)
     t = synthetic(est, 5.0, velocity=(5.0, 0.0, 0.0), gps_latency_s=0.11)
     assert est.gps_fusion
     t = synthetic(est, 5.0, velocity=(5.0, 0.0, 0.0), t0=t, gps_latency_s=0.11)
-    assert abs(est.estimate().health["gps"].innovation[3]) < 0.01
+    assert abs(est.status().health["gps"].innovation[3]) < 0.01
     north_error = est.x[k.X_P] - 5.0 * (t - TS)
     assert north_error == pytest.approx(-lag_m, abs=0.02)
 
@@ -208,14 +209,16 @@ def test_gps_checks_hold_gnss_aiding_off_with_the_reason():
 def test_a_stuck_gyro_invalidates_the_attitude():
     est = Estimator(config(req_gps_h_s=1.0))
     t = synthetic(est, 12.0)
-    assert est.ready and est.estimate().flags & EstimatorFlags.ATTITUDE
+    assert est.ready and est.status().flags & EstimatorFlags.ATTITUDE
     accel = still()[1]
     for i in range(30):                          # the accelerometer moves, the gyro does not
         est.predict(t + i * TS, (0.01, 0.02, 0.03), (accel[0] + 1e-3 * (i % 3), accel[1], accel[2]))
-    e = est.estimate()
+    e = est.status()
     assert not e.attitude_valid and not e.flags & EstimatorFlags.ATTITUDE
     assert e.health["imu"].stuck and e.health["imu"].reason == "gyro stuck"
     assert not est.ready and est.reason == "estimator: IMU stuck"
+    assert est.validity() == Validity(attitude=False, horizontal_velocity=True,
+                                      horizontal_position=True, vertical=True)
 
 
 def test_the_height_reference_is_a_parameter_with_px4s_values():

@@ -35,7 +35,7 @@ def test_paper_flight_estimation_error_stays_within_bounds(airframe):
     attitude bounds are set by a turn-on accel bias, indistinguishable from tilt until the
     heading turns (roll error = b_y / g: 2.5 deg for seed 5's 0.42 m/s^2)."""
     run = fly(airframe, seed=1)
-    assert run.estimate_at(ALIGN_S).ready
+    assert run.status_at(ALIGN_S).ready
     dp, dv, de = run.errors(ALIGN_S)
     gps = run.arrays(ALIGN_S)["gps_error"]
     assert np.hypot(dp[:, 0], dp[:, 1]).max() < 1.8
@@ -46,7 +46,7 @@ def test_paper_flight_estimation_error_stays_within_bounds(airframe):
     assert np.sqrt(np.mean(dv ** 2, axis=0)).max() < 0.04
     assert np.abs(de[:, :2]).max() < 3.0 and np.abs(de[:, 2]).max() < 6.0            # degrees
     assert np.sqrt(np.mean(de ** 2, axis=0)).max() < 2.0
-    e = run.estimator.estimate()
+    e = run.estimator.status()
     assert e.flags == (F.ATTITUDE | F.VELOCITY_HORIZ | F.VELOCITY_VERT | F.POS_HORIZ_REL
                        | F.POS_HORIZ_ABS | F.POS_VERT_ABS | F.PRED_POS_HORIZ_REL
                        | F.PRED_POS_HORIZ_ABS)
@@ -64,7 +64,7 @@ def test_known_constant_biases_are_estimated():
     accel = replace(p.accel, bias_m_s2=(0.15, -0.1, 0.3), bias_turn_on_m_s2=0.0,
                     bias_random_walk_m_s3_rthz=0.0)
     run = fly("hummingbird", sensor_params=replace(p, gyro=gyro, accel=accel), seed=4)
-    early, late = run.estimate_at(30.0), run.estimator.estimate()
+    early, late = run.status_at(30.0), run.estimator.status()
     np.testing.assert_allclose(early.gyro_bias_rad_s, gyro.bias_rad_s, atol=1.5e-3)
     assert early.accel_bias_m_s2[2] == pytest.approx(0.3, abs=0.02)
     np.testing.assert_allclose(late.gyro_bias_rad_s, gyro.bias_rad_s, atol=3e-4)
@@ -75,7 +75,7 @@ def test_known_constant_biases_are_estimated():
 
 def test_a_10_s_gps_outage_in_hover_dead_reckons_then_recovers():
     run = fly("hummingbird", duration_s=40.0, hook=failure("gps", FAILURE_OFF, 40.0, 50.0), seed=5)
-    before, dead, lost, back = (run.estimate_at(t) for t in (39.5, 42.0, 46.0, 52.0))
+    before, dead, lost, back = (run.status_at(t) for t in (39.5, 42.0, 46.0, 52.0))
     assert F.PRED_POS_HORIZ_REL in before.flags and not before.dead_reckoning
     # dead reckoning once GNSS times out (1 s): still valid, no horizontal aiding
     assert dead.dead_reckoning and dead.pos_horiz_valid and not dead.gps_fusion
@@ -97,13 +97,13 @@ def test_a_10_s_gps_outage_in_hover_dead_reckons_then_recovers():
 
 def test_arming_is_refused_until_aligned_and_aided_with_the_reason():
     run = fly("hummingbird", duration_s=0.0, every=1, seed=2)
-    reasons = {e.reason for t, e in run.estimates if t < 10.0}
+    reasons = {e.reason for t, e in run.statuses if t < 10.0}
     assert {"estimator: aligning", "estimator: tilt not aligned"} <= reasons
     assert any("EKF2_REQ_GPS_H" in r for r in reasons)
-    assert not any(e.ready for t, e in run.estimates if t < 10.0)       # EKF2_REQ_GPS_H = 10 s
-    ready_s = next(t for t, e in run.estimates if e.ready)
-    assert ready_s < 11.0 and all(e.ready for t, e in run.estimates if t >= ready_s)
-    assert run.estimate_at(ready_s).flags & F.POS_HORIZ_ABS
+    assert not any(e.ready for t, e in run.statuses if t < 10.0)       # EKF2_REQ_GPS_H = 10 s
+    ready_s = next(t for t, e in run.statuses if e.ready)
+    assert ready_s < 11.0 and all(e.ready for t, e in run.statuses if t >= ready_s)
+    assert run.status_at(ready_s).flags & F.POS_HORIZ_ABS
 
 
 @pytest.mark.parametrize("gps,reason", [
@@ -114,7 +114,7 @@ def test_arming_is_refused_until_aligned_and_aided_with_the_reason():
 def test_a_poor_gps_keeps_the_estimator_from_being_ready(gps, reason):
     p = SensorParams()
     run = fly("hummingbird", duration_s=0.0, sensor_params=replace(p, gps=replace(p.gps, **gps)))
-    e = run.estimator.estimate()
+    e = run.estimator.status()
     assert not e.ready and e.reason == f"estimator: GPS not fused: {reason}"
     assert F.POS_HORIZ_ABS not in e.flags and F.CONST_POS_MODE in e.flags
 
@@ -122,7 +122,7 @@ def test_a_poor_gps_keeps_the_estimator_from_being_ready(gps, reason):
 def test_a_gps_jump_is_rejected_and_reported_then_believed_after_the_reset_timeout():
     run = fly("hummingbird", duration_s=28.0, hook=failure("gps", FAILURE_WRONG, 30.0), seed=6)
     jump = SensorParams().gps.wrong_offset_ned_m[0]          # 50 m north
-    before, rejected = run.estimate_at(29.8), run.estimate_at(33.0)
+    before, rejected = run.status_at(29.8), run.status_at(33.0)
     assert F.GPS_GLITCH not in before.flags and F.GPS_GLITCH in rejected.flags
     gps = rejected.health["gps"]
     assert gps.rejected and not gps.healthy and gps.reason == "GNSS pos rejected"
@@ -130,7 +130,7 @@ def test_a_gps_jump_is_rejected_and_reported_then_believed_after_the_reset_timeo
     assert rejected.pos_horiz_test_ratio > 1.0 and rejected.vel_test_ratio < 1.0
     dp, _, _ = run.errors(30.0, 36.9)
     assert np.abs(dp[:, 0]).max() < 1.0                      # the estimate did not follow
-    reset = run.estimate_at(40.0)                            # PX4's reset_timeout_max: 7 s
+    reset = run.status_at(40.0)                            # PX4's reset_timeout_max: 7 s
     assert reset.reset_counter > rejected.reset_counter and F.GPS_GLITCH not in reset.flags
     assert reset.zeta_ned_m[0] == pytest.approx(jump + run.true_position[-1][0], abs=1.5)
 
@@ -184,11 +184,11 @@ def test_sensor_failures_reach_the_estimate():
     ]
     for unit, mode, check in cases:
         run = fly("hummingbird", duration_s=14.0, hook=failure(unit, mode, 20.0), seed=8)
-        assert run.estimate_at(19.9).ready, (unit, mode)
-        e = run.estimate_at(25.5)
+        assert run.status_at(19.9).ready, (unit, mode)
+        e = run.status_at(25.5)
         assert check(e), (unit, mode, e.flags, e.reason, e.health)
     run = fly("hummingbird", duration_s=14.0, hook=failure("mag", FAILURE_GARBAGE, 20.0), seed=8)
-    rejected = [e.health["mag"].rejected for t, e in run.estimates if t > 20.0]
+    rejected = [e.health["mag"].rejected for t, e in run.statuses if t > 20.0]
     assert np.mean(rejected) > 0.5                      # most garbage headings fail the gate
     _, _, de = run.errors(20.0)
     assert np.abs(de[:, 2]).max() < 5.0                 # and the heading holds
