@@ -212,6 +212,15 @@ class FailureEffects:
     delayed_s: float = 0.5              # DELAYED: extra latency
     drop_probability: float = 0.5       # INTERMITTENT: chance that a sample is lost
 
+    def __post_init__(self):
+        if isinstance(self.slow_factor, bool) or not isinstance(self.slow_factor, int) \
+                or self.slow_factor < 1:
+            raise ValueError(f"slow_factor must be an integer >= 1, got {self.slow_factor!r}")
+        if not (math.isfinite(self.delayed_s) and self.delayed_s >= 0.0):
+            raise ValueError(f"delayed_s must be >= 0, got {self.delayed_s!r}")
+        if not 0.0 <= self.drop_probability <= 1.0:
+            raise ValueError(f"drop_probability must be in [0, 1], got {self.drop_probability!r}")
+
 
 @dataclass(frozen=True)
 class SensorParams:

@@ -299,6 +299,13 @@ def test_an_unknown_failure_type_is_refused(bad):
     assert sensors.mag.failure == FAILURE_OK
 
 
+@pytest.mark.parametrize("bad", [dict(slow_factor=0), dict(slow_factor=2.5), dict(delayed_s=-1.0),
+                                 dict(drop_probability=1.5)])
+def test_failure_magnitudes_are_checked(bad):
+    with pytest.raises(ValueError, match=next(iter(bad))):
+        FailureEffects(**bad)
+
+
 def test_sensors_are_found_by_failure_unit():
     from pymavlink.dialects.v20 import common as mavlink
     sensors = Sensors(SensorParams())
