@@ -56,7 +56,7 @@ class EstimatorConstants:
     reset_timeout_s: float = 7.0            # PX4 reset_timeout_max: GNSS rejected this long -> reset to it
     hgt_fusion_timeout_s: float = 5.0       # PX4 hgt_fusion_timeout_max: height rejected -> reset
     initial_tilt_err_rad: float = 0.1       # PX4 initial_tilt_err
-    tilt_align_rad: float = 0.0523599       # 3 deg: PX4 sets tilt_align below this tilt sigma
+    tilt_align_rad: float = 0.0523599       # 3 deg: tilt aligned once its sigma is below this
     switch_on_gyro_bias_rad_s: float = 0.1  # PX4 switch_on_gyro_bias: initial gyro bias sigma
     switch_on_accel_bias_m_s2: float = 0.2  # PX4 switch_on_accel_bias: initial accel bias sigma
     initial_velocity_m_s: float = 0.5       # initial velocity sigma (at rest)
