@@ -262,3 +262,15 @@ def test_the_numpy_path_computes_what_numba_computes():
     assert out["1"]["numba"] is False
     np.testing.assert_allclose(out["0"]["x"], out["1"]["x"], rtol=0, atol=1e-9)
     np.testing.assert_allclose(out["0"]["P"], out["1"]["P"], rtol=0, atol=1e-12)
+
+
+def test_the_parameter_table_does_not_load_numba():
+    """The EKF2 parameters come from EstimatorConfig; only the filter itself loads numba
+    (about 100 MB resident), so a vehicle on the ground truth does not pay for it."""
+    code = ("import sys; from airframes import load_airframe; from autopilot.params import "
+            "ParamStore; from autopilot.estimation import EstimatorConfig; "
+            "ParamStore(load_airframe('hummingbird')).build(EstimatorConfig); "
+            "print('numba' in sys.modules)")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=120, check=True, cwd=REPO)
+    assert done.stdout.strip() == "False"
