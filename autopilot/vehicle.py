@@ -11,7 +11,7 @@ events and state.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -61,8 +61,8 @@ class Vehicle:
         self.config = params.controller_config()
         self.controller = FlightController(self.config)
         self.monitor = params.stability_monitor()
-        self.navigator = Navigator(self._config(NavigatorConfig), origin=home)
-        self.geofence = Geofence(self._config(GeofenceConfig), origin=home)
+        self.navigator = Navigator(self.params.build(NavigatorConfig), origin=home)
+        self.geofence = Geofence(self.params.build(GeofenceConfig), origin=home)
         self.battery = Battery(self.config.m_kg)
         self.mission_items: list[MissionItem] = []
         self.armed = False
@@ -75,12 +75,6 @@ class Vehicle:
         self._thrust_cmd_N: np.ndarray | None = None
         self._statuses: tuple[Status, ...] | None = None
         self._unfinished_dt_s: float | None = None
-
-    def _config(self, cls):
-        """A frozen config dataclass from the parameters whose targets are its fields."""
-        names = {f.name for f in fields(cls)}
-        return cls(**{d.target: self.params.get(d.name) for d in self.params.definitions
-                      if d.target in names})
 
     # -- lockstep ---------------------------------------------------------------------------
     def on_sensors(self, time_us: int, state: VehicleState) -> np.ndarray | None:
@@ -336,8 +330,8 @@ class Vehicle:
         self.config = self.params.controller_config()
         self.controller.configure(self.config)
         self.monitor.configure(*self.params.monitor_settings())
-        self.navigator.configure(self._config(NavigatorConfig))
-        self.geofence.configure(self._config(GeofenceConfig))
+        self.navigator.configure(self.params.build(NavigatorConfig))
+        self.geofence.configure(self.params.build(GeofenceConfig))
 
     # -- monitor ----------------------------------------------------------------------------
     @property

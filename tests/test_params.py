@@ -10,6 +10,7 @@ from autopilot.params import ParamError, ParamStore
 from autopilot.params.definitions import GCS_ONLY
 from autopilot.params.doc import render_markdown
 from autopilot.core import ControllerConfig
+from autopilot.estimation import EstimatorConfig
 from autopilot.geofence import GeofenceConfig
 
 DOC = Path(__file__).resolve().parents[1] / "docs" / "params.md"
@@ -40,15 +41,26 @@ def test_every_parameter_reaches_the_controller_or_the_monitor():
         "takeoff_alt_m", "rtl_return_alt_m", "rtl_descend_alt_m", "rtl_land_delay_s", "rtl_type",
         "acceptance_radius_m", "land_speed_m_s", "takeoff_speed_m_s", "cruise_speed_m_s",
         "xy_vel_max_m_s", "disarm_land_s", "disarm_preflight_s", "offboard_loss_s"}
+    estimator_fields = set(EstimatorConfig.field_names())     # ParamStore.build(EstimatorConfig)
     geofence_fields = {f.name for f in fields(GeofenceConfig)}      # Vehicle.geofence
     consumed = (config_fields | monitor_fields | telemetry_fields | guard_fields | navigator_fields
-                | geofence_fields)
+                | estimator_fields | geofence_fields)
     for d in store.definitions:
         assert d.target in consumed | {GCS_ONLY}, d.name
         if d.target == GCS_ONLY:
             assert d.description.endswith("no effect"), d.name
     effective = [d.target for d in store.definitions if d.target != GCS_ONLY]
     assert len(effective) == len(set(effective)), "by_target needs one parameter per target"
+
+
+def test_the_estimator_config_is_built_from_the_ekf2_parameters():
+    store = ParamStore(load_airframe("hummingbird"))
+    assert store.build(EstimatorConfig) == EstimatorConfig()       # PX4's defaults
+    store.set("EKF2_HGT_REF", 0)
+    store.set("EKF2_GPS_DELAY", 200.0)
+    store.set("EKF2_NOAID_TOUT", 1_000_000)
+    config = store.build(EstimatorConfig)
+    assert (config.hgt_ref, config.gps_delay_ms, config.noaid_tout_us) == (0, 200.0, 1_000_000)
 
 
 def test_set_changes_the_controller_config():
