@@ -16,10 +16,15 @@ Encoding follows the identity (gcs-expectations.md §2.5, §5.4, §6.5):
   value.
 
 Unknown names or indices in a read get no answer (as PX4; QGC and MAVSDK time
-out and retry on their own). A refused PARAM_SET is answered with the old value
-and a STATUSTEXT (WARNING) giving the reason (kept under 50 characters where
-the reason allows, MAVLink 2 chunks otherwise), so that QGC shows the real value
-and MAVSDK/MAVProxy see the write did not take.
+out and retry on their own). A refused PARAM_SET is answered at once, never by
+silence: first PARAM_ERROR (development.xml; MAV_PARAM_ERROR_DOES_NOT_EXIST for
+an unknown name, VALUE_OUT_OF_RANGE for a value the table refuses, TYPE_MISMATCH
+for the wrong MAV_PARAM_TYPE), which MAVSDK 4.x turns into the matching
+``ParamResult`` at once; then, for a known name, the old value as PARAM_VALUE,
+so that QGC (which ignores PARAM_ERROR) shows the real value and MAVProxy and an
+older MAVSDK see the write did not take; and a STATUSTEXT (WARNING) giving the
+reason (kept under 50 characters where the reason allows, MAVLink 2 chunks
+otherwise).
 """
 
 from __future__ import annotations
@@ -34,6 +39,9 @@ from .telemetry import statustext
 
 IDENTITIES = ("px4", "generic")
 INT32, REAL32 = mav.MAV_PARAM_TYPE_INT32, mav.MAV_PARAM_TYPE_REAL32
+PARAM_ERROR_TYPE_MISMATCH = 7
+"""MAV_PARAM_ERROR_TYPE_MISMATCH: in MAVLink's current common.xml (MAVSDK 4.x maps it to
+TypeMismatch), not yet in the pinned one, which ends at READ_ONLY (5)."""
 
 Guard = Callable[[str, "float | int"], "str | None"]
 OnChange = Callable[[str, "float | int"], None]
@@ -148,22 +156,38 @@ class ParamProtocol:
 
     def _on_set(self, msg) -> list:
         name = param_name(msg.param_id)
+        source = (msg.get_srcSystem(), msg.get_srcComponent())
         if name is None or name not in self.store:
             shown = name if name is not None else ascii(msg.param_id)[:24]
-            return self._warning(f"unknown parameter {shown}")
+            error = [self._param_error(source, name, -1, mav.MAV_PARAM_ERROR_DOES_NOT_EXIST)] if name else []
+            return error + self._warning(f"unknown parameter {shown}")
         definition = self.store.definition(name)
         try:
-            value = definition.check(self.decode(definition, msg.param_value, msg.param_type))
+            decoded = self.decode(definition, msg.param_value, msg.param_type)
         except ParamError as refused:
-            return [self.param_value(name)] + self._warning(str(refused))
+            return self._refused(source, name, PARAM_ERROR_TYPE_MISMATCH, str(refused))
+        try:
+            value = definition.check(decoded)
+        except ParamError as refused:
+            return self._refused(source, name, mav.MAV_PARAM_ERROR_VALUE_OUT_OF_RANGE, str(refused))
         if value != self.store.get(name):
             reason = self._guard_reason(name, value)
             if reason:
-                return [self.param_value(name)] + self._warning(f"{name} refused: {reason}")
+                return self._refused(source, name, mav.MAV_PARAM_ERROR_VALUE_OUT_OF_RANGE,
+                                     f"{name} refused: {reason}")
             self.store.set(name, value)
             if self.on_change is not None:
                 self.on_change(name, value)
         return [self.param_value(name)]
+
+    def _refused(self, source: tuple[int, int], name: str, error: int, reason: str) -> list:
+        """PARAM_ERROR, the unchanged value, and the reason as a STATUSTEXT."""
+        return ([self._param_error(source, name, self.store.index(name), error), self.param_value(name)]
+                + self._warning(reason))
+
+    @staticmethod
+    def _param_error(source: tuple[int, int], name: str, index: int, error: int) -> object:
+        return mav.MAVLink_param_error_message(source[0], source[1], name.encode("ascii"), index, error)
 
     def _guard_reason(self, name: str, value: float | int) -> str | None:
         if self.guard is None or not self.store.by_target("gain_guard"):

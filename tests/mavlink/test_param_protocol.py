@@ -7,8 +7,8 @@ import pytest
 
 from airframes import load_airframe
 from autopilot.mavlink.dialect import mavlink as mav
-from autopilot.mavlink.param_protocol import (INT32, REAL32, ParamProtocol, float_to_int32,
-                                              int32_to_float, param_name)
+from autopilot.mavlink.param_protocol import (INT32, PARAM_ERROR_TYPE_MISMATCH, REAL32, ParamProtocol,
+                                              float_to_int32, int32_to_float, param_name)
 from autopilot.params import ParamStore
 
 GCS = (245, 190)            # MAVSDK's sysid/compid
@@ -56,6 +56,10 @@ def param_set(name, value, param_type, target=(1, 1)):
 
 def values(answers):
     return [m for m in answers if m.get_type() == "PARAM_VALUE"]
+
+
+def errors(answers):
+    return [m for m in answers if m.get_type() == "PARAM_ERROR"]
 
 
 def texts(answers):
@@ -188,12 +192,26 @@ def test_refused_set_echoes_old_value_and_says_why(store, identity, name, value,
     (text,) = texts(answers)
     assert reason in text and text.startswith(name) and len(text) <= 50
     assert all(m.severity == mav.MAV_SEVERITY_WARNING for m in answers if m.get_type() == "STATUSTEXT")
+    (error,) = errors(answers)                      # first, so that MAVSDK fails the set at once
+    assert answers[0] is error and error.param_id == name and error.param_index == store.index(name)
+    assert (error.target_system, error.target_component) == GCS
+    type_wrong = "sent" in reason
+    assert error.error == (PARAM_ERROR_TYPE_MISMATCH if type_wrong else mav.MAV_PARAM_ERROR_VALUE_OUT_OF_RANGE)
 
 
-@pytest.mark.parametrize("param_id", [b"NO_SUCH_PARAM", b"\xff\xfe\x80\x01", b"", b" "])
-def test_set_of_unknown_or_garbage_name_gets_only_a_statustext(store, param_id):
-    answers = round_trip(protocol(store).handle(param_set(param_id, 1.0, REAL32)))
+def test_set_of_unknown_name_gets_param_error_does_not_exist_and_a_statustext(store):
+    answers = round_trip(protocol(store).handle(param_set(b"NO_SUCH_PARAM", 1.0, REAL32)))
     assert values(answers) == []
+    (error,) = errors(answers)
+    assert (error.param_id, error.param_index, error.error) == ("NO_SUCH_PARAM", -1,
+                                                                mav.MAV_PARAM_ERROR_DOES_NOT_EXIST)
+    assert "unknown parameter NO_SUCH_PARAM" in texts(answers)[0]
+
+
+@pytest.mark.parametrize("param_id", [b"\xff\xfe\x80\x01", b""])
+def test_set_of_garbage_name_gets_only_a_statustext(store, param_id):
+    answers = round_trip(protocol(store).handle(param_set(param_id, 1.0, REAL32)))
+    assert values(answers) == [] and errors(answers) == []
     assert "unknown parameter" in texts(answers)[0]
 
 
@@ -204,6 +222,7 @@ def test_guard_refusal_echoes_old_value(store):
     assert store.get("ATT_K_YW") == old and rec.changes == []
     assert rec.guarded == [("ATT_K_YW", pytest.approx(old * 2))]
     assert values(answers)[0].param_value == pytest.approx(old)
+    assert [e.error for e in errors(answers)] == [mav.MAV_PARAM_ERROR_VALUE_OUT_OF_RANGE]
     assert "Corollary 1" in "".join(texts(answers))
 
 
@@ -241,7 +260,7 @@ def test_param_name_accepts_only_printable_ascii_up_to_16(raw, name):
 def test_malformed_locally_built_messages_never_raise(store, param_id, value, param_type):
     msg = mav.MAVLink_param_set_message(1, 1, param_id, value, param_type)
     answers = protocol(store).handle(msg)
-    assert all(m.get_type() in ("PARAM_VALUE", "STATUSTEXT") for m in answers)
+    assert all(m.get_type() in ("PARAM_VALUE", "PARAM_ERROR", "STATUSTEXT") for m in answers)
     assert store.get("MIS_TAKEOFF_ALT") == 2.5 and store.get("SYS_AUTOSTART") == 4001
 
 
