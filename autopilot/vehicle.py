@@ -28,6 +28,7 @@ from .navigator.mission_items import MissionItem
 from .navigator.modes import MODES, FlightMode, mode_info
 from .navigator.navigator import Navigator
 from .navigator.offboard import OffboardSetpoint
+from .navigator.speed import navigator_speed_m_s
 from .params import ParamStore
 
 SEVERITY_CRITICAL, SEVERITY_WARNING, SEVERITY_INFO = 2, 4, 6
@@ -131,15 +132,20 @@ class Vehicle:
                 self._disarm("Disarmed: landed")
             if not self.armed:
                 return None
-            self.output = self.controller.step(state, nav.setpoint, self._speed_limit(nav.speed_limit_m_s))
+            self.output = self.controller.step(state, nav.setpoint, self._speed_limit(nav))
             return self.output.thrust_cmd_N
         self.output = self.controller.step(state, setpoint)
         return self.output.thrust_cmd_N
 
-    def _speed_limit(self, speed_m_s: float | None) -> float | None:
-        """The rate limiter's speed this step: the navigator's (MPC_XY_CRUISE, DO_CHANGE_SPEED),
-        never above the paper's SP_V_MAX (None: SP_V_MAX)."""
-        return None if speed_m_s is None else min(speed_m_s, self.config.v_max_m_s)
+    def _speed_limit(self, nav) -> float | None:
+        """The rate limiter's speed this step: the navigator's speeds (MPC_XY_CRUISE or
+        DO_CHANGE_SPEED up to MPC_XY_VEL_MAX, MPC_Z_VEL_MAX_UP/DN) along the line from the
+        limiter's point to the setpoint (:mod:`.navigator.speed`); None (SP_V_MAX, the
+        paper's v_max) where no navigator speed applies (offboard)."""
+        if not isinstance(nav.setpoint, PositionSetpoint):
+            return None
+        delta = np.subtract(nav.setpoint.zeta_s_ned_m, self.controller.conditioner.rate_limiter.value)
+        return navigator_speed_m_s(self.navigator.config, nav.speed_limit_m_s, delta)
 
     def _start_flight(self, state: VehicleState) -> None:
         """A scripted flight starts airborne and armed, exactly as `sectorpilot verify` does."""

@@ -40,7 +40,8 @@ def test_every_parameter_reaches_the_controller_or_the_monitor():
     navigator_fields = {        # NavigatorConfig (autopilot/navigator/config.py), via by_target
         "takeoff_alt_m", "rtl_return_alt_m", "rtl_descend_alt_m", "rtl_land_delay_s", "rtl_type",
         "acceptance_radius_m", "land_speed_m_s", "takeoff_speed_m_s", "cruise_speed_m_s",
-        "xy_vel_max_m_s", "disarm_land_s", "disarm_preflight_s", "offboard_loss_s"}
+        "xy_vel_max_m_s", "descent_speed_m_s", "z_vel_max_up_m_s", "disarm_land_s",
+        "disarm_preflight_s", "offboard_loss_s"}
     estimator_fields = set(EstimatorConfig.field_names())     # ParamStore.build(EstimatorConfig)
     geofence_fields = {f.name for f in fields(GeofenceConfig)}      # Vehicle.geofence
     consumed = (config_fields | monitor_fields | telemetry_fields | guard_fields | navigator_fields

@@ -51,9 +51,10 @@ SPEED_NO_CHANGE, SPEED_DEFAULT = -1.0, -2.0
 class NavOutput:
     """One step's result.
 
-    ``speed_limit_m_s`` is the speed the setpoint rate limiter should use now:
-    MPC_XY_CRUISE or the last DO_CHANGE_SPEED in the auto modes, None in
-    OFFBOARD (the controller's own v_max). Apply ``min(speed_limit_m_s, v_max)``.
+    ``speed_limit_m_s`` is the horizontal speed the setpoint rate limiter should fly now:
+    MPC_XY_CRUISE or the last DO_CHANGE_SPEED in the auto modes, None in OFFBOARD (the
+    controller's own v_max, SP_V_MAX). :func:`.speed.navigator_speed_m_s` turns it into
+    the limiter's speed along the line (MPC_XY_VEL_MAX, MPC_Z_VEL_MAX_UP/DN).
     """
 
     setpoint: PositionSetpoint | VelocitySetpoint

@@ -37,13 +37,15 @@ class Planner:
         return [HoldAt(target, duration_s)]
 
     def climb(self, state: VehicleState, end_down_m: float) -> list:
-        """Vertical climb at the takeoff speed from here to ``end_down_m`` (none if higher)."""
+        """Vertical climb at the takeoff speed (MPC_TKO_SPEED, at most MPC_Z_VEL_MAX_UP) from
+        here to ``end_down_m`` (none if higher)."""
         zeta = state.zeta_ned_m
         start = min(float(zeta[2]), self.config.ground_down_m)
         if end_down_m >= float(zeta[2]):
             return []
         return [Climb(float(zeta[0]), float(zeta[1]), start, end_down_m,
-                      self.config.takeoff_speed_m_s, self.config.alt_acceptance_radius_m)]
+                      min(self.config.takeoff_speed_m_s, self.config.z_vel_max_up_m_s),
+                      self.config.alt_acceptance_radius_m)]
 
     def goto(self, target_ned_m, radius_m: float | None = None, yaw_rad: float | None = None) -> GoTo:
         radius = radius_m if radius_m else self.config.acceptance_radius_m
@@ -100,4 +102,5 @@ class Planner:
 
     def _landing_speed(self, height_m: float) -> float:
         c = self.config
-        return landing_speed(height_m, c.land_speed_m_s, c.descent_speed_m_s, c.land_alt1_m, c.land_alt2_m)
+        return landing_speed(height_m, min(c.land_speed_m_s, c.descent_speed_m_s), c.descent_speed_m_s,
+                             c.land_alt1_m, c.land_alt2_m)

@@ -85,10 +85,18 @@ def _px4_compatibility() -> tuple[ParamDef, ...]:
                  "land_speed_m_s"),
         ParamDef("MPC_TKO_SPEED", float, 1.5, 0.1, 5.0, "m/s", "Climb speed during takeoff", g,
                  "takeoff_speed_m_s"),
-        ParamDef("MPC_XY_CRUISE", float, 5.0, 0.1, 20.0, "m/s", "Horizontal speed between "
-                 "waypoints unless DO_CHANGE_SPEED says otherwise", g, "cruise_speed_m_s"),
-        ParamDef("MPC_XY_VEL_MAX", float, 12.0, 0.1, 20.0, "m/s", "Upper limit of any requested "
-                 "horizontal speed (QGC offers change-speed when it exists)", g, "xy_vel_max_m_s"),
+        ParamDef("MPC_XY_CRUISE", float, 5.0, 0.1, 20.0, "m/s", "Horizontal speed in the auto "
+                 "modes unless DO_CHANGE_SPEED says otherwise: the rate limiter's speed (not "
+                 "SP_V_MAX), capped at MPC_XY_VEL_MAX", g, "cruise_speed_m_s"),
+        ParamDef("MPC_XY_VEL_MAX", float, 12.0, 0.1, 20.0, "m/s", "Hard limit of every "
+                 "horizontal speed the navigator asks for (MPC_XY_CRUISE, DO_CHANGE_SPEED, "
+                 "mission speeds)", g, "xy_vel_max_m_s"),
+        ParamDef("MPC_Z_VEL_MAX_UP", float, 3.0, 0.5, 8.0, "m/s", "Climb speed limit in the "
+                 "auto modes (the rate limiter's vertical part); the takeoff climbs at the "
+                 "lower of it and MPC_TKO_SPEED", g, "z_vel_max_up_m_s"),
+        ParamDef("MPC_Z_VEL_MAX_DN", float, 1.5, 0.5, 4.0, "m/s", "Descent speed limit in the "
+                 "auto modes (the rate limiter's vertical part); the landing's descent speed "
+                 "above MPC_LAND_ALT1", g, "descent_speed_m_s"),
         # Return and geofence, as PX4 (RTL_* read by the navigator, GF_* by the geofence; PX4
         # gives RTL_DESCEND_ALT and RTL_LAND_DELAY no maximum: 10000 stands for none)
         ParamDef("RTL_TYPE", int, 0, 0, 6, "", "Return destination: 0 closest of home and rally "

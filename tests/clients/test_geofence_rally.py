@@ -270,7 +270,7 @@ def test_return_to_the_closest_rally_point_with_descend_alt_and_land_delay(start
     top = max(up[returning])                       # RTL_RETURN_ALT above the rally point (on the
     assert RETURN_ALT_M - 0.5 < top < RETURN_ALT_M + 2.0, top     # ground), the climb overshoots
     # the hover at RTL_DESCEND_ALT above the rally point: the longest stretch within
-    # NAV_MC_ALT_RAD of it, from the end of the descent ramp (1 m/s) to the first metre of the
+    # NAV_MC_ALT_RAD of it, from the end of the descent ramp (MPC_Z_VEL_MAX_DN) to the first metre of the
     # landing (~0.8 m/s there): RTL_LAND_DELAY plus about 3 s (7.1 s measured for 4 s)
     over = returning & (np.hypot(n - rn, e - re_) < 2.0) & (np.abs(up - DESCEND_ALT_M) < 0.8)
     edges = np.flatnonzero(np.diff(np.r_[0, over.astype(int), 0]))

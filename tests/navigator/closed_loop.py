@@ -11,8 +11,9 @@ from __future__ import annotations
 import numpy as np
 
 from airframes import load_airframe
-from autopilot.core import FlightController, VehicleState
+from autopilot.core import FlightController, PositionSetpoint, VehicleState
 from autopilot.navigator import NavigatorConfig, Navigator
+from autopilot.navigator.speed import navigator_speed_m_s
 from autopilot.params import ParamStore
 from sim import Simulator
 
@@ -38,7 +39,6 @@ class SimFlight:
         self.events: list = []
         self.disarmed_at_s: float | None = None
         self.max_height_m = 0.0
-        self._v_max = self.base_config.v_max_m_s
 
     @property
     def t_s(self) -> float:
@@ -69,18 +69,18 @@ class SimFlight:
         self.events += out.events
         thrust = np.zeros(4)
         if self.armed:
-            self._apply_speed_limit(out.speed_limit_m_s)
-            thrust = self.fc.step(state, out.setpoint).thrust_cmd_N
+            thrust = self.fc.step(state, out.setpoint, self._speed_limit(out)).thrust_cmd_N
         if out.disarm and self.armed:
             self.armed, self.disarmed_at_s, thrust = False, self.t_s, np.zeros(4)
         self.max_height_m = max(self.max_height_m, -float(state.zeta_ned_m[2]))
         self.sim.advance(thrust, self.Ts_s)
 
-    def _apply_speed_limit(self, limit: float | None) -> None:
-        v_max = self.base_config.v_max_m_s if limit is None else min(limit, self.base_config.v_max_m_s)
-        if v_max != self._v_max:
-            self._v_max = v_max
-            self.fc.configure(self.base_config.with_values(v_max_m_s=v_max))
+    def _speed_limit(self, out) -> float | None:
+        """As the vehicle: the navigator's speeds drive the rate limiter (None: SP_V_MAX)."""
+        if not isinstance(out.setpoint, PositionSetpoint):
+            return None
+        delta = np.subtract(out.setpoint.zeta_s_ned_m, self.fc.conditioner.rate_limiter.value)
+        return navigator_speed_m_s(self.nav.config, out.speed_limit_m_s, delta)
 
     def of_type(self, cls) -> list:
         return [e for e in self.events if isinstance(e, cls)]

@@ -163,7 +163,7 @@ def test_landing_from_high_up_descends_faster_above_mpc_land_alt1():
     f = airborne(alt_m=15.0)
     f.nav.land()
     f.run(3.0)
-    assert f.vehicle.v[2] == pytest.approx(1.0, abs=0.05)                  # MPC_Z_VEL_MAX_DN
+    assert f.vehicle.v[2] == pytest.approx(1.5, abs=0.05)                  # MPC_Z_VEL_MAX_DN (PX4: 1.5)
     f.run(6.0)                                                             # between ALT1 and ALT2
     assert 0.7 < f.vehicle.v[2] < 1.0
 
