@@ -65,7 +65,7 @@ from ..navigator.mission_items import (FRAME_LOCAL_NED, GLOBAL_FRAMES, MAX_ITEMS
                                        MISSION_DENIED, MISSION_INVALID_PARAM5_X,
                                        MISSION_INVALID_PARAM6_Y, MISSION_INVALID_SEQUENCE,
                                        MISSION_NO_SPACE, MISSION_UNSUPPORTED, MissionItem, Refusal,
-                                       validate)
+                                       mission_refusal, validate)
 from ..navigator.rally import MAX_RALLY_ITEMS, rally_error
 from .dialect import mavlink as mav
 from .telemetry import statustext
@@ -146,8 +146,10 @@ def item_to_int(item: MissionItem, seq: int, target: tuple[int, int],
 
 
 def _mission_check(items: Sequence[MissionItem], complete: bool) -> Refusal | None:
-    """Mission items stand on their own: the last one of an upload in progress."""
-    if complete or not items:
+    """Each item as it arrives; complete, the DO_JUMP targets (:func:`mission_refusal`)."""
+    if complete:
+        return mission_refusal(items)
+    if not items:
         return None
     error = item_error(items[-1])
     return None if error is None else Refusal(error, "")

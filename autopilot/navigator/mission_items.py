@@ -3,32 +3,61 @@
 One :class:`MissionItem` per MISSION_ITEM_INT, fields as on the wire (x and y
 in degE7 for global frames, metres for local ones). :func:`validate` gives the
 MAV_MISSION_RESULT that refuses an item, or None when it can be flown (or
-skipped: camera and gimbal items are accepted and skipped in flight).
+skipped: camera, gimbal, ROI and payload items are accepted and skipped in
+flight); :func:`mission_refusal` checks a complete list (DO_JUMP targets).
+
+The commands accepted are the multicopter subset of PX4's: what
+``MavlinkMissionManager::parse_mavlink_mission_item`` parses and
+``FeasibilityChecker::checkMissionItemValidity`` lets fly (PX4 accepts
+CONDITION_DELAY, CONDITION_DISTANCE and DO_SET_SERVO at upload and then refuses
+the mission as infeasible; here they are refused at upload, MAV_MISSION_UNSUPPORTED).
+PX4's only parameter check at upload is DO_SET_ROI / NAV_ROI param1 (the ROI mode:
+MAV_MISSION_INVALID_PARAM1); every other parameter it ignores is accepted here too
+(NAV_WAYPOINT param3, NAV_RETURN_TO_LAUNCH's, NAV_DELAY's time-of-day params 2-4,
+NAV_TAKEOFF param2...). Two deliberate refusals PX4 does not make, where PX4 would fly
+nonsense: a non-finite NAV_DELAY / NAV_LOITER_TIME time (PX4 then waits forever) and a
+DO_JUMP whose target is not an item of the mission or whose repeat count is negative
+or not finite (MAV_MISSION_INVALID_PARAM1 / PARAM2). A negative time is no wait, as in PX4.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import NamedTuple, Sequence
 
 # MAV_CMD values
 NAV_WAYPOINT, NAV_LOITER_UNLIM, NAV_LOITER_TIME, NAV_RETURN_TO_LAUNCH = 16, 17, 19, 20
-NAV_LAND, NAV_TAKEOFF, NAV_DELAY = 21, 22, 93
-DO_CHANGE_SPEED, DO_SET_HOME = 178, 179
+NAV_LAND, NAV_TAKEOFF, NAV_LOITER_TO_ALT, NAV_DELAY = 21, 22, 31, 93
+NAV_ROI, DO_JUMP, DO_CHANGE_SPEED, DO_SET_HOME, DO_SET_ROI = 80, 177, 178, 179, 201
 NAV_COMMANDS = {NAV_WAYPOINT, NAV_LOITER_UNLIM, NAV_LOITER_TIME, NAV_RETURN_TO_LAUNCH, NAV_LAND,
-                NAV_TAKEOFF, NAV_DELAY}
-DO_COMMANDS = {DO_CHANGE_SPEED}
+                NAV_TAKEOFF, NAV_LOITER_TO_ALT, NAV_DELAY}
+DO_COMMANDS = {DO_CHANGE_SPEED, DO_JUMP, DO_SET_HOME}
 SKIPPED_COMMANDS = {
     206,            # DO_SET_CAM_TRIGG_DIST
+    214,            # DO_SET_CAM_TRIGG_INTERVAL
+    2003,           # DO_TRIGGER_CONTROL
+    203,            # DO_DIGICAM_CONTROL
+    260,            # OBLIQUE_SURVEY
     530, 531,       # SET_CAMERA_MODE, SET_CAMERA_ZOOM
+    532, 534,       # SET_CAMERA_FOCUS, SET_CAMERA_SOURCE
     1000, 1001,     # DO_GIMBAL_MANAGER_PITCHYAW, DO_GIMBAL_MANAGER_CONFIGURE
     2000, 2001,     # IMAGE_START_CAPTURE, IMAGE_STOP_CAPTURE
     2500, 2501,     # VIDEO_START_CAPTURE, VIDEO_STOP_CAPTURE
-    205,            # DO_MOUNT_CONTROL (deprecated, still sent by old planners)
+    200,            # DO_CONTROL_VIDEO
+    204, 205,       # DO_MOUNT_CONFIGURE, DO_MOUNT_CONTROL (deprecated, still sent by old planners)
+    NAV_ROI, DO_SET_ROI,   # ROI: no gimbal, and the vehicle keeps its yaw (MIS_MNT_YAW_CTL 0 not modelled)
+    195, 196, 197,  # DO_SET_ROI_LOCATION, DO_SET_ROI_WPNEXT_OFFSET, DO_SET_ROI_NONE
+    189,            # DO_LAND_START (a marker; RETURN's mission landing is the first NAV_LAND)
+    187, 211, 42600,    # DO_SET_ACTUATOR, DO_GRIPPER, DO_WINCH (no payload)
+    4501,           # CONDITION_GATE (a pass-through point: nothing to do on a multicopter path)
     3000,           # DO_VTOL_TRANSITION (a quadrotor ignores it)
 }
 SUPPORTED_COMMANDS = NAV_COMMANDS | DO_COMMANDS | SKIPPED_COMMANDS
+MAX_JUMP_ITERATION = 10
+"""PX4's MissionBase::MAX_JUMP_ITERATION: jumps followed in a row before giving up."""
+
+ROI_NONE, ROI_WPNEXT, ROI_WPINDEX, ROI_LOCATION = 0, 1, 2, 3
 
 # MAV_FRAME values
 FRAME_GLOBAL, FRAME_LOCAL_NED, FRAME_MISSION, FRAME_GLOBAL_RELATIVE_ALT = 0, 1, 2, 3
@@ -78,9 +107,16 @@ def validate(item: MissionItem) -> int | None:
         return MISSION_UNSUPPORTED
     if item.frame not in SUPPORTED_FRAMES:
         return MISSION_UNSUPPORTED_FRAME
+    if item.command in (NAV_ROI, DO_SET_ROI):
+        modes = (ROI_NONE, ROI_WPNEXT, ROI_WPINDEX) if item.frame == FRAME_MISSION else (ROI_NONE, ROI_LOCATION)
+        return None if item.param1 in modes else MISSION_INVALID_PARAM1
+    if item.command == DO_JUMP:
+        if not (math.isfinite(item.param1) and item.param1 >= 0):
+            return MISSION_INVALID_PARAM1
+        return None if math.isfinite(item.param2) and item.param2 >= 0 else MISSION_INVALID_PARAM2
     if item.command in SKIPPED_COMMANDS or item.command in DO_COMMANDS:
         return None
-    if item.command in (NAV_LOITER_TIME, NAV_DELAY) and not (math.isfinite(item.param1) and item.param1 >= 0):
+    if item.command in (NAV_LOITER_TIME, NAV_DELAY) and not math.isfinite(item.param1):
         return MISSION_INVALID_PARAM1
     if item.is_position and item.command != NAV_LAND or item.command == NAV_LAND and (item.x or item.y):
         error = position_error(item)
@@ -89,6 +125,21 @@ def validate(item: MissionItem) -> int | None:
     if item.is_position and item.command != NAV_LAND and not math.isfinite(item.z):
         return MISSION_INVALID_PARAM7
     return None
+
+
+def mission_refusal(items: Sequence[MissionItem]) -> Refusal | None:
+    """Why a complete mission is refused (each item already valid), or None: a DO_JUMP whose
+    target is not one of its items."""
+    for i, item in enumerate(items):
+        if item.command == DO_JUMP and int(item.param1) >= len(items):
+            return Refusal(MISSION_INVALID_PARAM1, f"item {i}: DO_JUMP to item {int(item.param1)}, "
+                                                   f"the mission has {len(items)}")
+    return None
+
+
+def jump_target(item: MissionItem) -> tuple[int, int]:
+    """A DO_JUMP's (target seq, repeat count), as PX4 reads them (truncated to integers)."""
+    return int(item.param1), int(item.param2)
 
 
 def position_error(item: MissionItem) -> int | None:

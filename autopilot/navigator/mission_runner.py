@@ -7,6 +7,15 @@ included, gives a :class:`MissionItemReached`; MISSION_CURRENT changes
 runs while the vehicle is armed in MISSION mode (ACTIVE); leaving the mode
 pauses it at the current item (PAUSED), and MISSION resumes there. After the
 last item the mission is COMPLETE; MISSION again restarts it from item 0.
+
+DO_JUMP as PX4's ``MissionBase::getNonJumpItem``: moving on to a DO_JUMP whose
+repetitions done are fewer than its repeat count (param2) counts one and goes to its
+target (param1), else goes past it; so the items from the target to the jump are
+flown repeat + 1 times. A DO_JUMP is never the current item while the mission runs
+(MISSION_CURRENT shows the target while jumping) and is not reported reached. Set
+current onto a DO_JUMP while flying follows the jump without counting a repetition;
+not flying, the DO_JUMP stays current until the mission runs. The counts start from 0
+with every new mission and when the mission completes.
 """
 
 from __future__ import annotations
@@ -19,9 +28,11 @@ from mavkit.geo import geodetic_to_ned
 from ..core import VehicleState
 from .home import Home
 from .events import MissionCurrentChanged, MissionFinished, MissionItemReached, MissionState, NavEvent
-from .mission_items import (DO_CHANGE_SPEED, FRAME_LOCAL_NED, GLOBAL_FRAMES, NAV_DELAY, NAV_LAND,
-                            NAV_LOITER_TIME, NAV_LOITER_UNLIM, NAV_RETURN_TO_LAUNCH, NAV_TAKEOFF,
-                            NAV_WAYPOINT, RELATIVE_ALT_FRAMES, MissionItem, validate)
+from .mission_items import (DO_CHANGE_SPEED, DO_JUMP, DO_SET_HOME, FRAME_LOCAL_NED, GLOBAL_FRAMES,
+                            MAX_JUMP_ITERATION, NAV_DELAY, NAV_LAND, NAV_LOITER_TIME,
+                            NAV_LOITER_TO_ALT, NAV_LOITER_UNLIM, NAV_RETURN_TO_LAUNCH, NAV_TAKEOFF,
+                            NAV_WAYPOINT, RELATIVE_ALT_FRAMES, MissionItem, jump_target,
+                            mission_refusal, validate)
 from .modes import FlightMode
 from .plans import Planner
 from .tasks import HoldAt
@@ -34,6 +45,10 @@ class ItemPlan:
     tasks: list = field(default_factory=list)
     speed_m_s: float | None = None
     mode: FlightMode | None = None
+    home: tuple[float, float, float] | str | None = None    # DO_SET_HOME: HERE or (lat, lon, alt)
+
+
+SET_HOME_HERE = "here"
 
 
 def item_position_ned(item: MissionItem, origin: tuple[float, float, float],
@@ -67,6 +82,7 @@ class MissionRunner:
         self.items: list[MissionItem] = []
         self.current = 0
         self.state = MissionState.NO_MISSION
+        self.jumps_done: dict[int, int] = {}       # DO_JUMP seq -> repetitions done (PX4's current count)
         self._reported: tuple[int, int, MissionState] | None = None
 
     @property
@@ -78,23 +94,57 @@ class MissionRunner:
         for i, item in enumerate(items):
             if item.seq != i or validate(item) is not None:
                 return f"Mission item {i} rejected", []
+        refused = mission_refusal(items)
+        if refused is not None:
+            return refused.reason, []
         self.items = list(items)
         self.current = 0
+        self.jumps_done = {}
         self.state = MissionState.NOT_STARTED if items else MissionState.NO_MISSION
         return None, self._report()
 
     def set_current(self, seq: int, running: bool) -> tuple[str | None, list[NavEvent]]:
         if not 0 <= seq < self.total:
             return f"Mission item {seq} does not exist ({self.total} items)", []
+        if running:
+            resolved = self.resolve(seq, count=False)
+            if resolved is None:
+                return f"Mission item {seq}: its jumps lead past the end of the mission", []
+            seq = resolved
         self.current = seq
         if self.state is MissionState.COMPLETE:
             self.state = MissionState.ACTIVE if running else MissionState.PAUSED
         return None, self._report()
 
+    def resolve(self, seq: int, count: bool) -> int | None:
+        """The item flown for ``seq``: itself, or where its DO_JUMPs lead (PX4's
+        getNonJumpItem); ``count`` counts the repetitions taken. None past the end (or after
+        MAX_JUMP_ITERATION jumps in a row)."""
+        for _ in range(MAX_JUMP_ITERATION):
+            if not 0 <= seq < self.total:
+                return None
+            item = self.items[seq]
+            if item.command != DO_JUMP:
+                return seq
+            target, repeat = jump_target(item)
+            done = self.jumps_done.get(seq, 0)
+            if done < repeat:
+                if count:
+                    self.jumps_done[seq] = done + 1
+                seq = target
+            else:
+                seq += 1
+        return None
+
     def run(self) -> list[NavEvent]:
-        """Execution starts or resumes (armed in MISSION mode); a complete mission restarts."""
+        """Execution starts or resumes (armed in MISSION mode); a complete mission restarts.
+        A DO_JUMP current is followed (without counting a repetition)."""
         if self.state is MissionState.COMPLETE:
             self.current = 0
+        resolved = self.resolve(self.current, count=False)
+        if resolved is None:
+            return self._finish()
+        self.current = resolved
         self.state = MissionState.ACTIVE
         return self._report()
 
@@ -106,12 +156,17 @@ class MissionRunner:
     def item_done(self) -> list[NavEvent]:
         """The current item completed: report it, move on or finish."""
         events: list[NavEvent] = [MissionItemReached(self.current)]
-        if self.current + 1 < self.total:
-            self.current += 1
-        else:
-            self.state = MissionState.COMPLETE
-            events.append(MissionFinished())
+        following = self.resolve(self.current + 1, count=True)
+        if following is None:
+            return events + self._finish()
+        self.current = following
         return events + self._report()
+
+    def _finish(self) -> list[NavEvent]:
+        """COMPLETE (the jump counts start again, as PX4 resets them at the end)."""
+        self.state = MissionState.COMPLETE
+        self.jumps_done = {}
+        return [MissionFinished()] + self._report()
 
     @property
     def ended_on_ground(self) -> bool:
@@ -140,18 +195,32 @@ class ItemPlanner:
         cmd = item.command
         if cmd == DO_CHANGE_SPEED:
             return ItemPlan(speed_m_s=item.param2)
+        if cmd == DO_SET_HOME:
+            return ItemPlan(home=self._home_of(item))
         if cmd == NAV_RETURN_TO_LAUNCH:
             return ItemPlan(mode=FlightMode.RETURN)
         if cmd == NAV_DELAY:
             return ItemPlan(self.planner.hold(state, on_ground, item.param1))
-        if cmd not in (NAV_WAYPOINT, NAV_LOITER_TIME, NAV_LOITER_UNLIM, NAV_TAKEOFF, NAV_LAND):
-            return ItemPlan()                       # skipped (camera, gimbal, VTOL): reached at once
+        if cmd not in (NAV_WAYPOINT, NAV_LOITER_TIME, NAV_LOITER_UNLIM, NAV_LOITER_TO_ALT, NAV_TAKEOFF,
+                       NAV_LAND):
+            return ItemPlan()                       # skipped (camera, gimbal, ROI, VTOL): reached at once
         target = self._target(item, state)
         if cmd == NAV_LAND:
             return ItemPlan(self.planner.land(state, target[0], target[1]))
         if cmd == NAV_TAKEOFF:
             return ItemPlan(self._takeoff(item, target, state, on_ground))
         return ItemPlan(self._implicit_takeoff(target, state, on_ground) + self._fly_to(item, target))
+
+    @staticmethod
+    def _home_of(item: MissionItem):
+        """DO_SET_HOME: param1 1 here; else lat, lon (x, y degE7) and z AMSL if they are a
+        position (None: nothing to set)."""
+        if item.param1 == 1.0:
+            return SET_HOME_HERE
+        lat, lon = float(item.x) * 1e-7, float(item.y) * 1e-7
+        if (item.x, item.y) == (0, 0) or not (abs(lat) <= 90 and abs(lon) <= 180 and math.isfinite(item.z)):
+            return None
+        return lat, lon, float(item.z)
 
     def _target(self, item: MissionItem, state: VehicleState) -> list[float]:
         """The item's position, with what it does not give taken from the vehicle's."""
@@ -164,7 +233,7 @@ class ItemPlanner:
         radius = item.param2 if cmd == NAV_WAYPOINT else None
         tasks = [self.planner.goto(target, radius, yaw)]
         hold_s = {NAV_WAYPOINT: item.param1, NAV_LOITER_TIME: item.param1,
-                  NAV_LOITER_UNLIM: math.inf}[cmd]
+                  NAV_LOITER_UNLIM: math.inf, NAV_LOITER_TO_ALT: 0.0}[cmd]
         if hold_s > 0:
             tasks.append(HoldAt(target, hold_s))
         return tasks

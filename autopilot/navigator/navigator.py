@@ -33,7 +33,7 @@ from .events import (SEVERITY_INFO, SEVERITY_WARNING, LandedState, LandedStateCh
                      ModeChanged, NavEvent, StatusText)
 from .land_detector import LandDetector
 from .mission_items import MissionItem
-from .mission_runner import ItemPlanner, MissionRunner
+from .mission_runner import SET_HOME_HERE, ItemPlanner, MissionRunner
 from .modes import FlightMode
 from .home import Home
 from .offboard import OffboardInput, OffboardSetpoint
@@ -195,6 +195,8 @@ class Navigator:
         plan = self._items.plan(self.mission.items[self.mission.current], state, on_ground)
         if plan.speed_m_s is not None:
             self.set_speed(plan.speed_m_s)
+        if plan.home is not None:                     # DO_SET_HOME
+            self.set_home(*(() if plan.home == SET_HOME_HERE else plan.home))
         if plan.mode is not None:                     # NAV_RETURN_TO_LAUNCH: RETURN mode flies it
             self._events += self.mission.item_done()
             self._enter(plan.mode)

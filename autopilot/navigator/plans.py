@@ -48,7 +48,8 @@ class Planner:
                       self.config.alt_acceptance_radius_m)]
 
     def goto(self, target_ned_m, radius_m: float | None = None, yaw_rad: float | None = None) -> GoTo:
-        radius = radius_m if radius_m else self.config.acceptance_radius_m
+        usable = radius_m is not None and math.isfinite(radius_m) and radius_m > 0.0
+        radius = radius_m if usable else self.config.acceptance_radius_m    # PX4: 0 or NaN -> NAV_ACC_RAD
         return GoTo(target_ned_m, radius, self.config.alt_acceptance_radius_m, yaw_rad)
 
     def land(self, state: VehicleState, north_m: float | None = None, east_m: float | None = None) -> list:

@@ -233,7 +233,15 @@ def test_progress_restarts_the_retry_budget():
     (item_int(1, frame=10), mav.MAV_MISSION_UNSUPPORTED_FRAME),            # GLOBAL_TERRAIN_ALT
     (item_int(1, x=950_000_000), mav.MAV_MISSION_INVALID_PARAM5_X),
     (item_int(1, z=math.nan), mav.MAV_MISSION_INVALID_PARAM7),
-    (item_int(1, command=19, p=(-1.0, 0.0, 0.0, 0.0)), mav.MAV_MISSION_INVALID_PARAM1),
+    (item_int(1, command=19, p=(math.nan, 0.0, 0.0, 0.0)), mav.MAV_MISSION_INVALID_PARAM1),
+    (item_int(1, command=93, frame=2, p=(math.inf, -1.0, -1.0, -1.0)), mav.MAV_MISSION_INVALID_PARAM1),
+    # PX4's one parameter check at upload: the ROI mode of DO_SET_ROI / NAV_ROI
+    (item_int(1, command=201, frame=2, x=0, y=0, p=(3.0, 0.0, 0.0, 0.0)), mav.MAV_MISSION_INVALID_PARAM1),
+    (item_int(1, command=80, p=(1.0, 0.0, 0.0, 0.0)), mav.MAV_MISSION_INVALID_PARAM1),
+    (item_int(1, command=177, frame=2, x=0, y=0, p=(0.0, -1.0, 0.0, 0.0)), mav.MAV_MISSION_INVALID_PARAM2),
+    (item_int(1, command=177, frame=2, x=0, y=0, p=(math.nan, 1.0, 0.0, 0.0)), mav.MAV_MISSION_INVALID_PARAM1),
+    # accepted by PX4 at upload, then refused by its feasibility check: refused here at once
+    (item_int(1, command=112, frame=2, x=0, y=0, p=(5.0, 0.0, 0.0, 0.0)), mav.MAV_MISSION_UNSUPPORTED),
     (mav.MAVLink_mission_item_message(1, 1, 1, 3, 16, 0, 1, 0, 0, 0, 0, math.nan, 8.5, 10.0, 0),
      mav.MAV_MISSION_INVALID_PARAM5_X),
     (mav.MAVLink_mission_item_message(1, 1, 1, 3, 16, 0, 1, 0, 0, 0, 0, 47.3, math.inf, 10.0, 0),
@@ -250,6 +258,44 @@ def test_invalid_item_is_refused_with_its_result_and_ends_the_upload(bad, result
     assert ack(answers) == result and not protocol.uploading
     assert send(protocol, item_int(2)) == [] and protocol.poll(10.0) == []
     assert vehicle.items == old and vehicle.missions == []
+
+
+# Parameters PX4 ignores at upload (MavlinkMissionManager::parse_mavlink_mission_item), with
+# the items PX4 multicopter plans use: accepted, as PX4 does.
+PX4_ACCEPTS = [
+    dict(command=16, p=(0.0, 2.0, 5.0, math.nan)),                     # NAV_WAYPOINT param3 (pass radius)
+    dict(command=16, p=(math.nan, math.nan, math.nan, math.nan)),      # all NaN (NAV_ACC_RAD, no hold)
+    dict(command=20, frame=2, x=0, y=0, z=0.0, p=(1.0, 2.0, 3.0, 4.0)),  # NAV_RETURN_TO_LAUNCH params
+    dict(command=93, frame=2, x=0, y=0, z=0.0, p=(2.0, -1.0, -1.0, -1.0)),  # NAV_DELAY (MAVSDK's)
+    dict(command=93, frame=2, x=7, y=8, z=9.0, p=(-1.0, 12.0, 30.0, 0.0)),  # time of day: no wait, as PX4
+    dict(command=22, p=(15.0, 3.0, 0.0, math.nan)),                    # NAV_TAKEOFF param1 pitch, param2
+    dict(command=31, p=(1.0, 5.0, 0.0, 0.0)),                          # NAV_LOITER_TO_ALT
+    dict(command=177, frame=2, x=0, y=0, z=0.0, p=(0.0, 2.0, 0.0, 0.0)),   # DO_JUMP
+    dict(command=179, frame=2, x=0, y=0, z=0.0, p=(1.0, 0.0, 0.0, 0.0)),   # DO_SET_HOME here
+    dict(command=201, frame=2, x=0, y=0, z=0.0, p=(2.0, 0.0, 1.0, 0.0)),   # DO_SET_ROI WPINDEX
+    dict(command=195, p=(0.0, 0.0, 0.0, 0.0)),                         # DO_SET_ROI_LOCATION
+    dict(command=197, frame=2, x=0, y=0, z=0.0, p=(0.0, 0.0, 0.0, 0.0)),   # DO_SET_ROI_NONE
+    dict(command=203, frame=2, x=0, y=0, z=0.0, p=(0.0, 0.0, 0.0, 0.0)),   # DO_DIGICAM_CONTROL
+    dict(command=189, frame=2, x=0, y=0, z=0.0, p=(0.0, 0.0, 0.0, 0.0)),   # DO_LAND_START
+    dict(command=214, frame=2, x=0, y=0, z=0.0, p=(2.0, 0.0, 0.0, 0.0)),   # DO_SET_CAM_TRIGG_INTERVAL
+]
+
+
+@pytest.mark.parametrize("spec", PX4_ACCEPTS)
+def test_items_and_parameters_px4_accepts_are_accepted(spec):
+    protocol, vehicle = make()
+    requested, final = upload(protocol, [item_int(0), item_int(1, **spec)])
+    assert ack(final) == mav.MAV_MISSION_ACCEPTED and len(vehicle.missions) == 1
+    assert vehicle.items[1].command == spec["command"]
+
+
+def test_do_jump_to_an_item_the_mission_does_not_have_is_refused_when_the_count_is_complete():
+    protocol, vehicle = make()
+    jump = item_int(1, command=177, frame=2, x=0, y=0, z=0.0, p=(2.0, 1.0, 0.0, 0.0))
+    requested, final = upload(protocol, [item_int(0), jump])
+    assert len(requested) == 2 and ack(final) == mav.MAV_MISSION_INVALID_PARAM1
+    text = "".join(m.text for m in final if m.get_type() == "STATUSTEXT")
+    assert "DO_JUMP to item 2" in text and vehicle.missions == []
 
 
 def test_new_count_restarts_the_upload():

@@ -206,3 +206,101 @@ def test_restarting_a_complete_mission_starts_over_and_a_bad_mission_is_refused(
     assert f.nav.set_mission(bad) is not None
     assert f.nav.set_mission([]) is None
     assert f.nav.mission_state is MissionState.NO_MISSION and f.nav.mode is FlightMode.HOLD
+
+
+# --------------------------------------------------------------------------- DO_JUMP (PX4's semantics)
+
+def jump_mission(repeat: int):
+    """Take off, A (10 m north), B (10 m north, 10 m east), DO_JUMP to A repeat times, C (home)."""
+    return [global_item(0, mi.NAV_TAKEOFF, 0.0, 0.0, 4.0),
+            global_item(1, mi.NAV_WAYPOINT, 10.0, 0.0, 4.0, p2=0.5),
+            global_item(2, mi.NAV_WAYPOINT, 10.0, 10.0, 4.0, p2=0.5),
+            do_item(3, mi.DO_JUMP, 1.0, float(repeat)),
+            global_item(4, mi.NAV_WAYPOINT, 0.0, 0.0, 4.0, p2=0.5)]
+
+
+@pytest.mark.parametrize("repeat", [0, 1, 3])
+def test_do_jump_flies_the_leg_repeat_plus_one_times_and_never_makes_itself_current(repeat):
+    f = KinematicFlight()
+    assert f.nav.set_mission(jump_mission(repeat)) is None
+    f.arm()
+    f.nav.start_mission()
+    assert f.run(300.0, until=lambda f: f.nav.mission_state is MissionState.COMPLETE)
+    assert reached(f) == [0] + [1, 2] * (repeat + 1) + [4]          # the DO_JUMP is never reached
+    currents = [e.seq for e in f.of_type(MissionCurrentChanged)]
+    assert 3 not in currents                                        # MISSION_CURRENT shows the target
+    assert currents.count(1) == repeat + 1
+    assert f.nav.mission.jumps_done == {}                            # counts reset at the end
+    f.run(5.0)
+    np.testing.assert_allclose(f.position, [0.0, 0.0, -4.0], atol=0.6)
+
+
+def test_do_jump_counts_start_again_when_the_mission_is_flown_again():
+    f = KinematicFlight()
+    f.nav.set_mission(jump_mission(1))
+    f.arm()
+    f.nav.start_mission()
+    assert f.run(300.0, until=lambda f: f.nav.mission_state is MissionState.COMPLETE)
+    first = reached(f)
+    f.events.clear()
+    f.nav.start_mission()                                           # a complete mission restarts
+    assert f.run(300.0, until=lambda f: f.nav.mission_state is MissionState.COMPLETE)
+    assert reached(f) == first
+
+
+def test_set_current_onto_a_do_jump_follows_it_without_counting_a_repetition():
+    f = KinematicFlight()
+    f.nav.set_mission(jump_mission(2))
+    f.arm()
+    f.nav.start_mission()
+    assert f.run(60.0, until=lambda f: 2 in reached(f))              # A, B, and the first jump
+    assert f.nav.mission.jumps_done == {3: 1} and f.nav.mission_current == 1
+    f.run(1.0)
+    assert f.nav.set_current(3) is None                              # onto the DO_JUMP, flying
+    assert f.nav.mission_current == 1                                # at once its target
+    assert f.nav.mission.jumps_done == {3: 1}                        # not counted
+    assert f.run(300.0, until=lambda f: f.nav.mission_state is MissionState.COMPLETE)
+    # A, B; A (restarted by the set-current), B; the second repetition; then C
+    assert reached(f) == [0, 1, 2, 1, 2, 1, 2, 4]
+
+
+def test_set_current_onto_a_do_jump_not_flying_keeps_it_until_the_mission_runs():
+    f = KinematicFlight()
+    f.nav.set_mission(jump_mission(0))
+    assert f.nav.set_current(3) is None
+    assert f.nav.mission_current == 3                                # as PX4 reports it
+    f.arm()
+    f.nav.start_mission()
+    f.run(0.1)
+    assert f.nav.mission_current == 4                                # repeat 0: past the jump
+
+
+def test_a_do_jump_past_its_repeats_at_the_end_completes_the_mission():
+    f = KinematicFlight()
+    f.nav.set_mission(jump_mission(1)[:4])                           # ends with the DO_JUMP
+    f.arm()
+    f.nav.start_mission()
+    assert f.run(300.0, until=lambda f: f.nav.mission_state is MissionState.COMPLETE)
+    assert reached(f) == [0, 1, 2, 1, 2]
+    assert f.nav.mode is FlightMode.HOLD
+
+
+def test_do_jump_to_an_item_the_mission_does_not_have_is_refused():
+    f = KinematicFlight()
+    items = jump_mission(1)
+    items[3] = do_item(3, mi.DO_JUMP, 9.0, 1.0)
+    assert "DO_JUMP to item 9" in f.nav.set_mission(items)
+    assert f.nav.mission.total == 0
+
+
+def test_loiter_to_alt_flies_to_its_position_and_altitude_and_set_home_here_moves_home():
+    f = KinematicFlight()
+    f.nav.set_mission([global_item(0, mi.NAV_TAKEOFF, 0.0, 0.0, 3.0),
+                       global_item(1, mi.NAV_LOITER_TO_ALT, 15.0, -5.0, 8.0),
+                       do_item(2, mi.DO_SET_HOME, 1.0),
+                       global_item(3, mi.NAV_WAYPOINT, 0.0, 0.0, 3.0)])
+    f.arm()
+    f.nav.start_mission()
+    assert f.run(120.0, until=lambda f: f.nav.mission_state is MissionState.COMPLETE)
+    assert reached(f) == [0, 1, 2, 3]
+    np.testing.assert_allclose(f.nav.home.ned_m[:2], [15.0, -5.0], atol=2.0)    # where item 1 ended
