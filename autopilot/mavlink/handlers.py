@@ -112,7 +112,10 @@ class GcsHandlers:
         if not self._for_us(msg):
             return []
         handler = self._commands.get(cmd.command)
+        queued = len(self.vehicle.events)
         result = UNSUPPORTED if handler is None else handler(cmd)
+        if result == DENIED and len(self.vehicle.events) == queued:      # every denial says why
+            self.vehicle.refuse(f"{_command_name(cmd.command)} denied: invalid parameters")
         ack = mav.MAVLink_command_ack_message(cmd.command, result, 0, 0, msg.get_srcSystem(),
                                               msg.get_srcComponent())
         return [ack] + (cmd.replies if result == ACCEPTED else [])
@@ -123,32 +126,41 @@ class GcsHandlers:
             return DENIED
         return ACCEPTED
 
+    def _deny(self, reason: str) -> int:
+        """DENIED, with ``reason`` as a STATUSTEXT (WARNING)."""
+        self.vehicle.refuse(reason)
+        return DENIED
+
     def _reply(self, cmd: Command, messages: list) -> int:
         cmd.replies.extend(messages)
         return ACCEPTED
 
     def _arm_disarm(self, c: Command) -> int:
         if c.p(1) not in (0.0, 1.0):
-            return DENIED
+            return self._deny(f"Arm/disarm denied: param1 {c.p(1):g} is not 0 or 1")
         force = c.p(2) in ARM_FORCE_MAGIC
         return self._result(self.vehicle.arm(force=force) if c.p(1) == 1.0 else
                             self.vehicle.disarm(force=force))
 
     def _takeoff(self, c: Command) -> int:
         """Altitude: NaN -> MIS_TAKEOFF_ALT; above home AMSL + 1 m -> AMSL (QGroundControl);
-        else relative to home (MAVProxy, MAVSDK generic) (gcs-expectations.md §9.3)."""
+        else relative to home (MAVProxy, MAVSDK generic) (gcs-expectations.md §9.3).
+        COMMAND_INT in MAV_FRAME_LOCAL_NED: z is the local down, so the climb is to -z above
+        the local origin (home.down_m - z above home)."""
         z = c.p(7)
         if math.isinf(z):
-            return DENIED                   # NaN means "the default altitude"; infinity nothing
+            return self._deny("Takeoff denied: altitude is infinite")   # NaN: the default altitude
         home_alt = self.vehicle.home[2]
-        if c.is_int and c.frame in GLOBAL_RELATIVE:
+        if c.is_int and c.frame == mav.MAV_FRAME_LOCAL_NED:
+            relative = self.vehicle.navigator.home.down_m - z
+        elif c.is_int and c.frame in GLOBAL_RELATIVE:
             relative = z
         elif c.is_int and c.frame in GLOBAL_AMSL or (math.isfinite(z) and z > home_alt + 1.0):
             relative = z - home_alt
         else:
             relative = z
         if math.isfinite(relative) and not 0.0 < relative <= 1000.0:
-            return DENIED
+            return self._deny(f"Takeoff denied: {relative:g} m above home is not in (0, 1000] m")
         return self._result(self.vehicle.takeoff(relative if math.isfinite(relative) else None))
 
     def _pause_continue(self, c: Command) -> int:
@@ -156,14 +168,14 @@ class GcsHandlers:
             return self._result(self.vehicle.set_mode(FlightMode.HOLD))
         if c.p(1) == 1.0:
             return self._result(self.vehicle.set_mode(FlightMode.MISSION))
-        return DENIED
+        return self._deny(f"Pause/continue denied: param1 {c.p(1):g} is not 0 or 1")
 
     def _reposition(self, c: Command) -> int:
         """DO_REPOSITION: COMMAND_INT frames 0/5 AMSL, 3/6 relative; COMMAND_LONG p5/p6 lat/lon
         in degrees, p7 AMSL; NaN keeps the current value; p4 yaw in rad (NaN keeps)."""
         lat, lon, alt = c.p(5), c.p(6), c.p(7)
         if any(math.isinf(v) for v in (lat, lon, alt, c.p(4))):
-            return DENIED                   # NaN keeps the current value; infinity is no value
+            return self._deny("Reposition denied: infinite coordinate")   # NaN keeps the value
         if c.is_int:
             lat, lon = lat * 1e-7, lon * 1e-7
             if (lat, lon) == (0.0, 0.0):
@@ -173,7 +185,7 @@ class GcsHandlers:
             elif c.frame not in GLOBAL_AMSL | GLOBAL_RELATIVE:
                 return UNSUPPORTED
         if (math.isfinite(lat) and not -90 <= lat <= 90) or (math.isfinite(lon) and not -180 <= lon <= 180):
-            return DENIED
+            return self._deny(f"Reposition denied: {lat:g}, {lon:g} is not a latitude and longitude")
         north, east, down = geodetic_to_ned(lat, lon, alt, self.vehicle.origin)
         yaw = c.p(4) if math.isfinite(c.p(4)) else None
         return self._result(self.vehicle.reposition(north, east, down, yaw))
@@ -183,27 +195,34 @@ class GcsHandlers:
         0xFFFF is taken as an already packed custom_mode."""
         main, sub = c.p(2), c.p(3)
         if not math.isfinite(main):
-            return DENIED
+            return self._deny("Set mode denied: main mode is not finite")
         if main > 0xFFFF:
             mode = mode_from_custom_mode(int(main))
         else:
             mode = mode_from_px4(int(main), int(sub) if math.isfinite(sub) else 0)
-        return DENIED if mode is None else self._result(self.vehicle.set_mode(mode))
+        if mode is None:
+            return self._deny(f"Set mode denied: mode {main:g}/{sub:g} not supported")
+        return self._result(self.vehicle.set_mode(mode))
 
     def _set_standard_mode(self, c: Command) -> int:
         mode = mode_from_standard(int(c.p(1))) if math.isfinite(c.p(1)) else None
-        return DENIED if mode is None else self._result(self.vehicle.set_mode(mode))
+        if mode is None:
+            return self._deny(f"Standard mode {c.p(1):g} not supported")
+        return self._result(self.vehicle.set_mode(mode))
 
     def _change_speed(self, c: Command) -> int:
+        """param2: the speed (m/s); -1 no change, -2 back to MPC_XY_CRUISE (PX4)."""
         speed = c.p(2)
-        if speed == -1.0 or (not math.isfinite(speed)):
-            return ACCEPTED if speed == -1.0 else DENIED         # -1: no change
-        return DENIED if speed <= 0.0 else self._result(self.vehicle.set_speed(speed))
+        if speed == -1.0:
+            return ACCEPTED
+        if speed == -2.0 or (math.isfinite(speed) and speed > 0.0):
+            return self._result(self.vehicle.set_speed(speed))
+        return self._deny(f"Change speed denied: {speed:g} m/s")
 
     def _condition_yaw(self, c: Command) -> int:
         angle, direction, relative = c.p(1), c.p(3), c.p(4)
         if not math.isfinite(angle):
-            return DENIED
+            return self._deny("Yaw denied: angle is not finite")
         yaw = math.radians(angle)
         if relative == 1.0:
             yaw = self.vehicle.yaw_rad + (-yaw if direction == -1.0 else yaw)
@@ -217,7 +236,7 @@ class GcsHandlers:
             lat, lon = lat * 1e-7, lon * 1e-7
         if not (math.isfinite(lat) and math.isfinite(lon) and math.isfinite(alt)
                 and -90 <= lat <= 90 and -180 <= lon <= 180):
-            return DENIED
+            return self._deny("Set home denied: not a finite latitude, longitude and altitude")
         return self._result(self.vehicle.set_home((lat, lon, alt)))
 
     def _mission_start(self, c: Command) -> int:
@@ -226,7 +245,7 @@ class GcsHandlers:
 
     def _set_mission_current(self, c: Command) -> int:
         if not math.isfinite(c.p(1)) or c.p(1) < 0:
-            return DENIED
+            return self._deny(f"Set mission current denied: item {c.p(1):g}")
         refused = self.vehicle.set_mission_current(int(c.p(1)))
         if not refused:
             c.replies.extend(self.telemetry.mission_current())
@@ -234,12 +253,12 @@ class GcsHandlers:
 
     def _request_message(self, c: Command) -> int:
         if not math.isfinite(c.p(1)):
-            return DENIED
+            return self._deny("Request message denied: message id is not finite")
         msgid = int(c.p(1))
         if msgid == mav.MAVLINK_MSG_ID_AVAILABLE_MODES:
             index = int(c.p(2)) if math.isfinite(c.p(2)) else 0
             messages = self.telemetry.available_modes(index)
-            return self._reply(c, messages) if messages else DENIED
+            return self._reply(c, messages) if messages else self._deny(f"No available mode {index}")
         entry = mav.mavlink_map.get(msgid)
         builder = self._builders.get(entry.msgname) if entry is not None else None
         if builder is None:
@@ -248,18 +267,20 @@ class GcsHandlers:
 
     def _set_message_interval(self, c: Command) -> int:
         if not (math.isfinite(c.p(1)) and math.isfinite(c.p(2))):
-            return DENIED
+            return self._deny("Message interval denied: not finite")
         entry = mav.mavlink_map.get(int(c.p(1)))
         if entry is None or entry.msgname not in self.scheduler.streams:
             return UNSUPPORTED
         interval = int(c.p(2))
         if interval < -1:
-            return DENIED
+            return self._deny(f"Message interval denied: {interval} us")
         self.scheduler.set_interval(entry.msgname, interval)
         return ACCEPTED
 
     def _autopilot_capabilities(self, c: Command) -> int:
-        return self._reply(c, self.telemetry.autopilot_version()) if c.p(1) == 1.0 else DENIED
+        if c.p(1) != 1.0:
+            return self._deny(f"Capabilities request denied: param1 {c.p(1):g} is not 1")
+        return self._reply(c, self.telemetry.autopilot_version())
 
     # -- modes --------------------------------------------------------------------------------
     def on_SET_MODE(self, msg) -> list:
@@ -341,3 +362,9 @@ class GcsHandlers:
         if msg.target_system != 0 or msg.target_component != 0:
             return []
         return [mav.MAVLink_ping_message(msg.time_usec, msg.seq, msg.get_srcSystem(), msg.get_srcComponent())]
+
+
+def _command_name(command: int) -> str:
+    """MAV_CMD_X's X, or the number."""
+    entry = mav.enums["MAV_CMD"].get(command)
+    return entry.name.removeprefix("MAV_CMD_") if entry is not None else f"Command {command}"

@@ -158,8 +158,12 @@ def test_malformed_frames_and_garbage_are_dropped(flying):
 ])
 def test_bad_command_parameters_are_refused(flying, cmd, params, result):
     sitl, ep, conn, raw = flying
+    drain(conn)
     ack = command(conn, cmd, *params, timeout_s=5)
     assert ack.result == result, (ack, params)
+    if result == M.MAV_RESULT_DENIED:                    # every denial says why (docs/vehicle.md)
+        wait_until(conn, "STATUSTEXT", lambda m: m.severity <= M.MAV_SEVERITY_WARNING, 3,
+                   f"the reason command {cmd} {params} was denied")
     assert_still_flying(sitl, conn, 0.5)
 
 
