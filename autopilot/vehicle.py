@@ -34,7 +34,8 @@ from .params import ParamStore
 SEVERITY_CRITICAL, SEVERITY_WARNING, SEVERITY_INFO = 2, 4, 6
 LOOP_NAMES = ("angular momentum (k_yw)", "attitude (k_eta)", "velocity (k_vI)", "position (k_zeta)")
 GAIN_LOOPS = {"ATT_K_YW": Loop.ANGULAR_MOMENTUM, "ATT_K_ETA": Loop.ATTITUDE,
-              "POS_K_VI": Loop.VELOCITY, "POS_K_ZETA": Loop.POSITION}
+              "POS_K_VI": Loop.VELOCITY, "POS_K_ZETA": Loop.POSITION,
+              "MPC_XY_P": Loop.POSITION}          # PX4's name for POS_K_ZETA
 FLYING = (LandedState.IN_AIR, LandedState.TAKEOFF, LandedState.LANDING)
 
 
@@ -208,6 +209,11 @@ class Vehicle:
     @property
     def yaw_rad(self) -> float:
         return float(self.state.eta_rad[2]) if self.state is not None else 0.0
+
+    @property
+    def thrust_cmd_N(self) -> np.ndarray | None:
+        """The rotor thrust commands of the last step (None while disarmed)."""
+        return self._thrust_cmd_N
 
     @property
     def throttle_fraction(self) -> float:

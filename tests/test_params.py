@@ -7,7 +7,7 @@ import pytest
 
 from airframes import load_airframe
 from autopilot.params import ParamError, ParamStore
-from autopilot.params.definitions import GCS_ONLY
+from autopilot.params.definitions import GCS_ONLY, PARAM_ALIASES
 from autopilot.params.doc import render_markdown
 from autopilot.core import ControllerConfig
 from autopilot.estimation import EstimatorConfig
@@ -50,8 +50,20 @@ def test_every_parameter_reaches_the_controller_or_the_monitor():
         assert d.target in consumed | {GCS_ONLY}, d.name
         if d.target == GCS_ONLY:
             assert d.description.endswith("no effect"), d.name
-    effective = [d.target for d in store.definitions if d.target != GCS_ONLY]
+    effective = [d.target for d in store.definitions if d.target != GCS_ONLY and d.name not in PARAM_ALIASES]
     assert len(effective) == len(set(effective)), "by_target needs one parameter per target"
+    for alias, canonical in PARAM_ALIASES.items():       # one value, two names
+        assert store.definition(alias).target == store.definition(canonical).target
+
+
+def test_an_alias_and_its_parameter_are_one_value():
+    store = ParamStore(load_airframe("starmac"))
+    assert store.get("MPC_XY_P") == store.get("POS_K_ZETA") == 1.5
+    store.set("MPC_XY_P", 1.2)
+    assert store.get("POS_K_ZETA") == 1.2 and store.controller_config().k_zeta == 1.2
+    store.set("POS_K_ZETA", 0.9)
+    assert store.get("MPC_XY_P") == 0.9 and store.names_of("POS_K_ZETA") == ("POS_K_ZETA", "MPC_XY_P")
+    assert store.candidate("MPC_XY_P", 1.1)["POS_K_ZETA"] == 1.1 and store.get("POS_K_ZETA") == 0.9
 
 
 def test_the_estimator_config_is_built_from_the_ekf2_parameters():

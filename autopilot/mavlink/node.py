@@ -32,7 +32,7 @@ from .handlers import GcsHandlers
 from .links import Address, TlogWriter, UdpLink
 from .mission_protocol import MissionProtocol, MissionStore
 from .param_protocol import ParamProtocol
-from .telemetry import DEFAULT_RATES_HZ, Scheduler, VehicleTelemetry, statustext
+from .telemetry import DEFAULT_RATES_HZ, ON_REQUEST, Scheduler, VehicleTelemetry, statustext
 from .translate import actuator_controls, state_from_hil_state_quaternion, state_from_odometry
 
 LOCKSTEP_FLAG = 1
@@ -156,6 +156,8 @@ class AutopilotNode:
             s.add(name, rate_hz, builders[name])
         s.add("SECTOR_STABILITY_STATUS", self.vehicle.params.by_target("sector_rate_hz"), builders[
             "SECTOR_STABILITY_STATUS"])
+        for name in ON_REQUEST:                                 # off until asked for
+            s.add(name, 0.0, builders[name])
         return s
 
     def _param_changed(self, name: str, value) -> None:

@@ -178,7 +178,7 @@ class ParamProtocol:
             self.store.set(name, value)
             if self.on_change is not None:
                 self.on_change(name, value)
-        return [self.param_value(name)]
+        return [self.param_value(n) for n in self.store.names_of(name)]     # and its aliases
 
     def _refused(self, source: tuple[int, int], name: str, error: int, reason: str) -> list:
         """PARAM_ERROR, the unchanged value, and the reason as a STATUSTEXT."""

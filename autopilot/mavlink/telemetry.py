@@ -14,7 +14,8 @@ from typing import Callable
 
 from ..vehicle import Vehicle
 from .dialect import mavlink as mav
-from .translate import euler_to_quaternion, ned_to_geodetic, sector_mirror, sector_status_fields
+from .translate import (actuator_controls, euler_to_quaternion, ned_to_geodetic, sector_mirror,
+                        sector_status_fields)
 
 SENSORS = (mav.MAV_SYS_STATUS_SENSOR_3D_GYRO | mav.MAV_SYS_STATUS_SENSOR_3D_ACCEL
            | mav.MAV_SYS_STATUS_SENSOR_3D_MAG | mav.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE
@@ -28,6 +29,13 @@ DEFAULT_RATES_HZ = {
     "CURRENT_MODE": 0.5, "POSITION_TARGET_LOCAL_NED": 10.0,
 }
 """Streamed by default; SECTOR_STABILITY_STATUS runs at the SEC_RATE_HZ parameter."""
+
+ON_REQUEST = ("SCALED_IMU", "HIGHRES_IMU", "ACTUATOR_OUTPUT_STATUS")
+"""Streams that are off until SET_MESSAGE_INTERVAL asks for them (PX4 scripts do, e.g.
+MAVSDK's ``set_rate_imu``, ``set_rate_scaled_imu``, ``set_rate_actuator_output_status``)."""
+
+G_M_S2 = 9.80665
+"""Standard gravity (PX4's CONSTANTS_ONE_G): SCALED_IMU's milli-g."""
 
 FIRMWARE_VERSION = (1 << 24) | (15 << 16) | (0 << 8) | mav.FIRMWARE_VERSION_TYPE_DEV
 """Announced as 1.15.0 dev: QGroundControl's PX4 plugin warns below 1.4.1 and nags
@@ -85,6 +93,11 @@ def _i32(value: float) -> int:
     return int(max(-2**31, min(2**31 - 1, round(value))))
 
 
+def _i16(value: float) -> int:
+    """An int16 field: rounded, clamped; 0 for a non-finite value."""
+    return int(max(-32768, min(32767, round(value)))) if math.isfinite(value) else 0
+
+
 class VehicleTelemetry:
     """Builders for every message the vehicle sends on its own."""
 
@@ -111,6 +124,8 @@ class VehicleTelemetry:
             "CURRENT_MODE": self.current_mode, "AUTOPILOT_VERSION": self.autopilot_version,
             "POSITION_TARGET_LOCAL_NED": self.position_target_local_ned,
             "SECTOR_STABILITY_STATUS": self.sector,
+            "SCALED_IMU": self.scaled_imu, "HIGHRES_IMU": self.highres_imu,
+            "ACTUATOR_OUTPUT_STATUS": self.actuator_output_status,
         }
 
     # -- identity and health ------------------------------------------------------------------
@@ -209,6 +224,34 @@ class VehicleTelemetry:
         return [mav.MAVLink_gps_raw_int_message(gps.time_usec, gps.fix_type, gps.lat, gps.lon, gps.alt,
                                                 gps.eph, gps.epv, gps.vel, gps.cog,
                                                 gps.satellites_visible)]
+
+    # -- sensors and outputs --------------------------------------------------------------------
+    def highres_imu(self) -> list:
+        """HIGHRES_IMU: the simulator's latest HIL_SENSOR as it came (SI units, body FRD)."""
+        h = self.latest_sensor(mav.MAVLink_hil_sensor_message)
+        if h is None:
+            return []
+        return [mav.MAVLink_highres_imu_message(
+            h.time_usec, h.xacc, h.yacc, h.zacc, h.xgyro, h.ygyro, h.zgyro, h.xmag, h.ymag, h.zmag,
+            h.abs_pressure, h.diff_pressure, h.pressure_alt, h.temperature, h.fields_updated & 0xFFFF, 0)]
+
+    def scaled_imu(self) -> list:
+        """SCALED_IMU: the same sample in its integer units (mG, mrad/s, mgauss, cdegC)."""
+        h = self.latest_sensor(mav.MAVLink_hil_sensor_message)
+        if h is None:
+            return []
+        acc = [_i16(v / G_M_S2 * 1000.0) for v in (h.xacc, h.yacc, h.zacc)]
+        gyro = [_i16(v * 1000.0) for v in (h.xgyro, h.ygyro, h.zgyro)]
+        mag = [_i16(v * 1000.0) for v in (h.xmag, h.ymag, h.zmag)]
+        return [mav.MAVLink_scaled_imu_message(h.time_usec // 1000, *acc, *gyro, *mag,
+                                               _i16(h.temperature * 100.0))]
+
+    def actuator_output_status(self) -> list:
+        """ACTUATOR_OUTPUT_STATUS: the four rotor thrust commands as fractions of Tmax (the
+        HIL_ACTUATOR_CONTROLS values; 0 disarmed), ``active`` the number of outputs (PX4)."""
+        outputs = actuator_controls(self.vehicle.thrust_cmd_N, self.vehicle.config.Tmax_N)[:4]
+        return [mav.MAVLink_actuator_output_status_message(self.vehicle.time_us or 0, len(outputs),
+                                                           outputs + [0.0] * 28)]
 
     def home_position(self) -> list:
         lat, lon, alt = self.vehicle.home

@@ -19,6 +19,12 @@ GCS_ONLY = "gcs_only"
 
 _NO_EFFECT = "accepted for ground-station compatibility, no effect"
 
+PARAM_ALIASES = {"MPC_XY_P": "POS_K_ZETA"}
+"""PX4 names for a paper parameter: one value, two names (setting either sets both, and
+both are echoed; the Corollary 1 gain guard applies to either). The paper has one
+position gain k_zeta for all three axes, PX4 a horizontal one (MPC_XY_P) and a vertical
+one (MPC_Z_P): MPC_XY_P is k_zeta; MPC_Z_P, which would split the axes, is not declared."""
+
 
 def param_definitions(airframe: Airframe) -> tuple[ParamDef, ...]:
     """The parameter table for this airframe (defaults from its file)."""
@@ -33,6 +39,9 @@ def param_definitions(airframe: Airframe) -> tuple[ParamDef, ...]:
                  "f_Ic = k_vI e_v - m g e_D", "Gains", "k_vI"),
         ParamDef("POS_K_ZETA", float, c.k_zeta, 1e-3, 1e2, "1/s", "k_zeta: position loop gain, "
                  "v_d = k_zeta e_zeta", "Gains", "k_zeta"),
+        ParamDef("MPC_XY_P", float, c.k_zeta, 1e-3, 1e2, "1/s", "PX4's position gain: here "
+                 "POS_K_ZETA under PX4's name (one value, two names; the paper's k_zeta acts on "
+                 "all three axes); guarded by Corollary 1 as POS_K_ZETA", "Gains", "k_zeta"),
         # Setpoint conditioning, lead compensator, sigma_c
         ParamDef("SP_V_MAX", float, c.v_max_m_s, 0.05, 20.0, "m/s", "Setpoint rate limiter: maximum "
                  "speed of the position setpoint along the line to the target", "Conditioning",
@@ -80,7 +89,7 @@ def _px4_compatibility() -> tuple[ParamDef, ...]:
         ParamDef("RTL_RETURN_ALT", float, 30.0, 0.0, 150.0, "m", "Return altitude above home: climb "
                  "to it before flying home", g, "rtl_return_alt_m"),
         ParamDef("NAV_ACC_RAD", float, 2.0, 0.05, 200.0, "m", "Default acceptance radius of a "
-                 "waypoint (when its param2 is 0)", g, "acceptance_radius_m"),
+                 "waypoint (when its param2 is 0 or NaN)", g, "acceptance_radius_m"),
         ParamDef("MPC_LAND_SPEED", float, 0.7, 0.1, 5.0, "m/s", "Descent speed when landing", g,
                  "land_speed_m_s"),
         ParamDef("MPC_TKO_SPEED", float, 1.5, 0.1, 5.0, "m/s", "Climb speed during takeoff", g,
@@ -137,6 +146,13 @@ def _px4_compatibility() -> tuple[ParamDef, ...]:
                  f"calibrated; {_NO_EFFECT}", g, GCS_ONLY),
         ParamDef("COM_RC_IN_MODE", int, 1, 0, 4, "", "1: no RC needed (QGC's Radio page is then "
                  f"complete); {_NO_EFFECT}", g, GCS_ONLY),
+        # Set by PX4 test scripts before a flight; no matching behaviour here (yet)
+        ParamDef("SENS_BAR_AUTOCAL", int, 1, 0, 1, "", "PX4: calibrate the offsets between several "
+                 "barometers at boot; this vehicle has one barometer (the estimator estimates its "
+                 f"offset); {_NO_EFFECT}", g, GCS_ONLY),
+        ParamDef("COM_RCL_EXCEPT", int, 0, 0, 15, "", "PX4: RC-loss failsafe exceptions, bitmask: "
+                 "1 Mission, 2 Hold, 4 Offboard, 8 External; declared with PX4's meaning for the "
+                 f"RC-loss failsafe to come (it needs manual control); {_NO_EFFECT}", g, GCS_ONLY),
     )
 
 

@@ -31,6 +31,14 @@ def render_markdown() -> str:
         "`param_id`s (16 characters at most). Types: REAL32 (float) or INT32 (int). Where a",
         "limit differs between airframes it is given for each, in the order of the columns.",
         "",
+        "PX4 names come in three kinds. Most have PX4's meaning and act on the vehicle. Those",
+        "whose description ends in \"no effect\" are accepted and stored for the ground stations",
+        "and scripts that set them, as documented no-ops (this vehicle has no matching",
+        "behaviour). An alias (MPC_XY_P) is PX4's name for a paper parameter: one value, two",
+        "names. A name that is not in this table (PX4's MPC_Z_P, say) is refused at once, never",
+        "by silence: PARAM_ERROR (MAV_PARAM_ERROR_DOES_NOT_EXIST) and a STATUSTEXT, so",
+        "MAVSDK's `set_param_*` fails with DOES_NOT_EXIST instead of timing out.",
+        "",
     ]
     group = None
     for i, d in enumerate(first):

@@ -8,7 +8,7 @@ from airframes import Airframe
 
 from ..core.config import ControllerConfig
 from ..core.stability import Loop, StabilityMonitor
-from .definitions import param_definitions
+from .definitions import PARAM_ALIASES, param_definitions
 from .schema import ParamDef, ParamError
 
 _EPS_TARGETS = {Loop.ANGULAR_MOMENTUM: "eps_yw", Loop.ATTITUDE: "eps_eta",
@@ -23,6 +23,9 @@ class ParamStore:
         self.definitions: tuple[ParamDef, ...] = param_definitions(airframe)
         self._by_name = {d.name: d for d in self.definitions}
         self._values = {d.name: d.default for d in self.definitions}
+        canonical = {name: PARAM_ALIASES.get(name, name) for name in self._by_name}
+        self._same_value = {name: tuple(n for n in self._by_name if canonical[n] == canonical[name])
+                            for name in self._by_name}
 
     def __contains__(self, name: str) -> bool:
         return name in self._by_name
@@ -43,14 +46,22 @@ class ParamStore:
         return self._values[self.definition(name).name]
 
     def set(self, name: str, value: object) -> float | int:
-        """Validate and store a value; raise ParamError (value unchanged) if refused."""
+        """Validate and store a value (under each of its names, :data:`PARAM_ALIASES`); raise
+        ParamError (value unchanged) if refused."""
         checked = self.definition(name).check(value)
-        self._values[name] = checked
+        for same in self._same_value[name]:
+            self._values[same] = checked
         return checked
+
+    def names_of(self, name: str) -> tuple[str, ...]:
+        """Every name this parameter's value goes by: ``name`` first, then its aliases."""
+        self.definition(name)
+        return (name,) + tuple(n for n in self._same_value[name] if n != name)
 
     def candidate(self, name: str, value: object) -> dict[str, float | int]:
         """All values as they would be after this change (validated, not stored)."""
-        return {**self._values, name: self.definition(name).check(value)}
+        checked = self.definition(name).check(value)
+        return {**self._values, **{same: checked for same in self._same_value[name]}}
 
     def controller_config(self, values: dict[str, float | int] | None = None) -> ControllerConfig:
         values = self._values if values is None else values

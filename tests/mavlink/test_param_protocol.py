@@ -271,3 +271,14 @@ def test_other_messages_are_not_answered(store):
 def test_unknown_identity_is_a_programming_error(store):
     with pytest.raises(ValueError, match="identity"):
         ParamProtocol(store, 1, 1, "ardupilot")
+
+
+def test_set_of_an_alias_echoes_both_names_and_is_guarded(store):
+    rec = Recorder()
+    answers = round_trip(protocol(store, "px4", rec).handle(param_set("MPC_XY_P", 1.2, REAL32)))
+    assert [(v.param_id, round(v.param_value, 4)) for v in values(answers)] == [("MPC_XY_P", 1.2),
+                                                                                ("POS_K_ZETA", 1.2)]
+    assert rec.guarded == [("MPC_XY_P", pytest.approx(1.2))] and store.get("POS_K_ZETA") == pytest.approx(1.2)
+    (refused,) = values(round_trip(protocol(store, "px4", Recorder("k >= -1/a")).handle(
+        param_set("MPC_XY_P", 2.0, REAL32))))
+    assert refused.param_value == pytest.approx(1.2) and store.get("POS_K_ZETA") == pytest.approx(1.2)
