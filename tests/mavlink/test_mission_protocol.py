@@ -384,6 +384,14 @@ def test_set_current_calls_back_and_answers_mission_current():
     assert "not in mission mode" in text.text
 
 
+def test_set_current_answers_the_item_the_vehicle_made_current():
+    """A set-current onto a DO_JUMP in flight: MISSION_CURRENT is the jump's target."""
+    vehicle = Vehicle([item_from_int(wire(item_int(s))) for s in range(4)])
+    protocol, _ = make(vehicle, current=lambda: 1)
+    (current,) = send(protocol, mav.MAVLink_mission_set_current_message(1, 1, 3))
+    assert (current.seq, vehicle.current) == (1, [3])
+
+
 @pytest.mark.parametrize("mission_type", [1, 2])
 def test_fence_and_rally_without_a_store_are_empty(mission_type):
     protocol, _ = make()
