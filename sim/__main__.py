@@ -15,12 +15,16 @@ import sys
 from time import monotonic
 
 from airframes import AirframeError, load_airframe
+from mavkit.failures import parse_failure
+from mavkit.sim_params import parse_assignment
 
 from .effects import EFFECTS, parse_effects
+from .failures import SensorFailures
 from .hil_link import HilLink, run_lockstep
 from .hil_messages import STATE_MESSAGES, HilEncoder, Home
 from .pacing import Pacer
 from .simulator import Simulator
+from .world import World
 
 RECORD_COLUMNS = "t,north,east,down,vn,ve,vd,roll,pitch,yaw,p,q,r,landed"
 RECORD_FLUSH_S = 1.0
@@ -81,11 +85,14 @@ def _speed(text: str) -> float:
     return _number(text, lambda v: math.isfinite(v) and v > 0, "a positive factor or 'max'")
 
 
-def _effects(text: str) -> frozenset:
-    try:
-        return parse_effects(text)
-    except ValueError as exc:
-        raise argparse.ArgumentTypeError(str(exc)) from None
+def _checked(parse):
+    """An argparse type from a parser raising ValueError with a one-line reason."""
+    def convert(text: str):
+        try:
+            return parse(text)
+        except ValueError as exc:
+            raise argparse.ArgumentTypeError(str(exc)) from None
+    return convert
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -99,7 +106,7 @@ def _parser() -> argparse.ArgumentParser:
                    default=4560, help="UDP port to bind, 0 = ephemeral (default %(default)s)")
     p.add_argument("--speed", type=_speed, default=1.0,
                    help="sim time <= N x wall time, or 'max' (default 1)")
-    p.add_argument("--effects", type=_effects, default=frozenset(),
+    p.add_argument("--effects", type=_checked(parse_effects), default=frozenset(),
                    help=f"all, none or a list of {','.join(EFFECTS)} (default none)")
     p.add_argument("--seed", type=lambda t: _number(t, lambda v: v >= 0, "an integer >= 0", int),
                    default=0, help="seed of the wind, noise and jitter streams (default 0)")
@@ -121,6 +128,14 @@ def _parser() -> argparse.ArgumentParser:
         t, lambda v: 0 <= v <= 1_000_000, "microseconds 0..1000000", int), default=0, metavar="US",
                    help="poll for the autopilot's answer this long before blocking; for --speed "
                         "max with the autopilot on another core (default 0)")
+    p.add_argument("--fail", type=_checked(parse_failure), action="append", default=[],
+                   metavar="UNIT:INSTANCE:TYPE[@T]",
+                   help="inject a failure at T s of simulation time (default 0), e.g. "
+                        "motor:1:off@30, gps:0:off@12.5, battery:0:wrong@60 (repeatable; "
+                        "see docs/hil-link.md, Failures)")
+    p.add_argument("--param", type=_checked(parse_assignment), action="append", default=[],
+                   metavar="NAME=VALUE",
+                   help="a SIM_* parameter from the start, e.g. SIM_BAT_DRAIN=120 (repeatable)")
     return p
 
 
@@ -207,7 +222,10 @@ def _serve(args) -> int:
         host, port = link.address
         print(f"sim: listening on udp {host}:{port}", flush=True)
         pacer = None if math.isinf(args.speed) else Pacer(args.speed)
-        run_lockstep(sim, link, HilEncoder(args.home, args.state_message), pacer, recorder)
+        failures = SensorFailures(seed=args.seed, home_alt_m=args.home.alt_m)
+        world = World(sim, HilEncoder(args.home, args.state_message, failures=failures),
+                      args.fail, args.param, log=link.log)
+        run_lockstep(world, link, pacer, recorder)
 
 
 def _stop(signum, frame):

@@ -3,8 +3,9 @@
 :class:`HilLink` owns the socket and the autopilot's address (the source of the
 latest valid MAVLink datagram, so a restarted autopilot is picked up), and
 :meth:`HilLink.exchange` sends one step's datagram until the matching
-HIL_ACTUATOR_CONTROLS arrives. :func:`run_lockstep` is the step loop. The
-protocol is specified in ``docs/hil-link.md``.
+HIL_ACTUATOR_CONTROLS arrives, keeping the autopilot's commands to the world that
+arrive meanwhile (:attr:`HilLink.commands`). :func:`run_lockstep` is the step loop
+of a :class:`sim.world.World`. The protocol is specified in ``docs/hil-link.md``.
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ import struct
 import sys
 from time import monotonic, perf_counter
 
-from .hil_messages import HilEncoder, clamp_controls, decode_datagram
+from .hil_messages import clamp_controls, decode_datagram
 
 __all__ = ["HilLink", "run_lockstep", "RESEND_TIMEOUT_S", "MAX_DATAGRAM_BYTES"]
 
@@ -50,12 +51,16 @@ class HilLink:
         once). With the autopilot on another core this saves the ~80-100 us wake-up of
         a blocked process at every step (docs/sitl.md, Speed); a silent autopilot still
         finds the simulator blocked after the window, not spinning.
+
+    :attr:`commands` collects the ``(msgid, payload)`` of the COMMAND_LONG and PARAM_SET
+    frames of every valid datagram received, in arrival order, until the caller takes them.
     """
 
     def __init__(self, host: str, port: int, log=_log, busy_poll_s: float = 0.0):
         self.log = log
         self.busy_poll_s = busy_poll_s
         self.autopilot = None
+        self.commands: list[tuple[int, bytes]] = []
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         try:
             self.sock.bind((host, port))
@@ -124,7 +129,7 @@ class HilLink:
             data, source = self._recvfrom()
         except OSError:
             return []
-        valid, answers = decode_datagram(data)
+        valid, answers = decode_datagram(data, self.commands)
         if valid and source != self.autopilot:
             if self.autopilot is None:
                 self.log(f"autopilot connected from udp {_address(source)}")
@@ -135,18 +140,19 @@ class HilLink:
         return answers
 
 
-def run_lockstep(sim, link: HilLink, encoder: HilEncoder, pacer=None, recorder=None) -> None:
-    """Serve lockstep steps until interrupted (the caller stops it with an exception).
+def run_lockstep(world, link: HilLink, pacer=None, recorder=None) -> None:
+    """Serve lockstep steps of ``world`` (:class:`sim.world.World`) until interrupted (the
+    caller stops it with an exception).
 
     Step ``k`` (``time_usec = k Ts``, ``Ts`` the airframe's control sample time):
-    encode ``sim.measure()``, exchange it for the answering controls, clamp them
-    to [0, 1] (logged once), hold ``controls Tmax`` for ``Ts``, then
-    ``recorder.record(time_usec of the new state, sim)`` and ``pacer.pace(sim time)``.
-    While the autopilot is silent, ``recorder.flush()`` runs at every re-send.
+    exchange ``world.datagram(time_usec)`` for the answering controls, clamp them to
+    [0, 1] (logged once), hand the commands received meanwhile to ``world.handle``,
+    ``world.advance(controls)`` for ``Ts``, then ``recorder.record(time_usec of the new
+    state, sim)`` and ``pacer.pace(sim time)``. While the autopilot is silent,
+    ``recorder.flush()`` runs at every re-send.
     """
-    Ts_s = sim.airframe.control.Ts_s
-    Ts_us = round(Ts_s * 1e6)
-    Tmax_N = sim.airframe.physical.Tmax_N
+    sim = world.sim
+    Ts_us = round(sim.airframe.control.Ts_s * 1e6)
     on_resend = None if recorder is None else recorder.flush
     link.wait_for_autopilot()
     if pacer is not None:
@@ -154,13 +160,16 @@ def run_lockstep(sim, link: HilLink, encoder: HilEncoder, pacer=None, recorder=N
     clamp_logged = False
     time_usec = 0
     while True:
-        datagram = encoder.datagram(time_usec, sim.measure(), sim.wind_ned_m_s)
-        controls, clamped = clamp_controls(link.exchange(datagram, time_usec, on_resend))
+        controls, clamped = clamp_controls(link.exchange(world.datagram(time_usec), time_usec,
+                                                         on_resend))
         if clamped and not clamp_logged:
             link.log(f"clamped controls outside [0, 1] (NaN -> 0) at time_usec {time_usec}; "
                      "logged once")
             clamp_logged = True
-        sim.advance([c * Tmax_N for c in controls], Ts_s)
+        if link.commands:
+            commands, link.commands = link.commands, []
+            world.handle(commands)
+        world.advance(controls)
         time_usec += Ts_us
         if recorder is not None:
             recorder.record(time_usec, sim)

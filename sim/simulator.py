@@ -26,7 +26,7 @@ from .effects import parse_effects
 from .measurement import N_SIGNALS, N_Y, Imu, Measurement
 from .params import C_HELD, C_NEW, N_C, P_WIND_N, make_params
 from .period import run_period, sample_into
-from .state import N_ROTORS, PD, QUATERNION, State
+from .state import N_ROTORS, PD, QUATERNION, T1, State
 from .streams import NormalStream
 from .wind import Wind, initial_gust
 
@@ -89,6 +89,7 @@ class Simulator:
         self._calm = {}                       # n_steps -> zero gust noise, when wind is off
         self._y = vector([0.0] * (2 * N_Y))   # exact, then measured signal vector
         self._seed, self._position, self._yaw, self._hovering = seed, None, None, None
+        self._motor_gain = None               # None: every rotor whole (see motor_gain)
         self.reset(seed, initial_position_ned_m, initial_yaw_rad, start_hovering)
 
     # ---- initial conditions -------------------------------------------------------------
@@ -152,11 +153,15 @@ class Simulator:
         """Hold the rotor thrust commands (N, rotors 1..4) for ``duration_s``.
 
         ``duration_s`` must be a whole number of physics steps. Commands are
-        saturated to ``[0, Tmax]`` by the rotor model (eq. 17).
+        saturated to ``[0, Tmax]`` by the rotor model (eq. 17); a failed rotor's
+        saturated command is scaled by its :attr:`motor_gain`.
         """
         cmd = _floats(thrust_cmd_N)
         if len(cmd) != N_ROTORS or not all(map(math.isfinite, cmd)):
             raise ValueError(f"thrust_cmd_N must be {N_ROTORS} finite values, got {thrust_cmd_N!r}")
+        if self._motor_gain is not None:
+            Tmax = self.airframe.physical.Tmax_N
+            cmd = [g * min(max(c, 0.0), Tmax) for c, g in zip(cmd, self._motor_gain)]
         n = self._steps_in(duration_s)
         self._cmd[C_NEW:C_NEW + N_ROTORS] = cmd
         n_late = 0
@@ -237,6 +242,27 @@ class Simulator:
         if not self._wind_on:
             return (0.0, 0.0, 0.0)
         return tuple(float(self._p[P_WIND_N + i] + self._gust[i]) for i in range(3))
+
+    @property
+    def motor_gain(self) -> tuple[float, ...]:
+        """The fraction of its command each rotor (1 front, 2 right, 3 back, 4 left) turns into
+        thrust: 1 whole, 0 failed off (its command is 0 into the rotor lag of eq. 17), in
+        between a weak motor. Applied to the saturated commands of each :meth:`advance`;
+        :meth:`reset` keeps it."""
+        return (1.0,) * N_ROTORS if self._motor_gain is None else self._motor_gain
+
+    @motor_gain.setter
+    def motor_gain(self, gains) -> None:
+        gains = tuple(float(g) for g in gains)
+        if len(gains) != N_ROTORS or not all(0.0 <= g <= 1.0 for g in gains):
+            raise ValueError(f"motor_gain must be {N_ROTORS} values in [0, 1], got {gains!r}")
+        self._motor_gain = None if gains == (1.0,) * N_ROTORS else gains
+
+    @property
+    def rotor_thrust_N(self) -> list[float]:
+        """The thrust each rotor produces now (the rotor-lag states T_1..T_4 of eq. 17, after the
+        saturation and any motor failure), N."""
+        return to_list(self._x[T1:T1 + N_ROTORS])
 
     @property
     def thrust_command_N(self) -> tuple[float, ...]:

@@ -137,7 +137,7 @@ def test_silent_until_the_autopilot_speaks_then_sends_t0(launch):
         peer.receive(timeout_s=0.3)
     peer.heartbeat()
     msgs = peer.receive()
-    assert set(msgs) == {"HIL_SENSOR", "ODOMETRY", "HIL_GPS"}
+    assert set(msgs) == {"HIL_SENSOR", "ODOMETRY", "HIL_GPS", "BATTERY_STATUS"}
     sensor, odom, gps = msgs["HIL_SENSOR"], msgs["ODOMETRY"], msgs["HIL_GPS"]
     assert sensor.time_usec == odom.time_usec == gps.time_usec == 0
     assert sensor.get_srcSystem() == 1
@@ -207,7 +207,7 @@ def test_hil_state_quaternion_reports_home_plus_ned(launch):
                        "--start-ned", "10,-20,-5", "--home", "47.0,8.0,400")
     peer.heartbeat()
     msgs = peer.receive()
-    assert set(msgs) == {"HIL_SENSOR", "HIL_STATE_QUATERNION", "HIL_GPS"}
+    assert set(msgs) == {"HIL_SENSOR", "HIL_STATE_QUATERNION", "HIL_GPS", "BATTERY_STATUS"}
     hsq, gps = msgs["HIL_STATE_QUATERNION"], msgs["HIL_GPS"]
     lat = round((47.0 + math.degrees(10.0 / EARTH_RADIUS_M)) * 1e7)
     lon = round((8.0 + math.degrees(-20.0 / (EARTH_RADIUS_M * math.cos(math.radians(47.0)))))
@@ -311,6 +311,10 @@ def test_speed_factor_paces_sim_time(launch):
     ("--airframe", "starmac", "--state-message", "hil_state"),
     ("--airframe", "starmac", "--busy-poll-us", "-1"),
     ("--effects", "none"),
+    ("--airframe", "starmac", "--fail", "motor:9:off"),
+    ("--airframe", "starmac", "--fail", "gps:0:off@soon"),
+    ("--airframe", "starmac", "--param", "SIM_BAT_DRAIN=0"),
+    ("--airframe", "starmac", "--param", "SIM_NOPE=1"),
 ])
 def test_bad_arguments_exit_2_with_one_line(args):
     env = dict(os.environ, SECTORPILOT_NO_NUMBA="1", PYTHONPATH=str(REPO))
@@ -318,6 +322,49 @@ def test_bad_arguments_exit_2_with_one_line(args):
                           capture_output=True, text=True, timeout=30)
     assert done.returncode == 2 and done.stdout == ""
     assert done.stderr.startswith("sim: error: ") and done.stderr.count("\n") == 1
+
+
+def test_fail_motor_1_off_at_half_a_second_drops_the_front(launch):
+    sim, peer = launch(*HOVERING_AT_1M, "--fail", "motor:1:off@0.5")
+    peer.heartbeat()
+    at_fail = peer.fly(50, [HOVER] * 4)["ODOMETRY"]
+    assert at_fail.time_usec == 500_000 and at_fail.z == pytest.approx(-1.0, abs=1e-6)
+    assert at_fail.q == pytest.approx([1.0, 0.0, 0.0, 0.0], abs=1e-9)
+    peer.answer(at_fail.time_usec, [HOVER] * 4)
+    later = peer.fly(29, [HOVER] * 4)["ODOMETRY"]
+    assert later.time_usec == 800_000
+    assert later.z > -0.95 and later.vz > 0.3 and later.q[2] < -0.05    # sinking, nose down
+    rc, err = sim.stop()
+    assert rc == 0 and "sim: failure motor:1:off@0.5" in err and "Traceback" not in err
+
+
+def test_failure_commands_and_sim_params_over_the_link(launch):
+    """MAV_CMD_INJECT_FAILURE (GPS off) and a PARAM_SET in the datagram of step 0's answer:
+    applied from step 1, answered in step 1's datagram."""
+    sim, peer = launch(*HOVERING_AT_1M, "--param", "SIM_GPS_USED=3")
+    peer.heartbeat()
+    first = peer.receive()
+    assert first["HIL_GPS"].fix_type == 0 and first["HIL_GPS"].satellites_visible == 3
+    assert first["BATTERY_STATUS"].battery_remaining == 100
+    mav = peer.mav
+    commands = (mav.command_long_encode(0, 0, mavlink.MAV_CMD_INJECT_FAILURE, 0,
+                                        mavlink.FAILURE_UNIT_SENSOR_GPS, mavlink.FAILURE_TYPE_OFF,
+                                        0, 0, 0, 0, 0).pack(mav)
+                + mav.param_set_encode(0, 0, b"SIM_BAT_DRAIN", 20.0,
+                                       mavlink.MAV_PARAM_TYPE_REAL32).pack(mav))
+    answer = mav.hil_actuator_controls_encode(0, [HOVER] * 4 + [0.0] * 12, 129, 1).pack(mav)
+    peer.send_raw(commands + answer)
+    peer.last_answer = (0, [HOVER] * 4)
+    second = peer.fly(0, [HOVER] * 4)
+    ack, value = second["COMMAND_ACK"], second["PARAM_VALUE"]
+    assert (ack.command, ack.result) == (mavlink.MAV_CMD_INJECT_FAILURE, mavlink.MAV_RESULT_ACCEPTED)
+    assert ack.get_srcSystem() == 1 and ack.get_srcComponent() == mavlink.MAV_COMP_ID_SYSTEM_CONTROL
+    assert (value.param_id, value.param_value) == ("SIM_BAT_DRAIN", 20.0)
+    assert math.isnan(second["ODOMETRY"].x) and math.isfinite(second["ODOMETRY"].z)
+    peer.answer(TS_US, [HOVER] * 4)
+    msgs = peer.fly(18, [HOVER] * 4)                     # t = 0.2 s: no fix sent
+    assert msgs["HIL_SENSOR"].time_usec == 200_000 and "HIL_GPS" not in msgs
+    assert "COMMAND_ACK" not in msgs and msgs["BATTERY_STATUS"].battery_remaining == 99
 
 
 class FakeClock:
