@@ -60,6 +60,8 @@ class SitlOptions:
     gcs_local_port: int | None = None
     api_local_port: int | None = None
     pin_cpu: str = "auto"                               # auto | none | N | A,B
+    fail: list[str] = field(default_factory=list)       # the simulator's --fail specs
+    sim_params: list[str] = field(default_factory=list)  # the simulator's --param NAME=VALUE
 
     def port(self, explicit: int | None, base: int) -> int:
         return base + self.instance if explicit is None else explicit
@@ -208,6 +210,8 @@ class Sitl:
             sim_argv.append("--start-hovering")
         if o.record:
             sim_argv += ["--record", str(o.record)]
+        sim_argv += [a for spec in o.fail for a in ("--fail", spec)]
+        sim_argv += [a for value in o.sim_params for a in ("--param", value)]
         try:
             self.sim = _Child("simulator", sim_argv, self.echo)
             hil_port = int(self.sim.wait_for(r"sim: listening on udp [\d.]+:(\d+)", READY_TIMEOUT_S).group(1))

@@ -33,6 +33,11 @@ def add_parser(sub) -> None:
                    help="fly a scripted flight from a hover at its start point (as `verify` does)")
     g.add_argument("--state-message", choices=("odometry", "hil_state_quaternion"), default="odometry")
     g.add_argument("--record", type=Path, metavar="CSV", help="the simulator writes the true trajectory here")
+    g.add_argument("--fail", action="append", default=[], metavar="UNIT:INSTANCE:TYPE[@T]",
+                   help="the simulator injects this failure at T s of simulation time, e.g. "
+                        "motor:1:off@30 (repeatable; docs/hil-link.md, Failures)")
+    g.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
+                   help="a simulator SIM_* parameter, e.g. SIM_BAT_DRAIN=120 (repeatable)")
     g.add_argument("--pin-cpu", default="auto", metavar="auto|none|N|A,B",
                    help="core placement: auto (at --speed max: one core each, polling, on two "
                         "cores; both on one core otherwise), none, both on core N, or the "
@@ -46,6 +51,8 @@ def add_parser(sub) -> None:
 def _validate(args) -> None:
     from airframes import AirframeError, load_airframe
     from autopilot.flights import FlightError, load_flight
+    from mavkit.failures import parse_failure
+    from mavkit.sim_params import parse_assignment
     from sim import parse_effects
 
     from .cli import UsageError
@@ -56,6 +63,13 @@ def _validate(args) -> None:
             load_flight(args.flight)
     except (AirframeError, FlightError, ValueError) as exc:
         raise UsageError(str(exc)) from None
+    for option, parse, values in (("--fail", parse_failure, args.fail),
+                                  ("--param", parse_assignment, args.param)):
+        for value in values:
+            try:
+                parse(value)
+            except ValueError as exc:
+                raise UsageError(f"{option}: {exc}") from None
     if args.speed != "max":
         try:
             if float(args.speed) <= 0:
@@ -80,6 +94,7 @@ def run(args: argparse.Namespace) -> int:
         airframe=args.airframe, speed=args.speed, instance=args.instance, home=args.home, gcs=args.gcs,
         log_dir=args.log_dir, effects=args.effects, seed=args.seed, flight=args.flight,
         state_message=args.state_message, record=args.record, pin_cpu=args.pin_cpu,
+        fail=args.fail, sim_params=args.param,
         hil_port=args.hil_port, gcs_port=args.gcs_port, api_port=args.api_port,
         gcs_local_port=args.gcs_local_port, api_local_port=args.api_local_port)
     sitl = Sitl(options, echo=True)
