@@ -4,12 +4,14 @@ One place for what each FAILURE_TYPE does (docs/hil-link.md, *Failures*; the
 combinations modelled are :data:`mavkit.failures.SIMULATED`):
 
 - :class:`FailureChannel`: one sensor reading (a tuple of floats) under a FAILURE_TYPE,
-  whatever produced it (today the simulator's measurement, later the sensor models of
-  ``sim/sensors.py``, which call :meth:`FailureChannel.apply` on their samples).
+  whatever produced it (today the simulator's measurement; the sensor models of
+  ``sim/sensors.py`` have the same semantics in ``_Sensor._emit``, latency included).
 - :class:`SensorFailures`: the channels of the gyro, accelerometer, magnetometer,
   barometer and GPS, and of the state message's fields that those sensors observe
   (ODOMETRY: position and velocity by GPS, then baro for the vertical; attitude and
-  rates by the gyro). :class:`sim.hil_messages.HilEncoder` applies them.
+  rates by the gyro), with the sensor models' magnitudes (:class:`sim.sensors.SensorParams`:
+  each sensor's range for GARBAGE, its ``wrong_scale``/``wrong_offset``, and
+  :class:`sim.sensors.FailureEffects`). :class:`sim.hil_messages.HilEncoder` applies them.
 - :class:`Failures`: MAV_CMD_INJECT_FAILURE semantics for the whole world (motor gains
   into the plant, sensors, battery), and the ``--fail`` schedule.
 
@@ -22,11 +24,9 @@ from __future__ import annotations
 
 import math
 from collections import deque
-from dataclasses import dataclass
 
 import numpy as np
 
-from airframes import G_M_S2
 from mavkit.failures import (ACCEL, BARO, BATTERY, GARBAGE, GPS, GYRO, INSTANCES,
                              INTERMITTENT, MAG, MOTOR, OFF, OK, SENSORS, SLOW, STUCK, TYPE_NAMES,
                              WRONG, FailureSpec, simulated)
@@ -34,37 +34,17 @@ from mavkit.geo import PX4_SITL_HOME
 from mavkit.sim_params import BY_NAME
 
 from .atmosphere import isa_altitude_m, isa_baro
+from .sensors import BARO_TEMPERATURE_RANGE_DEGC, GPS_MIN_SATELLITES, FailureEffects, SensorParams
 
-__all__ = ["FailureEffects", "FailureChannel", "SensorFailures", "Failures", "GPS_MIN_SATELLITES"]
-
-GPS_MIN_SATELLITES = 4
-"""Fewer satellites used (SIM_GPS_USED) than this: no fix (PX4 ``sensor_gps_sim``)."""
+__all__ = ["MOTOR_WRONG_GAIN", "FailureChannel", "SensorFailures", "Failures", "GPS_MIN_SATELLITES"]
 
 _SPAWN_KEY = 32
 """First spawn key of the channels' generators (the simulator's streams use 0..2, the
 sensor models 16..25)."""
 
 
-@dataclass(frozen=True)
-class FailureEffects:
-    """The magnitudes of the failures (the sensor models' defaults where they have one)."""
-
-    motor_wrong_gain: float = 0.5                       # MOTOR WRONG: this fraction of the thrust
-    gps_wrong_offset_ned_m: tuple[float, float, float] = (50.0, 0.0, 0.0)
-    gps_garbage_radius_m: float = 1000.0                # GARBAGE: uniform in +-radius per axis
-    gps_garbage_speed_m_s: float = 50.0
-    gyro_wrong_offset_rad_s: tuple[float, float, float] = (0.1, 0.0, 0.0)
-    gyro_range_rad_s: float = math.radians(2000.0)
-    accel_wrong_offset_m_s2: tuple[float, float, float] = (1.0, 0.0, 0.0)
-    accel_range_m_s2: float = 16.0 * G_M_S2
-    mag_wrong_scale: float = -1.0                       # the field reversed
-    mag_range_gauss: float = 8.1
-    baro_wrong_offset_hPa: float = 10.0                 # about 83 m low at sea level
-    baro_range_hPa: tuple[float, float] = (10.0, 1200.0)
-    baro_temperature_range_degC: tuple[float, float] = (-40.0, 85.0)
-    slow_factor: int = 5                                # SLOW: one sample in this many
-    delayed_s: float = 0.5                              # DELAYED: this much older
-    drop_probability: float = 0.5                       # INTERMITTENT: chance a sample is lost
+MOTOR_WRONG_GAIN = 0.5
+"""MOTOR WRONG: the rotor turns this fraction of its command into thrust."""
 
 
 class FailureChannel:
@@ -73,16 +53,19 @@ class FailureChannel:
     :meth:`apply` takes each fresh sample and returns what is delivered instead, or None
     for no sample: OK the sample; OFF None; STUCK the first sample after the failure
     began, repeated; GARBAGE uniform in ``[lo, hi]`` per element; WRONG
-    ``wrong_scale * value + wrong_offset``; SLOW one sample in ``slow_factor``; DELAYED
+    ``wrong_scale * value + wrong_offset`` (the scale a number or one per element); SLOW
+    one sample in ``slow_factor``; DELAYED
     the sample of ``delayed_s`` earlier (None until there is one); INTERMITTENT each
     sample lost with ``drop_probability``. Setting :attr:`failure` to a new type starts it
     afresh (a repeated command changes nothing).
     """
 
-    def __init__(self, lo, hi, wrong_offset, wrong_scale: float = 1.0,
+    def __init__(self, lo, hi, wrong_offset, wrong_scale=1.0,
                  effects: FailureEffects = FailureEffects(), rng: np.random.Generator | None = None):
         self.lo, self.hi = np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
-        self.wrong_offset, self.wrong_scale = tuple(wrong_offset), wrong_scale
+        self.wrong_offset = tuple(wrong_offset)
+        self.wrong_scale = ((float(wrong_scale),) * len(self.wrong_offset)
+                            if isinstance(wrong_scale, (int, float)) else tuple(wrong_scale))
         self.effects = effects
         self._rng = rng if rng is not None else np.random.default_rng(0)
         self._delay_us = round(effects.delayed_s * 1e6)
@@ -107,11 +90,11 @@ class FailureChannel:
             self._failure = failure_type
             self._restart()
 
-    def configure(self, failure_type: int, wrong_offset) -> None:
-        """Set the failure and the WRONG offset together (restarts if either changes)."""
-        wrong_offset = tuple(wrong_offset)
-        if wrong_offset != self.wrong_offset:
-            self.wrong_offset = wrong_offset
+    def configure(self, failure_type: int, wrong_scale, wrong_offset) -> None:
+        """Set the failure and WRONG's scale and offset together (restarts if any changes)."""
+        wrong_scale, wrong_offset = tuple(wrong_scale), tuple(wrong_offset)
+        if (wrong_scale, wrong_offset) != (self.wrong_scale, self.wrong_offset):
+            self.wrong_scale, self.wrong_offset = wrong_scale, wrong_offset
             self._failure = OK
         self.failure = failure_type
 
@@ -129,8 +112,7 @@ class FailureChannel:
         if failure == GARBAGE:
             return tuple(self._rng.uniform(self.lo, self.hi).tolist())
         if failure == WRONG:
-            s = self.wrong_scale
-            return tuple(s * v + o for v, o in zip(values, self.wrong_offset))
+            return tuple(s * v + o for v, s, o in zip(values, self.wrong_scale, self.wrong_offset))
         if failure == SLOW:
             self._count += 1
             return values if (self._count - 1) % self.effects.slow_factor == 0 else None
@@ -165,32 +147,39 @@ class SensorFailures:
     ``active`` is False while everything works (the encoder then takes its fast path).
     """
 
-    def __init__(self, effects: FailureEffects = FailureEffects(), seed: int = 0,
+    def __init__(self, params: SensorParams = SensorParams(), seed: int = 0,
                  home_alt_m: float = PX4_SITL_HOME[2]):
-        self.effects = e = effects
+        self.params = params
         keys = iter(range(_SPAWN_KEY, _SPAWN_KEY + 8))
 
-        def channel(lo, hi, offset, scale=1.0):
+        def channel(lo, hi, scale, offset):
             rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(next(keys),)))
-            return FailureChannel(lo, hi, offset, scale, e, rng)
+            return FailureChannel(lo, hi, offset, scale, params.failure, rng)
 
-        r, a, m = e.gyro_range_rad_s, e.accel_range_m_s2, e.mag_range_gauss
-        R, V = e.gps_garbage_radius_m, e.gps_garbage_speed_m_s
-        on, oe, od = e.gps_wrong_offset_ned_m
-        (p_lo, p_hi), (t_lo, t_hi) = e.baro_range_hPa, e.baro_temperature_range_degC
-        self.gyro = channel((-r,) * 3, (r,) * 3, e.gyro_wrong_offset_rad_s)
-        self.accel = channel((-a,) * 3, (a,) * 3, e.accel_wrong_offset_m_s2)
-        self.mag = channel((-m,) * 3, (m,) * 3, (0.0,) * 3, e.mag_wrong_scale)
-        self.baro = channel((p_lo, t_lo), (p_hi, t_hi), (e.baro_wrong_offset_hPa, 0.0))
-        self.gps = channel((-R, -R, -R, -V, -V, -V), (R, R, R, V, V, V), (on, oe, od, 0.0, 0.0, 0.0))
-        self.horizontal = channel((-R, -R, -V, -V), (R, R, V, V), (on, oe, 0.0, 0.0))
-        self.vertical = channel((-R, -V), (R, V), (0.0, 0.0))
+        gyro, accel, mag, baro, gps = params.gyro, params.accel, params.mag, params.baro, params.gps
+        r, a, m = gyro.range_rad_s, accel.range_m_s2, mag.range_gauss
+        R, V = gps.garbage_radius_m, gps.garbage_speed_m_s
+        on, oe, od = gps.wrong_offset_ned_m
+        (p_lo, p_hi), (t_lo, t_hi) = baro.range_hPa, BARO_TEMPERATURE_RANGE_DEGC
+        self.gyro = channel((-r,) * 3, (r,) * 3, gyro.wrong_scale, gyro.wrong_offset_rad_s)
+        self.accel = channel((-a,) * 3, (a,) * 3, accel.wrong_scale, accel.wrong_offset_m_s2)
+        self.mag = channel((-m,) * 3, (m,) * 3, mag.wrong_scale, mag.wrong_offset_gauss)
+        self.baro = channel((p_lo, t_lo), (p_hi, t_hi), (baro.wrong_scale, 1.0),
+                            (baro.wrong_offset_hPa, 0.0))
+        self.gps = channel((-R, -R, -R, -V, -V, -V), (R, R, R, V, V, V), gps.wrong_scale,
+                           (on, oe, od, 0.0, 0.0, 0.0))
+        self.horizontal = channel((-R, -R, -V, -V), (R, R, V, V), gps.wrong_scale, (on, oe, 0.0, 0.0))
+        self.vertical = channel((-R, -V), (R, V), 1.0, (0.0, 0.0))
         self.attitude = channel((-1.0,) * 4 + (-r,) * 3, (1.0,) * 4 + (r,) * 3,
-                                (0.0,) * 4 + tuple(e.gyro_wrong_offset_rad_s))
+                                (1.0,) * 4 + (gyro.wrong_scale,) * 3,
+                                (0.0,) * 4 + tuple(gyro.wrong_offset_rad_s))
         self.by_unit = {GYRO: self.gyro, ACCEL: self.accel, MAG: self.mag, BARO: self.baro,
                         GPS: self.gps}
+        # the vertical channel when it follows the GPS, or the baro (its offset as a height)
+        self._vertical_gps = ((gps.wrong_scale,) * 2, (od, 0.0))
         p_home = isa_baro(home_alt_m)[0]
-        self._baro_wrong_down_m = home_alt_m - isa_altitude_m(p_home + e.baro_wrong_offset_hPa)
+        self._vertical_baro = ((1.0, 1.0), (home_alt_m - isa_altitude_m(p_home + baro.wrong_offset_hPa),
+                                            0.0))
         self.gps_satellites = BY_NAME["SIM_GPS_USED"].default
         self.active = False
 
@@ -214,11 +203,11 @@ class SensorFailures:
         baro = self.baro.failure
         self.horizontal.failure = gps
         if gps == OK or baro == OK:
-            self.vertical.configure(OK, self.vertical.wrong_offset)
+            self.vertical.failure = OK
         elif gps != OFF:
-            self.vertical.configure(gps, (self.effects.gps_wrong_offset_ned_m[2], 0.0))
+            self.vertical.configure(gps, *self._vertical_gps)
         else:
-            self.vertical.configure(baro, (self._baro_wrong_down_m, 0.0))
+            self.vertical.configure(baro, *self._vertical_baro)
         self.attitude.failure = self.gyro.failure
         self.active = not self.gps_fix or any(c.failure != OK for c in self.by_unit.values())
 
@@ -243,7 +232,7 @@ class Failures:
     ----------
     sim : sim.Simulator
         The plant: a MOTOR failure sets its :attr:`~sim.Simulator.motor_gain` (OFF 0, WRONG
-        ``motor_wrong_gain``, OK 1; instance 0 = every rotor, else rotor 1 front, 2 right,
+        :data:`MOTOR_WRONG_GAIN`, OK 1; instance 0 = every rotor, else rotor 1 front, 2 right,
         3 back, 4 left).
     sensors : SensorFailures
     battery : sim.battery.Battery
@@ -277,7 +266,7 @@ class Failures:
         if not simulated(unit, failure_type, instance):
             return False
         if unit == MOTOR:
-            gain = {OK: 1.0, OFF: 0.0, WRONG: self.sensors.effects.motor_wrong_gain}[failure_type]
+            gain = {OK: 1.0, OFF: 0.0, WRONG: MOTOR_WRONG_GAIN}[failure_type]
             for i in range(INSTANCES[MOTOR]) if instance == 0 else (instance - 1,):
                 self.motor_gain[i] = gain
             self.sim.motor_gain = self.motor_gain

@@ -31,8 +31,9 @@ from mavkit.geo import PX4_SITL_HOME, ned_to_geodetic
 
 from .atmosphere import isa_altitude_m, isa_baro
 from .attitude import ned_to_body
-from .failures import GPS_MIN_SATELLITES, SensorFailures
+from .failures import SensorFailures
 from .measurement import Measurement
+from .sensors import GPS_FIX_3D, GPS_FIX_NONE, GPS_MIN_SATELLITES, GPS_NO_FIX_ACCURACY_M
 
 __all__ = ["SYSTEM_ID", "COMPONENT_ID", "STATE_MESSAGES", "GPS_PERIOD_US", "FIELDS_UPDATED",
            "EARTH_FIELD_NED_GAUSS", "STANDARD_GRAVITY_M_S2", "Home", "HilEncoder", "isa_baro",
@@ -55,8 +56,8 @@ STANDARD_GRAVITY_M_S2 = 9.80665
 
 GPS_EPH = GPS_EPV = 100
 """HDOP and VDOP x 100 (1.0); PX4 reads the same numbers as accuracy in cm (1 m)."""
-GPS_NO_FIX_DOP = 10000
-"""HDOP and VDOP x 100 without a fix (100, as PX4's ``sensor_gps_sim``)."""
+GPS_NO_FIX_DOP = round(GPS_NO_FIX_ACCURACY_M * 100)
+"""HDOP and VDOP x 100 without a fix: 100, read by PX4 as 100 m (``sensor_gps_sim``)."""
 _NAN3 = (math.nan,) * 3
 
 _ODOMETRY = mavlink.MAVLink_odometry_message
@@ -235,9 +236,9 @@ class HilEncoder:
         cog_cdeg = 65535 if vel_cm_s == 0 else round(100.0 * math.degrees(math.atan2(ve, vn))) % 36000
         satellites = self.failures.gps_satellites
         if satellites >= GPS_MIN_SATELLITES:
-            fix, eph, epv = mavlink.GPS_FIX_TYPE_3D_FIX, GPS_EPH, GPS_EPV
+            fix, eph, epv = GPS_FIX_3D, GPS_EPH, GPS_EPV
         else:
-            fix, eph, epv = 0, GPS_NO_FIX_DOP, GPS_NO_FIX_DOP        # "0-1: no fix", 0 as PX4
+            fix, eph, epv = GPS_FIX_NONE, GPS_NO_FIX_DOP, GPS_NO_FIX_DOP
         return self.writer.frame(mavlink.MAVLink_hil_gps_message, time_usec,
                                  _i32(lat * 1e7), _i32(lon * 1e7), _i32(alt_m * 1000.0),
                                  eph, epv, vel_cm_s, _i16(vn * 100.0), _i16(ve * 100.0),

@@ -12,7 +12,7 @@ with the default of a real part (sources in ``docs/estimation.md``):
 - :class:`MagParams`: an HMC5883L-class magnetometer (2 mG noise floor) in the World
   Magnetic Model's earth field at the home position (``pygeomag``, WMM2025).
 - :class:`BaroParams`: an MS5611-class barometer (0.012 mbar at OSR 4096) on the ISA
-  model of :func:`sim.hil_messages.isa_baro`, with a slow Gauss-Markov drift.
+  model of :func:`sim.atmosphere.isa_baro`, with a slow Gauss-Markov drift.
 - :class:`GpsParams`: a u-blox M8-class receiver: 5 Hz, 110 ms latency, a
   Gauss-Markov position error sized to the 2.5 m CEP, white velocity noise.
 
@@ -39,10 +39,14 @@ from typing import NamedTuple
 import numpy as np
 from pymavlink.dialects.v20 import common as mavlink
 
+from mavkit.failures import (DELAYED as FAILURE_DELAYED, GARBAGE as FAILURE_GARBAGE,
+                             INTERMITTENT as FAILURE_INTERMITTENT, OFF as FAILURE_OFF,
+                             OK as FAILURE_OK, SLOW as FAILURE_SLOW, STUCK as FAILURE_STUCK,
+                             WRONG as FAILURE_WRONG)
 from mavkit.geo import PX4_SITL_HOME
 
+from .atmosphere import isa_altitude_m, isa_baro
 from .attitude import ned_to_body
-from .hil_messages import isa_baro
 from .measurement import Y_BODY_RATE, Y_POSITION, Y_QUATERNION, Y_SPECIFIC_FORCE, Y_VELOCITY
 from .streams import NormalStream
 
@@ -52,14 +56,6 @@ __all__ = ["FAILURE_OK", "FAILURE_OFF", "FAILURE_STUCK", "FAILURE_GARBAGE", "FAI
            "GpsReading", "SensorReadings", "Sensors", "earth_field_ned_gauss", "isa_altitude_m",
            "GPS_FIX_NONE", "GPS_FIX_3D", "GPS_MIN_SATELLITES"]
 
-FAILURE_OK = mavlink.FAILURE_TYPE_OK
-FAILURE_OFF = mavlink.FAILURE_TYPE_OFF
-FAILURE_STUCK = mavlink.FAILURE_TYPE_STUCK
-FAILURE_GARBAGE = mavlink.FAILURE_TYPE_GARBAGE
-FAILURE_WRONG = mavlink.FAILURE_TYPE_WRONG
-FAILURE_SLOW = mavlink.FAILURE_TYPE_SLOW
-FAILURE_DELAYED = mavlink.FAILURE_TYPE_DELAYED
-FAILURE_INTERMITTENT = mavlink.FAILURE_TYPE_INTERMITTENT
 _FAILURE_TYPES = range(FAILURE_OK, FAILURE_INTERMITTENT + 1)
 
 GPS_FIX_NONE = 0
@@ -70,6 +66,9 @@ GPS_MIN_SATELLITES = 4
 """Fewer satellites used than this: no fix (PX4 ``sensor_gps_sim``)."""
 GPS_NO_FIX_ACCURACY_M = 100.0
 """eph, epv and speed accuracy reported without a fix (PX4 ``sensor_gps_sim``)."""
+
+BARO_TEMPERATURE_RANGE_DEGC = (-40.0, 85.0)
+"""The barometer's temperature range (GARBAGE draws from it)."""
 
 _G = 9.80665
 _SENSOR_SPAWN_KEY = 16
@@ -288,12 +287,6 @@ def earth_field_ned_gauss(lat_deg: float, lon_deg: float, alt_m: float,
     return result.x * 1e-5, result.y * 1e-5, result.z * 1e-5      # nT -> gauss
 
 
-def isa_altitude_m(pressure_hPa: float) -> float:
-    """The altitude AMSL of a pressure in the ISA troposphere: the inverse of
-    :func:`sim.hil_messages.isa_baro`."""
-    return (1.0 - (max(pressure_hPa, 0.0) / 1013.25) ** (1.0 / 5.25588)) / 2.25577e-5
-
-
 class _Sensor:
     """Sampling slots, failures and latency, common to every sensor.
 
@@ -484,7 +477,8 @@ class Barometer(_Sensor):
     def __init__(self, p: BaroParams, rngs, effects: FailureEffects):
         noise_rng, failure_rng = rngs
         lo, hi = p.range_hPa
-        super().__init__(p.rate_hz, 0.0, (lo, -40.0), (hi, 85.0), p.wrong_scale,
+        t_lo, t_hi = BARO_TEMPERATURE_RANGE_DEGC
+        super().__init__(p.rate_hz, 0.0, (lo, t_lo), (hi, t_hi), p.wrong_scale,
                          (p.wrong_offset_hPa, 0.0), effects, failure_rng)
         self._p = p
         self._phi = math.exp(-1.0 / (p.rate_hz * p.drift_tau_s))

@@ -18,9 +18,10 @@ from airframes import G_M_S2
 from mavkit.failures import (ACCEL, BARO, DELAYED, GARBAGE, GPS, GYRO, INTERMITTENT, MAG, MOTOR,
                              OFF, OK, SLOW, STUCK, UNIT_NAMES, WRONG)
 from mavkit.geo import EARTH_RADIUS_M
-from sim.failures import FailureChannel, FailureEffects
+from sim.failures import FailureChannel
 from sim.hil_messages import (ACCEL_UPDATED, BARO_UPDATED, FIELDS_UPDATED, GYRO_UPDATED,
                               MAG_UPDATED)
+from sim.sensors import FailureEffects, GyroParams
 
 from .world_link import WorldLink, by_type, fields, int32_bits, parse
 
@@ -103,7 +104,6 @@ def test_stuck_repeats_the_first_sample_after_the_failure_while_the_truth_moves(
 
 @pytest.mark.parametrize("unit", [GPS, GYRO, ACCEL, MAG, BARO])
 def test_wrong_corrupts_by_the_documented_amount(unit):
-    e = FailureEffects()
     wrong = by_type(WorldLink(f"{UNIT_NAMES[unit]}:0:wrong").run(21)[20])
     right = by_type(WorldLink().run(21)[20])
     s, r = wrong["HIL_SENSOR"], right["HIL_SENSOR"]
@@ -113,7 +113,7 @@ def test_wrong_corrupts_by_the_documented_amount(unit):
         assert math.radians(dlat) * EARTH_RADIUS_M == pytest.approx(50.0, abs=0.02)
         assert o.x - ro.x == pytest.approx(50.0) and (o.y, o.z) == (ro.y, ro.z)
     elif unit == GYRO:
-        assert s.xgyro - r.xgyro == pytest.approx(e.gyro_wrong_offset_rad_s[0])
+        assert s.xgyro - r.xgyro == pytest.approx(GyroParams().wrong_offset_rad_s[0])
         assert o.rollspeed - ro.rollspeed == pytest.approx(0.1) and o.q == ro.q
     elif unit == ACCEL:
         assert s.xacc - r.xacc == pytest.approx(1.0) and fields(o) == fields(ro)
