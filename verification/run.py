@@ -19,7 +19,7 @@ from airframes import Airframe
 from autopilot.core import FlightController, PositionSetpoint, SectorReport, VehicleState
 from autopilot.flights import Flight, start_at_hover
 from autopilot.params import ParamStore
-from sim import Simulator
+from sim import DigitalEffects, Simulator, Wind
 from sim.measurement import Y_BODY_RATE, Y_EULER, Y_POSITION, Y_VELOCITY
 
 DIVERGED_ERROR_M = 50.0
@@ -84,12 +84,15 @@ def _diverged(position: list[float], roll: float, pitch: float, zeta_d: np.ndarr
 def run_verification(airframe: Airframe, flight: Flight, effects: frozenset[str] = frozenset(),
                      seed: int = 0, params: ParamStore | None = None,
                      physics_rate_hz: float = 1000.0, report_every: int = 10,
-                     plant: Airframe | None = None) -> VerificationResult:
+                     plant: Airframe | None = None, wind: Wind = Wind(),
+                     digital: DigitalEffects = DigitalEffects()) -> VerificationResult:
     """Fly ``flight`` from a hover at its start point; stop early if the vehicle diverges.
 
     The controller and the monitor come from ``params`` (default: ``airframe``'s defaults);
     the simulator flies ``plant`` (default: ``airframe``), e.g. a copy of ``airframe`` with
     other physical parameters (mass, inertia, tau, Kt), which the controller does not know.
+    ``wind`` and ``digital`` are the magnitudes of the ``wind`` and digital effects
+    (:class:`sim.Wind`, :class:`sim.DigitalEffects`).
 
     The loop reads the simulator's raw signal vectors (``measured_signals``,
     ``true_signals``) rather than :class:`sim.Measurement` objects: building those
@@ -101,7 +104,7 @@ def run_verification(airframe: Airframe, flight: Flight, effects: frozenset[str]
     plant = airframe if plant is None else plant
     sim = Simulator(plant, effects=effects, seed=seed, physics_rate_hz=physics_rate_hz,
                     initial_position_ned_m=flight.start_ned_m, initial_yaw_rad=flight.start_yaw_rad,
-                    start_hovering=True)
+                    start_hovering=True, wind=wind, digital=digital)
     fc = FlightController(config, zeta0_ned_m=flight.start_ned_m, psi0_rad=flight.start_yaw_rad)
     monitor = params.stability_monitor()
     start_at_hover(fc, monitor, vehicle_state(sim.measured_signals()[0]))
