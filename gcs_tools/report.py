@@ -209,9 +209,21 @@ def _verdict_lines(report: Report) -> list[str]:
     return lines
 
 
+def md_row(cells) -> str:
+    """One Markdown table row."""
+    return "| " + " | ".join(cells) + " |"
+
+
+def figure_html(path: Path) -> str:
+    """A PNG embedded in the page (base64), with its file name as the caption."""
+    data = base64.b64encode(Path(path).read_bytes()).decode("ascii")
+    e = html.escape
+    return (f'<figure><img alt="{e(Path(path).stem)}" src="data:image/png;base64,{data}">'
+            f"<figcaption>{e(Path(path).name)}</figcaption></figure>")
+
+
 def to_markdown(report: Report, figure_dir: Path | None = None) -> str:
-    def row(cells):
-        return "| " + " | ".join(cells) + " |"
+    row = md_row
     out = [f"# {report.title}", ""]
     out += [f"- {k}: {v}" for k, v in report.facts] + [""]
     source = ("each loop's final SECTOR_STABILITY_STATUS" if report.kind == "tlog" else "the verify JSON")
@@ -271,10 +283,7 @@ def to_html(report: Report) -> str:
                      "was unstable.</p>")
     if report.figures:
         parts.append("<h2>Figures</h2>")
-        for path in report.figures:
-            data = base64.b64encode(Path(path).read_bytes()).decode("ascii")
-            parts.append(f'<figure><img alt="{e(Path(path).stem)}" src="data:image/png;base64,{data}">'
-                         f"<figcaption>{e(Path(path).name)}</figcaption></figure>")
+        parts += [figure_html(path) for path in report.figures]
     parts.append("</body></html>")
     return "\n".join(parts) + "\n"
 

@@ -46,12 +46,14 @@ are drawn between calls."""
 
 @dataclass(frozen=True)
 class BatchVehicle:
-    """One flight of a batch: run_verification's ``params``, ``plant`` and ``seed``, and the wind."""
+    """One flight of a batch: run_verification's ``params``, ``plant``, ``seed``, ``wind`` and
+    ``digital`` (the magnitudes of the digital effects)."""
 
     params: ParamStore
     plant: Airframe
     seed: int = 0
     wind: Wind = field(default_factory=Wind)
+    digital: DigitalEffects = field(default_factory=DigitalEffects)
 
 
 @dataclass(frozen=True)
@@ -124,7 +126,8 @@ def _constants(params: ParamStore) -> np.ndarray:
 class _Streams:
     """A vehicle's random streams, drawn exactly as sim.Simulator draws them for its seed."""
 
-    def __init__(self, seed: int, effects: frozenset, wind: Wind, aero: bool):
+    def __init__(self, seed: int, effects: frozenset, wind: Wind, aero: bool, jitter_codes: int):
+        self.jitter_codes = jitter_codes       # n_late is uniform in 0 .. jitter_codes - 1
         wind_ss, noise_ss, jitter_ss = np.random.SeedSequence(seed).spawn(3)
         self.wind_rng = np.random.default_rng(wind_ss) if "wind" in effects and aero else None
         self.gust = initial_gust(wind, self.wind_rng) if self.wind_rng is not None else [0.0] * 3
@@ -135,10 +138,11 @@ class _Streams:
 
 
 def fly_batch(airframe: Airframe, flight: Flight, vehicles: list[BatchVehicle],
-              effects: frozenset[str] = frozenset(), physics_rate_hz: float = 1000.0,
-              digital: DigitalEffects = DigitalEffects()) -> list[BatchFlight]:
+              effects: frozenset[str] = frozenset(), physics_rate_hz: float = 1000.0
+              ) -> list[BatchFlight]:
     """Fly ``flight`` with every vehicle from a hover at its start point, as run_verification
-    flies one (``airframe`` is the nominal one: its Ts is the control period)."""
+    flies one (``airframe`` is the nominal one). The vehicles must share the control period
+    and, with the ``delay`` effect, the delay."""
     if not AVAILABLE:
         raise BatchError("the batch kernel needs numba")
     from .kernel import F_AERO, F_CORRUPT, F_QUANTIZE, run_steps
@@ -153,10 +157,16 @@ def fly_batch(airframe: Airframe, flight: Flight, vehicles: list[BatchVehicle],
     N = len(vehicles)
     aero = bool(effects & {"flapping", "drag"})
     corrupt = bool(effects & {"noise", "quantization"})
-    delay = digital.delay_samples if "delay" in effects else 0
+    delays = {v.digital.delay_samples if "delay" in effects else 0 for v in vehicles}
+    if len(delays) > 1:
+        raise BatchError("the vehicles of a batch must share the measurement delay")
+    delay = delays.pop()
     flags = (F_AERO if aero else 0) | (F_QUANTIZE if "quantization" in effects else 0) | \
         (F_CORRUPT if corrupt else 0)
 
+    n = round(Ts * physics_rate_hz)
+    if n < 1 or abs(n - Ts * physics_rate_hz) > 1e-6:
+        raise BatchError(f"Ts = {Ts} s is not a whole number of physics steps at {physics_rate_hz} Hz")
     M = -(-N // LANES) * LANES                 # padded to whole blocks of the fast path
     C = np.empty((N_CONST, M))
     S = np.zeros((N_STATE, M))
@@ -173,17 +183,18 @@ def fly_batch(airframe: Airframe, flight: Flight, vehicles: list[BatchVehicle],
         C[:, v] = _constants(vehicle.params)
         sim = Simulator(vehicle.plant, effects=effects, seed=vehicle.seed,
                         physics_rate_hz=physics_rate_hz, initial_position_ned_m=flight.start_ned_m,
-                        initial_yaw_rad=flight.start_yaw_rad, start_hovering=True, digital=digital,
-                        wind=vehicle.wind)
+                        initial_yaw_rad=flight.start_yaw_rad, start_hovering=True,
+                        digital=vehicle.digital, wind=vehicle.wind)
         state = sim.state
         X0[v] = state.pack()
         landed[v] = state.landed
         cmd[v] = state.thrust_N * (N_C // N_ROTORS)
         P.append(make_params(vehicle.plant, effects, vehicle.wind, 1.0 / physics_rate_hz))
-        D.append(digital_params(digital, effects))
+        D.append(digital_params(vehicle.digital, effects))
         s0 = sim.measured_signals()[0]
         hist[0, :, v] = s0[:N_MEASURED]
-        streams.append(_Streams(vehicle.seed, effects, vehicle.wind, aero))
+        streams.append(_Streams(vehicle.seed, effects, vehicle.wind, aero,
+                                math.floor(vehicle.digital.jitter_max_fraction * n) + 1))
         gust[v] = streams[-1].gust
         # start_at_hover: the conditioned setpoint at rest on the measured pose, the lead in
         # steady state at the controller's m g / 4
@@ -204,9 +215,6 @@ def fly_batch(airframe: Airframe, flight: Flight, vehicles: list[BatchVehicle],
     B = _block_buffer(X0, P)
     cmd0 = cmd.copy()
 
-    n = round(Ts * physics_rate_hz)
-    if n < 1 or abs(n - Ts * physics_rate_hz) > 1e-6:
-        raise BatchError(f"Ts = {Ts} s is not a whole number of physics steps at {physics_rate_hz} Hz")
     dt = 1.0 / physics_rate_hz
     steps = int(round(flight.duration_s / Ts))
     setpoints = [flight.setpoint(k * Ts) for k in range(steps)]
@@ -224,7 +232,6 @@ def fly_batch(airframe: Airframe, flight: Flight, vehicles: list[BatchVehicle],
     y1 = np.zeros(2 * N_Y)
     Y = np.zeros((M, 2 * N_Y))
     calm = np.zeros(max(3 * n, N_SIGNALS))
-    jitter_codes = math.floor(digital.jitter_max_fraction * n) + 1
     for k0 in range(0, steps, chunk):
         k1 = min(k0 + chunk, steps)
         m = k1 - k0
@@ -237,7 +244,7 @@ def fly_batch(airframe: Airframe, flight: Flight, vehicles: list[BatchVehicle],
             if s.noise_rng is not None:
                 normal[v] = s.noise_rng.standard_normal(N_SIGNALS * m)
             if s.jitter_rng is not None:
-                n_late[v] = (s.jitter_rng.random(m) * jitter_codes).astype(np.int64)
+                n_late[v] = (s.jitter_rng.random(m) * s.jitter_codes).astype(np.int64)
         flying = run_steps(k0, k1, Ts, n, dt, delay, flags, zs, psis, C, S, B, X0, landed, active,
                            cmd, cmd0, P, D, gust, wind_noise, normal, n_late, hist, zd, blocks,
                            special, stash, x1, y1, Y, calm)
@@ -280,3 +287,26 @@ def _result(C: np.ndarray, S: np.ndarray, v: int, Ts: float) -> BatchFlight:
 
 def _time(t: float) -> float | None:
     return None if math.isnan(t) else float(t)
+
+
+def fly_alone(airframe: Airframe, flight: Flight, vehicle: BatchVehicle,
+              effects: frozenset[str] = frozenset(), physics_rate_hz: float = 1000.0) -> BatchFlight:
+    """The same result from the single-vehicle path, :func:`verification.run.run_verification`
+    (a report every step, for the times of the first violations): for a machine without numba."""
+    from verification.run import run_verification
+
+    r = run_verification(airframe, flight, frozenset(effects), seed=vehicle.seed, params=vehicle.params,
+                         physics_rate_hz=physics_rate_hz, report_every=1, plant=vehicle.plant,
+                         wind=vehicle.wind, digital=vehicle.digital)
+    first, first_windowed = [None] * 4, [None] * 4
+    for t, reports in zip(r.trace.report_t_s, r.trace.reports):
+        for report in reports:
+            if first[report.loop] is None and report.status is Status.VIOLATED:
+                first[report.loop] = t
+            if first_windowed[report.loop] is None and \
+                    corollary1(report.k, report.a_windowed) is Status.VIOLATED:
+                first_windowed[report.loop] = t
+    return BatchFlight(reports=r.reports, windowed_status=tuple(corollary1(x.k, x.a_windowed)
+                                                                for x in r.reports),
+                       first_violation_s=tuple(first), first_windowed_violation_s=tuple(first_windowed),
+                       stable=r.stable, sim_time_s=r.sim_time_s, tracking=r.tracking())
