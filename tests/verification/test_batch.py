@@ -63,7 +63,8 @@ def assert_same_flights(airframe, flight, vehicles, effects=frozenset()):
     assert len(batch) == len(vehicles)
     for i, (vehicle, b) in enumerate(zip(vehicles, batch)):
         r = run_verification(airframe, flight, effects, seed=vehicle.seed, params=vehicle.params,
-                             plant=vehicle.plant, report_every=1, wind=vehicle.wind)
+                             plant=vehicle.plant, report_every=1, wind=vehicle.wind,
+                             digital=vehicle.digital)
         where = f"vehicle {i}"
         assert (b.stable, b.sim_time_s) == (r.stable, r.sim_time_s), where
         for single, batched in zip(r.reports, b.reports):
@@ -151,3 +152,15 @@ def test_a_vehicle_does_not_depend_on_its_batch():
     together = fly_batch(hummingbird, SHORT, vehicles, parse_effects("noise,jitter"))
     alone = fly_batch(hummingbird, SHORT, vehicles[4:5], parse_effects("noise,jitter"))
     assert alone[0] == together[4]
+
+
+def test_each_vehicle_has_its_own_digital_effects():
+    """Noise, quantization and jitter magnitudes per vehicle (the delay is the batch's)."""
+    from sim import DigitalEffects
+    starmac = load_airframe("starmac")
+    vehicles = [BatchVehicle(ParamStore(starmac), starmac, seed=i,
+                             digital=DigitalEffects(noise_position_m=0.002 * (i + 1), quantization_bits=8 + 2 * i,
+                                                    jitter_max_fraction=0.05 * i))
+                for i in range(4)]
+    batch = assert_same_flights(starmac, SHORT, vehicles, parse_effects("noise,quantization,jitter,delay"))
+    assert len({b.tracking["rms_m"] for b in batch}) == 4

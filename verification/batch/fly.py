@@ -225,9 +225,7 @@ def fly_batch(airframe: Airframe, flight: Flight, vehicles: list[BatchVehicle],
                  for s in streams)
     chunk = CHUNK_STEPS if random else max(steps, 1)
     zd = np.zeros((3, M))
-    special = np.zeros(M, dtype=np.bool_)
     blocks = np.zeros(M // LANES, dtype=np.bool_)
-    stash = np.zeros((N_X, M))
     x1 = np.zeros(N_X)
     y1 = np.zeros(2 * N_Y)
     Y = np.zeros((M, 2 * N_Y))
@@ -247,7 +245,7 @@ def fly_batch(airframe: Airframe, flight: Flight, vehicles: list[BatchVehicle],
                 n_late[v] = (s.jitter_rng.random(m) * s.jitter_codes).astype(np.int64)
         flying = run_steps(k0, k1, Ts, n, dt, delay, flags, zs, psis, C, S, B, X0, landed, active,
                            cmd, cmd0, P, D, gust, wind_noise, normal, n_late, hist, zd, blocks,
-                           special, stash, x1, y1, Y, calm)
+                           x1, y1, Y, calm)
         if flying == 0:
             break
     return [_result(C, S, v, Ts) for v in range(N)]
@@ -270,8 +268,8 @@ def _result(C: np.ndarray, S: np.ndarray, v: int, Ts: float) -> BatchFlight:
     reports, windowed = [], []
     for loop in Loop:
         estimate = SectorEstimate(loop, C[C_EPS + loop, v], Ts, 1.0)
-        estimate.yx, estimate.xx = S[S_YX + loop, v], S[S_XX + loop, v]
-        estimate.yx_w, estimate.xx_w = S[S_YXW + loop, v], S[S_XXW + loop, v]
+        estimate.yx, estimate.xx = float(S[S_YX + loop, v]), float(S[S_XX + loop, v])
+        estimate.yx_w, estimate.xx_w = float(S[S_YXW + loop, v]), float(S[S_XXW + loop, v])
         report = estimate.report(float(gains[loop]))
         reports.append(report)
         windowed.append(corollary1(report.k, report.a_windowed))

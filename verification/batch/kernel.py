@@ -19,9 +19,9 @@ Physics, two paths:
   that the loops over vehicles vectorise. Without aerodynamic effects the thrust acts along
   body -z and drag is zero; the terms the simulator multiplies by those zeros are left out,
   which changes no result (adding an exact zero to a non-zero number gives that number).
-  Ground contact, quantized commands and measurement noise go through the simulator's own
-  compiled functions, per vehicle (:func:`sim.physics.run_physics` for a period on the
-  ground, :func:`sim.ground.touch_down`, :func:`sim.digital.quantize_thrust`,
+  Resting on the ground and lifting off are in the vectorised step too; touching down,
+  quantized commands and measurement noise go through the simulator's own compiled
+  functions, per vehicle (:func:`sim.ground.touch_down`, :func:`sim.digital.quantize_thrust`,
   :func:`sim.digital.corrupt_into`). Wind acts only through the aerodynamic effects, so
   without them it changes nothing here.
 - with ``flapping`` or ``drag``: each vehicle's period is the simulator's own
@@ -38,12 +38,11 @@ from sim.ground import touch_down
 from sim.measurement import N_SIGNALS, N_Y
 from sim.params import C_HELD, C_NEW, P_TMAX
 from sim.period import run_period
-from sim.physics import run_physics
 from sim.state import N_ROTORS, N_X, PD, PE, PN, QW, QX, QY, QZ, VD, VE, VN, WX, WY, WZ
 from sim.state import T1 as T_1
 
 from ._jit import inline, kernel
-from .layout import (B_P, B_U, B_X, BLOCK_ROWS, C_EPS, C_FORGET, C_G, C_HOVER, C_IX, C_IY, C_IZ,
+from .layout import (B_LANDED, B_P, B_U, B_X, BLOCK_ROWS, C_EPS, C_FORGET, C_G, C_HOVER, C_IX, C_IY, C_IZ,
                      C_K_ETA, C_K_VI, C_K_YW, C_K_ZETA, LANES, C_LEAD_A1, C_LEAD_B0, C_LEAD_B1, C_LEAD_ON, C_M, C_MIX, C_PF,
                      C_TILT_FLOOR, C_TILT_MAX, C_TMAX, C_V_MAX, C_YF, N_MEASURED, S_DIVERGED,
                      S_E2, S_EFINAL, S_EMAX, S_LU, S_LY, S_NE, S_PFR, S_PFV, S_PSI_CONT,
@@ -263,11 +262,18 @@ def _load(B, a):
 
 @kernel
 def _rk4_blocks(B, flying, dt):
-    """One RK4 step (sim.integrate.rk4_stepper) of every block with a vehicle ``flying``,
-    then the quaternion renormalised (sim.physics._normalise_quaternion). Each lane's step
-    is computed on local values (tuples), so the loop over a block's lanes vectorises; the
-    block offset comes from the loop counter, so every index is known to be non-negative
-    (no wrap-around test)."""
+    """One physics step of every block with a vehicle ``flying``: sim.physics.run_physics's
+    step without aerodynamic effects. Each lane's step is computed on local values (tuples),
+    so the loop over a block's lanes vectorises; the block offset comes from the loop counter,
+    so every index is known to be non-negative (no wrap-around test).
+
+    Airborne: RK4 (sim.integrate.rk4_stepper), then the quaternion renormalised
+    (sim.physics._normalise_quaternion). Landed (sim.ground): it lifts off if the free-flight
+    dynamics accelerate it upwards (k1's down component < 0, sim.ground.lifts_off) and takes
+    the airborne step; else the landed step, RK4 of the rotor lag alone, whose rotor thrusts
+    are the airborne step's (they depend on the thrusts and commands only) and whose other
+    states are x + 0.0 (the simulator adds RK4's zero increments too). Touching down is left
+    to the caller (_physics_fast)."""
     L = LANES
     half = 0.5 * dt
     h6 = dt / 6.0
@@ -277,6 +283,7 @@ def _rk4_blocks(B, flying, dt):
         o = b * (BLOCK_ROWS * L)
         for lane in range(L):
             xa, pa, ua = o + B_X * L + lane, o + B_P * L + lane, o + B_U * L + lane
+            la = o + B_LANDED * L + lane
             m, g, Ixx, Iyy, Izz = B[pa], B[pa + L], B[pa + 2 * L], B[pa + 3 * L], B[pa + 4 * L]
             delta, Kt, tau, Tmax = B[pa + 5 * L], B[pa + 6 * L], B[pa + 7 * L], B[pa + 8 * L]
             c1, c2, c3, c4 = B[ua], B[ua + L], B[ua + 2 * L], B[ua + 3 * L]
@@ -291,60 +298,74 @@ def _rk4_blocks(B, flying, dt):
             pn, pe, pd, vn, ve, vd, qw, qx, qy, qz, wx, wy, wz, T1, T2, T3, T4 = _rk4_sum(
                 x, h6, k1, k2, k3, k4)
             s = 1.0 / math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
-            B[xa + PN * L], B[xa + PE * L], B[xa + PD * L] = pn, pe, pd
-            B[xa + VN * L], B[xa + VE * L], B[xa + VD * L] = vn, ve, vd
-            B[xa + QW * L], B[xa + QX * L], B[xa + QY * L], B[xa + QZ * L] = qw * s, qx * s, qy * s, qz * s
-            B[xa + WX * L], B[xa + WY * L], B[xa + WZ * L] = wx, wy, wz
+            ground = B[la] != 0.0 and not k1[VD] < 0.0
+            B[xa + PN * L] = x[PN] + 0.0 if ground else pn
+            B[xa + PE * L] = x[PE] + 0.0 if ground else pe
+            B[xa + PD * L] = x[PD] + 0.0 if ground else pd
+            B[xa + VN * L] = x[VN] + 0.0 if ground else vn
+            B[xa + VE * L] = x[VE] + 0.0 if ground else ve
+            B[xa + VD * L] = x[VD] + 0.0 if ground else vd
+            B[xa + QW * L] = x[QW] + 0.0 if ground else qw * s
+            B[xa + QX * L] = x[QX] + 0.0 if ground else qx * s
+            B[xa + QY * L] = x[QY] + 0.0 if ground else qy * s
+            B[xa + QZ * L] = x[QZ] + 0.0 if ground else qz * s
+            B[xa + WX * L] = x[WX] + 0.0 if ground else wx
+            B[xa + WY * L] = x[WY] + 0.0 if ground else wy
+            B[xa + WZ * L] = x[WZ] + 0.0 if ground else wz
             B[xa + T_1 * L], B[xa + (T_1 + 1) * L] = T1, T2
             B[xa + (T_1 + 2) * L], B[xa + (T_1 + 3) * L] = T3, T4
+            B[la] = 1.0 if ground else 0.0
 
 
 @kernel
-def _physics_fast(B, landed, active, flying, cmd, n_late, n, t0, dt, P, special, stash, x1, calm,
-                  N):
-    """One control period of ``n`` physics steps for every ``active`` vehicle, without
-    aerodynamic effects (see the module docstring): the held command for the first
-    ``n_late[v]`` steps (jitter), then the new one (sim.physics.run_physics). Vehicles on
-    the ground, or touching it during the period, finish the period in
-    sim.physics.run_physics itself."""
-    gust = calm[:3]
+def _below_ground(B, blocks):
+    """How many lanes have down > 0 (a count, so that the loop vectorises)."""
     L = LANES
-    for v in range(N):
-        special[v] = landed[v] and active[v]
-        if special[v]:
-            for i in range(N_X):
-                x1[i] = B[_at(v, B_X + i)]
-            landed[v] = run_physics(x1, True, cmd[v], n_late[v], n, t0, P[v], gust, calm)
-            for i in range(N_X):
-                stash[i, v] = x1[i]
+    count = 0
+    for b in range(blocks):
+        o = b * (BLOCK_ROWS * L) + (B_X + PD) * L
+        for lane in range(L):
+            count += 1 if B[o + lane] > 0.0 else 0
+    return count
+
+
+@kernel
+def _physics_fast(B, landed, active, flying, cmd, n_late, n, dt, x1, N):
+    """One control period of ``n`` physics steps for every ``active`` vehicle, without
+    aerodynamic effects (sim.physics.run_physics; see _rk4_blocks): the held command for the
+    first ``n_late[v]`` steps (jitter), then the new one. A vehicle that reaches the ground
+    is put on it by sim.ground.touch_down itself."""
+    L = LANES
     for b in range(N // L):
         flying[b] = False
         for lane in range(L):
             flying[b] = flying[b] or active[b * L + lane]
+    late = 0
+    for v in range(N):
+        B[_at(v, B_LANDED)] = 1.0 if landed[v] else 0.0
+        late = max(late, n_late[v])
+        c = C_HELD if n_late[v] > 0 else C_NEW
+        for i in range(N_ROTORS):
+            B[_at(v, B_U + i)] = cmd[v, c + i]
     for j in range(n):
-        for v in range(N):
-            c = C_HELD if j < n_late[v] else C_NEW
-            for i in range(N_ROTORS):
-                B[_at(v, B_U + i)] = cmd[v, c + i]
+        if 0 < j <= late:                       # jitter: the new commands from step n_late on
+            for v in range(N):
+                if n_late[v] == j:
+                    for i in range(N_ROTORS):
+                        B[_at(v, B_U + i)] = cmd[v, C_NEW + i]
         _rk4_blocks(B, flying, dt)
+        if _below_ground(B, len(flying)) == 0:
+            continue
         for v in range(N):
-            if active[v] and not special[v] and B[_at(v, B_X + PD)] > 0.0:   # touches down
+            if active[v] and B[_at(v, B_X + PD)] > 0.0:     # airborne, reaches the ground
                 for i in range(N_X):
                     x1[i] = B[_at(v, B_X + i)]
                 touch_down(x1)
-                rest = n - j - 1
-                landed[v] = True
-                if rest > 0:
-                    late = max(n_late[v] - j - 1, 0)
-                    landed[v] = run_physics(x1, True, cmd[v], late, rest, t0 + (j + 1) * dt, P[v],
-                                            gust, calm)
                 for i in range(N_X):
-                    stash[i, v] = x1[i]
-                special[v] = True
+                    B[_at(v, B_X + i)] = x1[i]
+                B[_at(v, B_LANDED)] = 1.0
     for v in range(N):
-        if special[v]:
-            for i in range(N_X):
-                B[_at(v, B_X + i)] = stash[i, v]
+        landed[v] = B[_at(v, B_LANDED)] != 0.0
         for i in range(N_ROTORS):
             cmd[v, C_HELD + i] = cmd[v, C_NEW + i]
 
@@ -376,8 +397,7 @@ def _finish(v, t_after, pn, pe, pd, roll, pitch, S, zd, B, X0, cmd, cmd0, landed
 
 @kernel
 def run_steps(k0, k1, Ts, n, dt, delay, flags, zs, psis, C, S, B, X0, landed, active, cmd, cmd0, P,
-              D, gust, wind_noise, normal, n_late_chunk, hist, zd, blocks, special, stash, x1, y1, Y,
-              calm):
+              D, gust, wind_noise, normal, n_late_chunk, hist, zd, blocks, x1, y1, Y, calm):
     """Control steps ``k0 .. k1 - 1`` of every ``active`` vehicle; returns how many still fly.
 
     ``zs``, ``psis``: the flight's raw setpoints per control step; ``C``, ``S``: constants and
@@ -429,8 +449,7 @@ def run_steps(k0, k1, Ts, n, dt, delay, flags, zs, psis, C, S, B, X0, landed, ac
             if quantize:
                 for v in range(N):
                     quantize_thrust(cmd[v], C_NEW, P[v, P_TMAX], D[v, D_BITS])
-            _physics_fast(B, landed, active, blocks, cmd, n_late, n, t0, dt, P, special, stash, x1,
-                          calm, N)
+            _physics_fast(B, landed, active, blocks, cmd, n_late, n, dt, x1, N)
             for v in range(N):
                 if not active[v]:
                     continue

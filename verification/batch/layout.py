@@ -43,4 +43,5 @@ LANES = 8
 B_X = 0                   # the simulator's state vector (sim.state, N_X rows)
 B_U = 17                  # the rotor commands acting over this physics step (4)
 B_P = 21                  # m, g, Ixx, Iyy, Izz, delta, Kt, tau, Tmax of the plant
-BLOCK_ROWS = 30
+B_LANDED = 30             # 1.0 while the vehicle rests on the ground (sim.ground)
+BLOCK_ROWS = 31
