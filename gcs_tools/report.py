@@ -288,10 +288,14 @@ def to_html(report: Report) -> str:
     return "\n".join(parts) + "\n"
 
 
+def write_pages(out_dir: Path, markdown: str, page: str) -> list[Path]:
+    """report.md and report.html in ``out_dir`` (next to the figures)."""
+    paths = [Path(out_dir) / "report.md", Path(out_dir) / "report.html"]
+    paths[0].write_text(markdown + "\n", encoding="utf-8")
+    paths[1].write_text(page, encoding="utf-8")
+    return paths
+
+
 def write_report(report: Report, out_dir: Path) -> list[Path]:
     """report.md and report.html in ``out_dir`` (next to the figures)."""
-    out_dir = Path(out_dir)
-    md, page = out_dir / "report.md", out_dir / "report.html"
-    md.write_text(to_markdown(report, out_dir) + "\n", encoding="utf-8")
-    page.write_text(to_html(report), encoding="utf-8")
-    return [md, page]
+    return write_pages(out_dir, to_markdown(report, Path(out_dir)), to_html(report))

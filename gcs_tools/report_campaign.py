@@ -16,7 +16,7 @@ from pathlib import Path
 
 from verification.schema import LOOP_NAMES, LOOP_TITLES
 
-from .report import CSS, ReportError, _fmt, figure_html, md_row
+from .report import CSS, ReportError, _fmt, figure_html, md_row, write_pages
 
 
 @dataclass
@@ -192,8 +192,4 @@ def to_html(report: CampaignReport) -> str:
 
 
 def write_campaign_report(report: CampaignReport, out_dir: Path) -> list[Path]:
-    out_dir = Path(out_dir)
-    md, page = out_dir / "report.md", out_dir / "report.html"
-    md.write_text(to_markdown(report, out_dir) + "\n", encoding="utf-8")
-    page.write_text(to_html(report), encoding="utf-8")
-    return [md, page]
+    return write_pages(out_dir, to_markdown(report, Path(out_dir)), to_html(report))
