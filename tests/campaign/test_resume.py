@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pyarrow as pa
 
-from verification.campaign.run import batches, fly_task, read_table
+from verification.campaign.run import batches, fly_task, parameter_types, read_table
 from verification.campaign.spec import load_spec
 from verification.campaign.table import schema
 
@@ -68,7 +68,7 @@ def test_a_killed_campaign_resumes_where_it_stopped(tmp_path):
     # nothing lost: the table is the one an uninterrupted campaign gives
     loaded = load_spec(spec)
     rows = [row for task in batches(loaded) for row in fly_task(task)]
-    expected = pa.Table.from_pylist(rows, schema=schema({"m_kg": False}))
+    expected = pa.Table.from_pylist(rows, schema=schema(parameter_types(loaded)))
     assert read_table(out).equals(expected)
 
 
