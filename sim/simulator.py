@@ -243,6 +243,17 @@ class Simulator:
             return (0.0, 0.0, 0.0)
         return tuple(float(self._p[P_WIND_N + i] + self._gust[i]) for i in range(3))
 
+    def set_mean_wind(self, mean_ned_m_s) -> None:
+        """Change the mean wind from the next physics step on (a gust, a front); it acts
+        only with the ``wind`` effect on, through ``flapping`` and ``drag``."""
+        if not self._wind_on:
+            raise ValueError("set_mean_wind needs the wind effect")
+        values = [float(v) for v in mean_ned_m_s]
+        if len(values) != 3 or not all(map(math.isfinite, values)):
+            raise ValueError(f"mean wind must be 3 finite values, got {mean_ned_m_s!r}")
+        for i, v in enumerate(values):
+            self._p[P_WIND_N + i] = v
+
     @property
     def motor_gain(self) -> tuple[float, ...]:
         """The fraction of its command each rotor (1 front, 2 right, 3 back, 4 left) turns into
