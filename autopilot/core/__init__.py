@@ -11,21 +11,31 @@ block of the paper's Fig. 1, in the order a control step runs them.
 from .config import ControllerConfig
 from .controller import FlightController
 from .messages import (
+    AltitudeSetpoint,
+    AttitudeSetpoint,
     ControlOutput,
     LoopSignals,
+    PositionRateSetpoint,
     PositionSetpoint,
+    RateSetpoint,
     VehicleState,
     VelocitySetpoint,
 )
-from .stability import Loop, SectorEstimate, SectorReport, StabilityMonitor, Status, corollary1
+from .stability import (ALL_LOOPS, Loop, SectorEstimate, SectorReport, StabilityMonitor, Status,
+                        corollary1)
 
 __all__ = [
+    "ALL_LOOPS",
+    "AltitudeSetpoint",
+    "AttitudeSetpoint",
     "ControlOutput",
     "ControllerConfig",
     "FlightController",
     "Loop",
     "LoopSignals",
+    "PositionRateSetpoint",
     "PositionSetpoint",
+    "RateSetpoint",
     "SectorEstimate",
     "SectorReport",
     "StabilityMonitor",

@@ -19,5 +19,11 @@ def attitude_torque(e_eta_rad: Vector, y_w: Vector, k_yw: float,
                     k_eta: float) -> tuple[Vector3, Vector3]:
     """x_eta = k_eta e_eta; Gamma_c = k_yw (x_eta - y_w). Returns (x_eta, Gamma_c)."""
     x_eta = (k_eta * e_eta_rad[0], k_eta * e_eta_rad[1], k_eta * e_eta_rad[2])
-    return x_eta, (k_yw * (x_eta[0] - y_w[0]), k_yw * (x_eta[1] - y_w[1]),
-                   k_yw * (x_eta[2] - y_w[2]))
+    return x_eta, angular_momentum_torque(x_eta, y_w, k_yw)
+
+
+def angular_momentum_torque(y_w_set: Vector, y_w: Vector, k_yw: float) -> Vector3:
+    """The innermost loop: Gamma_c = k_yw (y_w,set - y_w). Its setpoint is the attitude
+    loop's output x_eta, or I_b w_s for a body-rate setpoint."""
+    return (k_yw * (y_w_set[0] - y_w[0]), k_yw * (y_w_set[1] - y_w[1]),
+            k_yw * (y_w_set[2] - y_w[2]))

@@ -144,5 +144,13 @@ class SetpointConditioner:
         x, y, z = self.rate_limiter.update(zeta_s_ned_m, v_max_m_s)
         return north.update(x), east.update(y), down.update(z)
 
+    def update_rate(self, zeta_s_dot_ned_m_s: Vector, v_max_m_s: float | None = None) -> Vector3:
+        """The setpoint moved at a velocity: zeta_s = (the rate limiter's point) + zeta_s_dot Ts,
+        then :meth:`update_position` (the limiter caps the speed at ``v_max_m_s``)."""
+        Ts = self.rate_limiter.Ts_s
+        x, y, z = self.rate_limiter.value
+        vx, vy, vz = zeta_s_dot_ned_m_s
+        return self.update_position((x + vx * Ts, y + vy * Ts, z + vz * Ts), v_max_m_s)
+
     def update_yaw(self, psi_s_rad: float) -> float:
         return self.yaw_filter.update(psi_s_rad)

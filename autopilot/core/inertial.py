@@ -49,8 +49,14 @@ def force_to_attitude(f_Ic_ned_N: Vector, eta_rad: Vector, tilt_max_rad: float,
     phi_raw = s_psi * f_x / f_z_att - c_psi * f_y / f_z_att
     theta_raw = c_psi * f_x / f_z_att + s_psi * f_y / f_z_att
     phi_set, theta_set = sigma_c(phi_raw, tilt_max_rad), sigma_c(theta_raw, tilt_max_rad)
-    tilt = math.cos(phi) * math.cos(theta)
+    T_c = collective_thrust(f_z, phi, theta, tilt_max_rad)
+    return phi_set, theta_set, T_c, (phi_set != phi_raw or theta_set != theta_raw)
+
+
+def collective_thrust(f_z_N: float, phi_rad: float, theta_rad: float, tilt_max_rad: float) -> float:
+    """T_c = -f_Ic,z / (cos phi cos theta) with the measured roll and pitch, the cosine
+    product floored at cos^2(tilt_max) and T_c at 0 (``max``: 0 for a NaN demand)."""
+    tilt = math.cos(phi_rad) * math.cos(theta_rad)
     tilt_floor = math.cos(tilt_max_rad) ** 2
     tilt = tilt_floor if tilt < tilt_floor else tilt                   # max(tilt, floor)
-    T_c = max(0.0, -f_z / tilt)
-    return phi_set, theta_set, T_c, (phi_set != phi_raw or theta_set != theta_raw)
+    return max(0.0, -f_z_N / tilt)

@@ -53,12 +53,54 @@ class PositionSetpoint(NamedTuple):
 class VelocitySetpoint(NamedTuple):
     """A velocity demand v_d fed straight to the inertial velocity loop.
 
-    The position loop is bypassed; the yaw setpoint still goes through the yaw
-    filter. The demand's norm is limited to the airframe's ``v_max_m_s``.
+    The position loop is bypassed (three loops run); the yaw setpoint still goes
+    through the yaw filter. The demand's norm is limited to the airframe's ``v_max_m_s``.
     """
 
     v_d_ned_m_s: Vector
     psi_s_rad: float
+
+
+class PositionRateSetpoint(NamedTuple):
+    """The position setpoint moved at a velocity (Position mode's sticks).
+
+    Each step the rate limiter's intermediate point moves by zeta_s_dot Ts, its norm at
+    most the step's speed limit; the setpoint filter and the position loop follow as for
+    a :class:`PositionSetpoint` (all four loops). Zero holds the position where the
+    intermediate point is.
+    """
+
+    zeta_s_dot_ned_m_s: Vector
+    psi_s_rad: float
+
+
+class AltitudeSetpoint(NamedTuple):
+    """A vertical velocity demand with roll and pitch setpoints (Altitude mode).
+
+    The down component of the velocity loop and the attitude loop run; phi_s and
+    theta_s go through sigma_c, psi_s through the yaw filter. The demand is limited to
+    the airframe's ``v_max_m_s``.
+    """
+
+    v_d_down_m_s: float
+    eta_s_rad: Vector           # [phi_s, theta_s, psi_s]
+
+
+class AttitudeSetpoint(NamedTuple):
+    """Roll, pitch and yaw setpoints and the collective thrust: the attitude loop on its
+    own (Stabilized mode, SET_ATTITUDE_TARGET). phi_s and theta_s go through sigma_c,
+    psi_s through the yaw filter; T_c is used as given (at least 0)."""
+
+    eta_s_rad: Vector           # [phi_s, theta_s, psi_s]
+    T_c_N: float
+
+
+class RateSetpoint(NamedTuple):
+    """Body rates and the collective thrust: the angular momentum loop on its own,
+    Gamma_c = k_yw (y_w,set - y_w) with y_w,set = I_b w_s (SET_ATTITUDE_TARGET rates)."""
+
+    w_s_frd_rad_s: Vector
+    T_c_N: float
 
 
 class LoopSignals(NamedTuple):
@@ -67,7 +109,8 @@ class LoopSignals(NamedTuple):
 
     ``y`` is the raw measurement; the sector monitor measures it relative to
     its value when the monitor (re)starts, as eq. 18 requires y(0) = 0. The
-    attitude output carries a continuous (unwrapped) yaw.
+    attitude output carries a continuous (unwrapped) yaw. A loop the step did not
+    close (``ControlOutput.closed_loops``) has x = 0.
     """
 
     x_yw: Vector        # Gamma_c = k_yw (k_eta e_eta - y_w), N m
@@ -94,3 +137,4 @@ class ControlOutput(NamedTuple):
     T_c_N: float                    # collective thrust command
     Gamma_c_frd_Nm: np.ndarray      # commanded body torque
     signals: LoopSignals
+    closed_loops: frozenset         # the loops (stability.Loop) this step closed

@@ -34,6 +34,10 @@ class Loop(IntEnum):
     POSITION = 3            # k_zeta: k_zeta e_zeta -> zeta - zeta(0)
 
 
+ALL_LOOPS = frozenset(Loop)
+"""Every loop closed: a position setpoint, flown by all four loops."""
+
+
 class Status(IntEnum):
     """Corollary 1's verdict (values match the MAVLink enum SECTOR_STATUS)."""
 
@@ -166,12 +170,20 @@ class StabilityMonitor:
         for loop, estimate in self.loops.items():
             estimate.configure(eps_min[loop], window_s)
 
-    def update(self, s: LoopSignals) -> None:
+    def update(self, s: LoopSignals, closed: frozenset = ALL_LOOPS) -> None:
+        """One step's samples of the ``closed`` loops (``ControlOutput.closed_loops``); a
+        loop that was not closed takes no sample, its sums wait for it."""
         L = self.loops
-        L[Loop.ANGULAR_MOMENTUM].update(s.x_yw, s.y_yw)
-        L[Loop.ATTITUDE].update(s.x_eta, s.y_eta)
-        L[Loop.VELOCITY].update(s.x_vI, s.y_vI)
-        L[Loop.POSITION].update(s.x_zeta, s.y_zeta)
+        if closed is ALL_LOOPS:
+            L[Loop.ANGULAR_MOMENTUM].update(s.x_yw, s.y_yw)
+            L[Loop.ATTITUDE].update(s.x_eta, s.y_eta)
+            L[Loop.VELOCITY].update(s.x_vI, s.y_vI)
+            L[Loop.POSITION].update(s.x_zeta, s.y_zeta)
+            return
+        for loop, x, y in ((Loop.ANGULAR_MOMENTUM, s.x_yw, s.y_yw), (Loop.ATTITUDE, s.x_eta, s.y_eta),
+                           (Loop.VELOCITY, s.x_vI, s.y_vI), (Loop.POSITION, s.x_zeta, s.y_zeta)):
+            if loop in closed:
+                L[loop].update(x, y)
 
     def reports(self, gains: dict[Loop, float], running=frozenset(Loop)) -> tuple[SectorReport, ...]:
         """Each loop's report; the loops not in ``running`` report IDLE."""

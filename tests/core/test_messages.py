@@ -3,8 +3,9 @@
 import numpy as np
 import pytest
 
-from autopilot.core import (ControlOutput, Loop, LoopSignals, PositionSetpoint, SectorReport, Status,
-                            VehicleState, VelocitySetpoint)
+from autopilot.core import (ALL_LOOPS, AltitudeSetpoint, AttitudeSetpoint, ControlOutput, Loop,
+                            LoopSignals, PositionRateSetpoint, PositionSetpoint, RateSetpoint,
+                            SectorReport, Status, VehicleState, VelocitySetpoint)
 from autopilot.core.messages import floats
 
 V = (0.0, 0.0, 0.0)
@@ -12,9 +13,13 @@ MESSAGES = [
     VehicleState(np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3)),
     PositionSetpoint(np.zeros(3), 0.0),
     VelocitySetpoint(np.zeros(3), 0.0),
+    PositionRateSetpoint(np.zeros(3), 0.0),
+    AltitudeSetpoint(0.0, np.zeros(3)),
+    AttitudeSetpoint(np.zeros(3), 0.0),
+    RateSetpoint(np.zeros(3), 0.0),
     LoopSignals(V, V, V, V, V, V, V, V),
     ControlOutput(np.zeros(4), (False,) * 4, np.zeros(3), 0.0, np.zeros(3), np.zeros(3), np.zeros(3),
-                  False, 0.0, np.zeros(3), LoopSignals(V, V, V, V, V, V, V, V)),
+                  False, 0.0, np.zeros(3), LoopSignals(V, V, V, V, V, V, V, V), ALL_LOOPS),
     SectorReport(Loop.POSITION, 1.5, None, None, None, 0.0, None, Status.INSUFFICIENT_EXCITATION),
 ]
 
