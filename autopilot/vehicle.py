@@ -11,7 +11,7 @@ events and state.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, fields, replace
 
 import numpy as np
 
@@ -23,6 +23,7 @@ from .core import (ControlOutput, FlightController, Loop, PositionSetpoint, Sect
 from .flights import Flight, start_at_hover
 from .navigator.config import NavigatorConfig
 from .navigator.events import LandedState, NavEvent, StatusText
+from .navigator.manual import RC_IN_MODES_WITH_MAVLINK, ManualConfig, sticks_from_manual_control
 from .navigator.mission_items import MissionItem
 from .navigator.modes import MODES, FlightMode, mode_info
 from .navigator.navigator import Navigator
@@ -34,6 +35,12 @@ LOOP_NAMES = ("angular momentum (k_yw)", "attitude (k_eta)", "velocity (k_vI)", 
 GAIN_LOOPS = {"ATT_K_YW": Loop.ANGULAR_MOMENTUM, "ATT_K_ETA": Loop.ATTITUDE,
               "POS_K_VI": Loop.VELOCITY, "POS_K_ZETA": Loop.POSITION}
 FLYING = (LandedState.IN_AIR, LandedState.TAKEOFF, LandedState.LANDING)
+RCL_ACTION_MODES = {1: FlightMode.HOLD, 2: FlightMode.RETURN, 3: FlightMode.LAND}
+"""NAV_RCL_ACT values that switch mode (5 Terminate and 6 Disarm stop the motors)."""
+RCL_EXCEPT_MODES = {1: (FlightMode.MISSION,),
+                    2: (FlightMode.HOLD, FlightMode.TAKEOFF, FlightMode.LAND, FlightMode.RETURN),
+                    4: (FlightMode.OFFBOARD,)}
+"""COM_RCL_EXCEPT bits and the modes where each ignores the loss of the sticks."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -61,6 +68,7 @@ class Vehicle:
         self.controller = FlightController(self.config)
         self.monitor = params.stability_monitor()
         self.navigator = Navigator(self._navigator_config(), origin=home)
+        self.navigator.configure_manual(self._manual_config())
         self.battery = Battery(self.config.m_kg)
         self.mission_items: list[MissionItem] = []
         self.armed = False
@@ -73,11 +81,15 @@ class Vehicle:
         self._thrust_cmd_N: np.ndarray | None = None
         self._statuses: tuple[Status, ...] | None = None
         self._unfinished_dt_s: float | None = None
+        self._manual_control_was_fresh = False
 
     def _navigator_config(self) -> NavigatorConfig:
         names = {f.name for f in fields(NavigatorConfig)}
         values = {d.target: self.params.get(d.name) for d in self.params.definitions if d.target in names}
         return NavigatorConfig(**values)
+
+    def _manual_config(self) -> ManualConfig:
+        return replace(self.params.build(ManualConfig), collective_max_N=4.0 * self.config.Tmax_N)
 
     # -- lockstep ---------------------------------------------------------------------------
     def on_sensors(self, time_us: int, state: VehicleState) -> np.ndarray | None:
@@ -116,7 +128,7 @@ class Vehicle:
             return
         thrust = self._thrust_cmd_N
         if thrust is not None:              # the control law ran: self.output is this step's
-            self.monitor.update(self.output.signals)
+            self.monitor.update(self.output.signals, self.output.closed_loops)
         self.battery.update(dt, None if thrust is None else sum(thrust.tolist()) / self.config.hover_thrust_N)
 
     def _control(self, t_s: float, state: VehicleState) -> np.ndarray | None:
@@ -126,6 +138,7 @@ class Vehicle:
             zeta_s, psi_s = self.flight.setpoint(t_s)
             setpoint = PositionSetpoint(zeta_s, psi_s)
         else:
+            self._manual_control_loss(t_s)
             nav = self.navigator.step(t_s, state, self.armed)
             self.nav_events += nav.events
             self.events += [Event(e.severity, e.text) for e in nav.events if isinstance(e, StatusText)]
@@ -137,6 +150,30 @@ class Vehicle:
             return self.output.thrust_cmd_N
         self.output = self.controller.step(state, setpoint)
         return self.output.thrust_cmd_N
+
+    def _manual_control_loss(self, t_s: float) -> None:
+        """The RC-loss failsafe, minimal, until the commander (autopilot/commander, PX4's
+        failsafe framework) takes it over: when the sticks that were fresh get older than
+        COM_RC_LOSS_T while armed, NAV_RCL_ACT (1 Hold, 2 Return, 3 Land, 5 Terminate and
+        6 Disarm both stop the motors) unless COM_RCL_EXCEPT excepts the mode (bit 0
+        Mission, 1 Hold/Takeoff/Land/Return, 2 Offboard). Sticks lost before arming do
+        not count until they come back (PX4). Acts at once (no COM_FAIL_ACT_T hold)."""
+        fresh = self.navigator.manual_fresh(t_s)
+        lost, self._manual_control_was_fresh = self._manual_control_was_fresh and not fresh, fresh
+        if not lost or not self.armed:
+            return
+        self.events.append(Event(SEVERITY_CRITICAL, "Manual control lost"))
+        mode, excepted = self.navigator.mode, int(self.params.get("COM_RCL_EXCEPT"))
+        if any(excepted & bit and mode in modes for bit, modes in RCL_EXCEPT_MODES.items()):
+            return
+        action = int(self.params.get("NAV_RCL_ACT"))
+        if action in (5, 6):
+            self.events.append(Event(SEVERITY_CRITICAL, "Failsafe: manual control lost, motors stopped"))
+            self._disarm("Disarmed by failsafe")
+        elif action in RCL_ACTION_MODES:
+            self.events.append(Event(SEVERITY_CRITICAL, f"Failsafe: manual control lost, "
+                                     f"{RCL_ACTION_MODES[action].value}"))
+            self.navigator.impose(RCL_ACTION_MODES[action])
 
     def _speed_limit(self, speed_m_s: float | None) -> float | None:
         """The rate limiter's speed this step: the navigator's (MPC_XY_CRUISE, DO_CHANGE_SPEED),
@@ -218,6 +255,15 @@ class Vehicle:
     def available_modes():
         return MODES
 
+    def manual_control_age(self, t_s: float) -> float | None:
+        """Seconds of simulation time since the last stick input (None: none yet)."""
+        return self.navigator.manual.age_s(t_s)
+
+    @property
+    def manual_control_s(self) -> float | None:
+        """Simulation time of the last stick input (None: none yet)."""
+        return self.navigator.manual.received_s
+
     # -- commands (None: accepted, else the reason it was refused) --------------------------------
     def refuse(self, reason: str) -> None:
         self.events.append(Event(SEVERITY_WARNING, reason))
@@ -227,11 +273,16 @@ class Vehicle:
             return None
         if not force and not self.armable:
             return "Arming denied: sensors unhealthy (no simulator data)"
+        if not force:
+            refused = self.navigator.arming_refusal((self.time_us or 0) * 1e-6)
+            if refused:
+                return refused
         if self.state is not None:
             on_ground = self.navigator.landed_state not in FLYING
             self.controller.reset(self.state, rotor_thrust_N=0.0 if on_ground else self.config.hover_thrust_N / 4)
         self.monitor.reset()
         self._statuses = None
+        self.output = None                  # no loop closed until the first step
         self.armed = True
         self.events.append(Event(SEVERITY_INFO, "Armed"))
         return None
@@ -284,6 +335,12 @@ class Vehicle:
             self.mission_items = list(items)
         return refused
 
+    def manual_control(self, x: int, y: int, z: int, r: int) -> None:
+        """MANUAL_CONTROL's axes (PX4's ranges, z 0..1000), now; ignored unless
+        COM_RC_IN_MODE takes stick input from MAVLink (1, 2, 3)."""
+        if int(self.params.get("COM_RC_IN_MODE")) in RC_IN_MODES_WITH_MAVLINK:
+            self.navigator.manual_input((self.time_us or 0) * 1e-6, sticks_from_manual_control(x, y, z, r))
+
     def offboard_setpoint(self, sp: OffboardSetpoint) -> None:
         t_s = (self.time_us or 0) * 1e-6
         refused = self.navigator.offboard_setpoint(t_s, sp)
@@ -310,12 +367,16 @@ class Vehicle:
         self.controller.configure(self.config)
         self.monitor.configure(*self.params.monitor_settings())
         self.navigator.configure(self._navigator_config())
+        self.navigator.configure_manual(self._manual_config())
 
     # -- monitor ----------------------------------------------------------------------------
     @property
     def running_loops(self) -> frozenset[Loop]:
-        """The loops the control law closes now (all four while armed, none disarmed)."""
-        return frozenset(Loop) if self.armed else frozenset()
+        """The loops the control law closed in the last step (none disarmed): all four on a
+        position setpoint, fewer in the manual and attitude modes (docs/control-law.md)."""
+        if not self.armed or self.output is None:
+            return frozenset()
+        return self.output.closed_loops
 
     def sector_reports(self) -> tuple[SectorReport, ...]:
         """The four loops' reports (IDLE for a loop that is not running); queues a STATUSTEXT

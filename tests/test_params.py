@@ -1,5 +1,6 @@
 """The parameter table: one declaration per value, validated, documented."""
 
+import dataclasses
 from pathlib import Path
 
 import pytest
@@ -10,6 +11,7 @@ from autopilot.params.definitions import GCS_ONLY
 from autopilot.params.doc import render_markdown
 from autopilot.core import ControllerConfig
 from autopilot.estimation import EstimatorConfig
+from autopilot.navigator.manual import ManualConfig
 
 DOC = Path(__file__).resolve().parents[1] / "docs" / "params.md"
 
@@ -40,8 +42,10 @@ def test_every_parameter_reaches_the_controller_or_the_monitor():
         "takeoff_speed_m_s", "cruise_speed_m_s", "xy_vel_max_m_s",
         "disarm_land_s", "disarm_preflight_s", "offboard_loss_s"}
     estimator_fields = set(EstimatorConfig.field_names())     # ParamStore.build(EstimatorConfig)
+    manual_fields = {f.name for f in dataclasses.fields(ManualConfig)}   # ParamStore.build(ManualConfig)
+    rc_loss_fields = {"rcl_act", "rcl_except"}                 # Vehicle._manual_control_loss
     consumed = (config_fields | monitor_fields | telemetry_fields | guard_fields | navigator_fields
-                | estimator_fields)
+                | estimator_fields | manual_fields | rc_loss_fields)
     for d in store.definitions:
         assert d.target in consumed | {GCS_ONLY}, d.name
         if d.target == GCS_ONLY:

@@ -43,12 +43,13 @@ def _in_force(node: AutopilotNode, target: str):
     if target == "sector_rate_hz":
         interval = node.scheduler.streams["SECTOR_STABILITY_STATUS"].interval_us
         return 1e6 / interval if interval else 0.0
-    if target == "gain_guard":
-        return int(v.params.by_target("gain_guard"))
+    if target in ("gain_guard", "rcl_act", "rcl_except"):       # read from the table at each use
+        return int(v.params.by_target(target))
     if target == "lead_enabled":
         return int(not isinstance(v.controller.lead, NoLead))
     estimator = getattr(v, "estimator", None)
-    for config in (v.controller.config, v.navigator.config, getattr(estimator, "config", None)):
+    for config in (v.controller.config, v.navigator.config, v.navigator.manual_config,
+                   getattr(estimator, "config", None)):
         if hasattr(config, target):
             return getattr(config, target)
     raise AssertionError(f"no consumer known for {target!r}: add it to _in_force")

@@ -62,6 +62,7 @@ def test_scripted_flight_starts_armed_at_hover_thrust():
 def test_violation_and_recovery_are_announced(vehicle):
     vehicle.on_sensors(0, state())
     vehicle.arm()
+    vehicle.on_sensors(20_000, state())      # a step closes the loops (Hold: all four)
     vehicle.sector_reports()
     est = vehicle.monitor.loops[3]
     est.yx, est.xx = -10.0, 1.0            # a = -10: k_zeta = 1.5 > 0.1 violates

@@ -20,7 +20,7 @@ from ..navigator.offboard import OffboardSetpoint
 from ..vehicle import Vehicle
 from .dialect import mavlink as mav
 from .telemetry import Scheduler, VehicleTelemetry
-from .translate import geodetic_to_ned
+from .translate import geodetic_to_ned, quaternion_to_euler
 
 ARM_FORCE_MAGIC = (21196, 2989)         # MAVSDK/PX4 force (and kill), QGroundControl force arm
 POS_IGNORE, VEL_IGNORE, YAW_IGNORE, YAW_RATE_IGNORE = 0b111, 0b111000, 1 << 10, 1 << 11
@@ -28,6 +28,8 @@ GLOBAL_AMSL = {mav.MAV_FRAME_GLOBAL, mav.MAV_FRAME_GLOBAL_INT}
 GLOBAL_RELATIVE = {mav.MAV_FRAME_GLOBAL_RELATIVE_ALT, mav.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
                    mav.MAV_FRAME_GLOBAL_TERRAIN_ALT, mav.MAV_FRAME_GLOBAL_TERRAIN_ALT_INT}
 FTP_NAK, FTP_FILE_NOT_FOUND = 129, 10
+ROLL_RATE_IGNORE, PITCH_RATE_IGNORE, YAW_RATE_IGNORE_ATT = 1, 2, 4     # ATTITUDE_TARGET_TYPEMASK
+THRUST_BODY_SET, THROTTLE_IGNORE, ATTITUDE_IGNORE = 32, 64, 128
 
 ACCEPTED, DENIED, UNSUPPORTED, FAILED = (mav.MAV_RESULT_ACCEPTED, mav.MAV_RESULT_DENIED,
                                          mav.MAV_RESULT_UNSUPPORTED, mav.MAV_RESULT_FAILED)
@@ -307,6 +309,44 @@ class GcsHandlers:
 
     def _offboard_result(self, sp: OffboardSetpoint) -> list:
         self.vehicle.offboard_setpoint(sp)          # refused setpoints become a STATUSTEXT
+        return []
+
+    def on_SET_ATTITUDE_TARGET(self, msg) -> list:
+        """PX4's type_mask semantics: the attitude (q, NED to body FRD) unless ignored, else
+        the body rates if roll and pitch rates are given (an ignored yaw rate is 0); the
+        throttle (normalised collective thrust), thrust_body's -z with THRUST_BODY_SET, 0 when
+        ignored (as PX4). A body yaw rate given with an attitude is not used (no feed-forward)."""
+        if not self._for_us(msg):
+            return []
+        mask = msg.type_mask
+        if mask & THROTTLE_IGNORE:
+            thrust = 0.0
+        elif mask & THRUST_BODY_SET:
+            thrust = -float(msg.thrust_body[2])
+        else:
+            thrust = float(msg.thrust)
+        attitude = rates = None
+        if not mask & ATTITUDE_IGNORE:
+            w, x, y, z = (float(v) for v in msg.q)
+            norm = math.sqrt(w * w + x * x + y * y + z * z)
+            attitude = quaternion_to_euler(w / norm, x / norm, y / norm, z / norm) if norm > 0.0 else (
+                math.nan,) * 3
+        elif not mask & (ROLL_RATE_IGNORE | PITCH_RATE_IGNORE):
+            yaw_rate = 0.0 if mask & YAW_RATE_IGNORE_ATT else float(msg.body_yaw_rate)
+            rates = (float(msg.body_roll_rate), float(msg.body_pitch_rate), yaw_rate)
+        else:
+            self.vehicle.refuse("Offboard attitude setpoint ignores attitude and body rates")
+            return []
+        return self._offboard_result(OffboardSetpoint(attitude_rad=attitude, body_rates_frd_rad_s=rates,
+                                                      thrust=thrust))
+
+    # -- sticks -------------------------------------------------------------------------------
+    def on_MANUAL_CONTROL(self, msg) -> list:
+        """Stick input from any ground station (QGroundControl's joystick, MAVSDK ManualControl)
+        addressed to us or to all (target 0), as PX4's receiver takes it."""
+        if msg.target not in (0, self.sysid):
+            return []
+        self.vehicle.manual_control(int(msg.x), int(msg.y), int(msg.z), int(msg.r))
         return []
 
     # -- parameters and missions ------------------------------------------------------------------

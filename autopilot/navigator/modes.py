@@ -16,7 +16,7 @@ import enum
 from dataclasses import dataclass
 
 # PX4 main modes (px4_custom_mode.h)
-PX4_MAIN_POSCTL, PX4_MAIN_AUTO, PX4_MAIN_OFFBOARD = 3, 4, 6
+PX4_MAIN_ALTCTL, PX4_MAIN_POSCTL, PX4_MAIN_AUTO, PX4_MAIN_OFFBOARD, PX4_MAIN_STABILIZED = 2, 3, 4, 6, 7
 # PX4 AUTO sub modes
 PX4_SUB_TAKEOFF, PX4_SUB_LOITER, PX4_SUB_MISSION, PX4_SUB_RTL, PX4_SUB_LAND = 2, 3, 4, 5, 6
 
@@ -33,6 +33,8 @@ class FlightMode(enum.Enum):
     """The modes the navigator implements."""
 
     POSITION = "Position"
+    ALTITUDE = "Altitude"
+    STABILIZED = "Stabilized"
     HOLD = "Hold"
     TAKEOFF = "Takeoff"
     LAND = "Land"
@@ -67,6 +69,8 @@ class ModeInfo:
 
 MODES: tuple[ModeInfo, ...] = (
     ModeInfo(FlightMode.POSITION, PX4_MAIN_POSCTL, 0, STANDARD_POSITION_HOLD),
+    ModeInfo(FlightMode.ALTITUDE, PX4_MAIN_ALTCTL, 0, STANDARD_ALTITUDE_HOLD),
+    ModeInfo(FlightMode.STABILIZED, PX4_MAIN_STABILIZED, 0, STANDARD_NON_STANDARD),
     ModeInfo(FlightMode.HOLD, PX4_MAIN_AUTO, PX4_SUB_LOITER, STANDARD_NON_STANDARD),
     ModeInfo(FlightMode.MISSION, PX4_MAIN_AUTO, PX4_SUB_MISSION, STANDARD_MISSION),
     ModeInfo(FlightMode.RETURN, PX4_MAIN_AUTO, PX4_SUB_RTL, STANDARD_SAFE_RECOVERY),
@@ -79,8 +83,14 @@ MODES: tuple[ModeInfo, ...] = (
 
 HOLD is custom-only: MAV_STANDARD_MODE has no "hold/loiter" entry
 (POSITION_HOLD is the *manual* position mode), as in PX4, which lists Hold as
-non-standard. Takeoff and Land are not user-selectable (gcs-expectations 2.2).
+non-standard. Position, Altitude and Stabilized are PX4's manual modes (sticks:
+MANUAL_CONTROL); MAV_STANDARD_MODE has POSITION_HOLD and ALTITUDE_HOLD for the
+first two and nothing for Stabilized. Takeoff and Land are not user-selectable
+(gcs-expectations 2.2).
 """
+
+MANUAL_MODES = frozenset({FlightMode.POSITION, FlightMode.ALTITUDE, FlightMode.STABILIZED})
+"""The modes flown with sticks: entering one needs a recent MANUAL_CONTROL."""
 
 _BY_MODE = {info.mode: info for info in MODES}
 _BY_PX4 = {(info.px4_main, info.px4_sub): info.mode for info in MODES}

@@ -6,12 +6,14 @@ armed. Commands return None when accepted, else a short reason (COMMAND_ACK
 DENIED plus STATUSTEXT on the MAVLink side). Events (mode changes, mission
 progress, landed state, texts) come out of the next ``step``.
 
-Modes, as PX4 flies them: HOLD (and POSITION, which without sticks is the
-same) holds where the vehicle is, pressed onto the ground when landed;
+Modes, as PX4 flies them: HOLD holds where the vehicle is, pressed onto the
+ground when landed; POSITION, ALTITUDE and STABILIZED fly the sticks
+(MANUAL_CONTROL, :mod:`.manual`), entered only with recent sticks;
 TAKEOFF climbs vertically at MPC_TKO_SPEED, then HOLDs at the takeoff point;
 LAND descends on PX4's landing profile until the land detector says on the
 ground; RETURN climbs to RTL_RETURN_ALT if lower, flies home and lands;
-MISSION flies the mission; OFFBOARD follows offboard setpoints. After a
+MISSION flies the mission; OFFBOARD follows offboard setpoints (position,
+velocity, attitude or body rates). After a
 touchdown the vehicle is disarmed after COM_DISARM_LAND, and if it never
 took off after COM_DISARM_PRFLT (``NavOutput.disarm``).
 """
@@ -25,7 +27,9 @@ import numpy as np
 
 from mavkit.geo import PX4_SITL_HOME
 
-from ..core import PositionSetpoint, VehicleState, VelocitySetpoint
+from ..core import (AltitudeSetpoint, AttitudeSetpoint, PositionRateSetpoint, PositionSetpoint,
+                    RateSetpoint, VehicleState, VelocitySetpoint)
+from . import manual as sticks_map
 from . import offboard as offboard_frames
 from .config import NavigatorConfig
 from .events import (SEVERITY_INFO, SEVERITY_WARNING, LandedState, LandedStateChanged, MissionState,
@@ -33,7 +37,8 @@ from .events import (SEVERITY_INFO, SEVERITY_WARNING, LandedState, LandedStateCh
 from .land_detector import LandDetector
 from .mission_items import MissionItem
 from .mission_runner import ItemPlanner, MissionRunner
-from .modes import FlightMode
+from .manual import ManualConfig, ManualInput, Sticks
+from .modes import MANUAL_MODES, FlightMode
 from .home import Home
 from .offboard import OffboardInput, OffboardSetpoint
 from .plan import Plan
@@ -53,7 +58,8 @@ class NavOutput:
     OFFBOARD (the controller's own v_max). Apply ``min(speed_limit_m_s, v_max)``.
     """
 
-    setpoint: PositionSetpoint | VelocitySetpoint
+    setpoint: (PositionSetpoint | PositionRateSetpoint | VelocitySetpoint | AltitudeSetpoint
+               | AttitudeSetpoint | RateSetpoint)
     disarm: bool
     speed_limit_m_s: float | None
     events: list[NavEvent]
@@ -75,6 +81,8 @@ class Navigator:
         self.planner = Planner(config, self.home)
         self.mission = MissionRunner()
         self.offboard = OffboardInput()
+        self.manual = ManualInput()
+        self.manual_config = ManualConfig()
         self.detector = LandDetector(config.ground_down_m, config.land_trigger_s)
         self._items = ItemPlanner(self.planner, self.home)
         self._events: list[NavEvent] = []
@@ -91,6 +99,7 @@ class Navigator:
         self._taken_off = False
         self._touchdown_s: float | None = None
         self._landed_state = LandedState.ON_GROUND
+        self._manual_step_s: float | None = None
 
     def configure(self, config: NavigatorConfig) -> None:
         """New constants (a parameter changed), in force for the next command and step."""
@@ -98,6 +107,10 @@ class Navigator:
         self.planner.config = config
         self.detector.trigger_time_s = config.land_trigger_s
         self.detector.ground_down_m = config.ground_down_m
+
+    def configure_manual(self, config: ManualConfig) -> None:
+        """The manual modes' constants (a parameter changed), in force from the next step."""
+        self.manual_config = config
 
     # -- state -----------------------------------------------------------------------------
     @property
@@ -138,9 +151,16 @@ class Navigator:
 
     def _control(self, t_s: float, state: VehicleState, on_ground: bool):
         if self.mode is FlightMode.OFFBOARD:
-            setpoint = self.offboard.control(t_s, self._psi_s_rad)
-            self._psi_s_rad = setpoint.psi_s_rad
+            setpoint = self.offboard.control(t_s, self._psi_s_rad, self.manual_config.collective_max_N)
+            if isinstance(setpoint, AttitudeSetpoint):
+                self._psi_s_rad = float(setpoint.eta_s_rad[2])
+            elif isinstance(setpoint, RateSetpoint):
+                self._psi_s_rad = float(state.eta_rad[2])
+            else:
+                self._psi_s_rad = setpoint.psi_s_rad
             return setpoint
+        if self.mode in MANUAL_MODES:
+            return self._manual_control(t_s, state, on_ground)
         for _ in range(self.mission.total + 4):         # each pass flies, or moves to the next plan
             if self._plan is None:
                 self._plan = Plan(self._build(state, on_ground))
@@ -156,6 +176,27 @@ class Navigator:
             if self._plan is plan:
                 break
         return PositionSetpoint(self._target_ned_m, self._psi_s_rad)
+
+    def _manual_control(self, t_s: float, state: VehicleState, on_ground: bool):
+        """The sticks' setpoint (the last sticks received: the RC-loss failsafe acts on their
+        age). On the ground Position and Altitude stay pressed onto it until the throttle
+        asks to climb; Stabilized flies the throttle's thrust from the ground up."""
+        c, s = self.manual_config, self.manual.sticks
+        dt = 0.0 if self._manual_step_s is None else t_s - self._manual_step_s
+        self._manual_step_s = t_s
+        psi = float(state.eta_rad[2])
+        climb_down = sticks_map.climb_rate_down_m_s(s, c)
+        if on_ground and self.mode is not FlightMode.STABILIZED and climb_down >= 0.0:
+            self._psi_s_rad = psi
+            return PositionSetpoint(self.planner.hold(state, True)[0].target_ned_m, psi)
+        self._psi_s_rad = math.remainder(self._psi_s_rad + sticks_map.yaw_rate_rad_s(s, c) * dt, math.tau)
+        if self.mode is FlightMode.POSITION:
+            return PositionRateSetpoint(sticks_map.position_rate_ned_m_s(s, psi, c), self._psi_s_rad)
+        phi, theta = sticks_map.tilt_rad(s, c)
+        eta_s = (phi, theta, self._psi_s_rad)
+        if self.mode is FlightMode.ALTITUDE:
+            return AltitudeSetpoint(climb_down, eta_s)
+        return AttitudeSetpoint(eta_s, sticks_map.collective_thrust_N(s, c))
 
     def _build(self, state: VehicleState, on_ground: bool) -> list:
         """The plan of the current mode, from the state now."""
@@ -262,6 +303,7 @@ class Navigator:
             return
         self.mode = mode
         self._plan, self._reposition = None, None
+        self._manual_step_s = None
         if mode is FlightMode.OFFBOARD:
             self.offboard.restart()
         self._events.append(ModeChanged(mode))
@@ -284,6 +326,10 @@ class Navigator:
         received = self.offboard.received_s
         return self._t_s if received is None else max(self._t_s, received)
 
+    def impose(self, mode: FlightMode) -> None:
+        """Fly ``mode`` because the commander says so (a failsafe begins or ends): no checks."""
+        self._enter(mode)
+
     # -- commands --------------------------------------------------------------------------
     def set_mode(self, mode: FlightMode) -> str | None:
         """DO_SET_MODE / SET_MODE / DO_SET_STANDARD_MODE; the current mode again is accepted."""
@@ -291,6 +337,8 @@ class Navigator:
             return None
         if mode is FlightMode.OFFBOARD:
             return self.start_offboard()
+        if mode in MANUAL_MODES and not self.manual_fresh(self._t_s):
+            return f"Switching to {mode.value} is currently not possible: No manual control input"
         if mode is FlightMode.MISSION:
             return self.start_mission()
         if mode is FlightMode.TAKEOFF:
@@ -436,6 +484,26 @@ class Navigator:
             sp = offboard_frames.resolve(sp, self._state)
         self.offboard.receive(t_s, sp)
         return None
+
+    # -- sticks -------------------------------------------------------------------------------
+    def manual_input(self, t_s: float, sticks: Sticks) -> None:
+        """MANUAL_CONTROL's sticks at simulation time ``t_s`` (COM_RC_IN_MODE: the MAVLink
+        side passes them only when stick input comes from MAVLink)."""
+        self.manual.receive(t_s, sticks)
+
+    def manual_fresh(self, t_s: float) -> bool:
+        """Sticks younger than COM_RC_LOSS_T."""
+        received = self.manual.received_s
+        now = t_s if received is None else max(t_s, received)
+        return self.manual.fresh(now, self.manual_config.rc_loss_t_s)
+
+    def arming_refusal(self, t_s: float) -> str | None:
+        """Why arming in the current mode is refused (PX4's manual-mode checks), or None."""
+        if self.mode not in MANUAL_MODES:
+            return None
+        if not self.manual_fresh(t_s):
+            return "Arming denied: No manual control input"
+        return sticks_map.arming_refusal(self.mode is not FlightMode.STABILIZED, self.manual.sticks)
 
     def start_offboard(self) -> str | None:
         """OFFBOARD mode, only with a setpoint younger than COM_OF_LOSS_T (as PX4)."""

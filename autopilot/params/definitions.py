@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-from airframes import Airframe
+from airframes import G_M_S2, Airframe
 
 from .schema import ParamDef
 
@@ -67,7 +67,7 @@ def param_definitions(airframe: Airframe) -> tuple[ParamDef, ...]:
         ParamDef("SEC_GAIN_GUARD", int, 1, 0, 1, "", "1: a gain change that the measured sector "
                  "coefficient says would violate Corollary 1 is refused; 0: gains are set unchecked",
                  "Monitor", "gain_guard"),
-    ) + _px4_compatibility() + _estimator()
+    ) + _px4_compatibility() + _manual_control(airframe) + _estimator()
 
 
 def _px4_compatibility() -> tuple[ParamDef, ...]:
@@ -107,8 +107,55 @@ def _px4_compatibility() -> tuple[ParamDef, ...]:
                  f"calibrated; {_NO_EFFECT}", g, GCS_ONLY),
         ParamDef("CAL_ACC0_ID", int, 1, 0, 2**31 - 1, "", "Accelerometer device id, non-zero: "
                  f"calibrated; {_NO_EFFECT}", g, GCS_ONLY),
-        ParamDef("COM_RC_IN_MODE", int, 1, 0, 4, "", "1: no RC needed (QGC's Radio page is then "
-                 f"complete); {_NO_EFFECT}", g, GCS_ONLY),
+        ParamDef("COM_RC_IN_MODE", int, 1, 0, 4, "", "Stick input: 1, 2, 3 MANUAL_CONTROL from any "
+                 "ground station (QGC's Radio page is complete with 1); 0 an RC transmitter only and "
+                 "4 none: MANUAL_CONTROL is ignored (the simulated vehicle has no RC receiver)", g,
+                 "rc_in_mode"),
+    )
+
+
+def _manual_control(airframe: Airframe) -> tuple[ParamDef, ...]:
+    """PX4's parameters of the manual modes (Position, Altitude, Stabilized: sticks from
+    MANUAL_CONTROL, autopilot/navigator/manual.py) and of the RC-loss failsafe, PX4's
+    names, units, ranges and defaults; MPC_THR_HOVER defaults to the airframe's hover
+    thrust m g / (4 Tmax)."""
+    g, p = "Manual control", airframe.physical
+    hover = round(p.m_kg * G_M_S2 / (4.0 * p.Tmax_N), 4)
+    return (
+        ParamDef("MPC_VEL_MANUAL", float, 10.0, 3.0, 20.0, "m/s", "Position mode: horizontal "
+                 "velocity at full stick (the setpoint rate limiter caps it at SP_V_MAX)", g,
+                 "vel_manual_m_s"),
+        ParamDef("MPC_Z_VEL_MAX_UP", float, 3.0, 0.5, 8.0, "m/s", "Position and Altitude mode: "
+                 "climb rate at full throttle stick", g, "z_vel_max_up_m_s"),
+        ParamDef("MPC_Z_VEL_MAX_DN", float, 1.5, 0.5, 4.0, "m/s", "Position and Altitude mode: "
+                 "descent rate at the bottom of the throttle stick", g, "z_vel_max_dn_m_s"),
+        ParamDef("MPC_MAN_Y_MAX", float, 150.0, 0.0, 400.0, "deg/s", "Yaw rate at full yaw stick "
+                 "in Position, Altitude and Stabilized mode", g, "man_y_max_deg_s"),
+        ParamDef("MPC_MAN_TILT_MAX", float, 35.0, 1.0, 70.0, "deg", "Tilt at full roll/pitch stick "
+                 "in Altitude and Stabilized mode (sigma_c, TILT_MAX, still clamps)", g,
+                 "man_tilt_max_deg"),
+        ParamDef("MPC_HOLD_DZ", float, 0.1, 0.0, 1.0, "", "Stick deadzone (fraction of the half "
+                 "range) of the velocity and yaw-rate sticks: inside it Position mode holds", g,
+                 "hold_dz"),
+        ParamDef("MPC_XY_MAN_EXPO", float, 0.6, 0.0, 1.0, "", "Expo of the horizontal velocity "
+                 "sticks in Position mode: (1 - e) x + e x^3", g, "xy_man_expo"),
+        ParamDef("MPC_Z_MAN_EXPO", float, 0.6, 0.0, 1.0, "", "Expo of the climb-rate stick", g,
+                 "z_man_expo"),
+        ParamDef("MPC_YAW_EXPO", float, 0.6, 0.0, 1.0, "", "Expo of the yaw-rate stick", g,
+                 "yaw_expo"),
+        ParamDef("MPC_THR_HOVER", float, hover, 0.1, 0.8, "norm", "Hover thrust (of 4 Tmax): the "
+                 "centred throttle stick in Stabilized mode (PX4's MPC_THR_CURVE 0 with this as "
+                 "the estimate); the paper's loops compensate gravity with m g", g, "thr_hover"),
+        ParamDef("MPC_MANTHR_MIN", float, 0.08, 0.0, 1.0, "norm", "Stabilized mode: collective "
+                 "thrust (of 4 Tmax) at the bottom of the throttle stick", g, "manthr_min"),
+        ParamDef("COM_RC_LOSS_T", float, 0.5, 0.0, 35.0, "s", "Manual control loss: no "
+                 "MANUAL_CONTROL for this long (simulation time); switching into a manual mode "
+                 "needs sticks younger than this", g, "rc_loss_t_s"),
+        ParamDef("NAV_RCL_ACT", int, 2, 1, 6, "", "Manual control loss action while armed: 1 Hold, "
+                 "2 Return, 3 Land, 5 Terminate and 6 Disarm (both stop the motors); 4 warns only. "
+                 "Not if the sticks were lost at arming, until they come back (PX4)", g, "rcl_act"),
+        ParamDef("COM_RCL_EXCEPT", int, 0, 0, 7, "", "Modes where manual control loss is ignored "
+                 "(bits): 0 Mission, 1 Hold (and Takeoff, Land, Return), 2 Offboard", g, "rcl_except"),
     )
 
 

@@ -8,6 +8,8 @@ from autopilot.navigator.modes import PROPERTY_NOT_USER_SELECTABLE, mode_info, m
 
 PX4 = {  # mavsdk-contract 7.1 / gcs-expectations 2.1
     FlightMode.POSITION: (3, 0, 0x00030000),
+    FlightMode.ALTITUDE: (2, 0, 0x00020000),
+    FlightMode.STABILIZED: (7, 0, 0x00070000),
     FlightMode.TAKEOFF: (4, 2, 0x02040000),
     FlightMode.HOLD: (4, 3, 0x03040000),
     FlightMode.MISSION: (4, 4, 0x04040000),
@@ -28,7 +30,7 @@ def test_px4_custom_mode_round_trip(mode):
 
 def test_modes_we_do_not_fly_are_unknown():
     assert mode_from_px4(1, 0) is None           # MANUAL
-    assert mode_from_px4(2, 0) is None           # ALTCTL
+    assert mode_from_px4(5, 0) is None           # ACRO
     assert mode_from_px4(4, 1) is None           # AUTO.READY
     assert mode_from_px4(4, 8) is None           # AUTO.FOLLOW_TARGET
     assert mode_from_custom_mode(0) is None
@@ -37,9 +39,10 @@ def test_modes_we_do_not_fly_are_unknown():
 def test_non_auto_main_modes_ignore_the_sub_mode():
     assert mode_from_px4(6, 3) is FlightMode.OFFBOARD
     assert mode_from_px4(3, 1) is FlightMode.POSITION
+    assert mode_from_px4(7, 2) is FlightMode.STABILIZED
 
 
-STANDARD = {FlightMode.POSITION: 1, FlightMode.RETURN: 5, FlightMode.MISSION: 6,
+STANDARD = {FlightMode.POSITION: 1, FlightMode.ALTITUDE: 4, FlightMode.RETURN: 5, FlightMode.MISSION: 6,
             FlightMode.LAND: 7, FlightMode.TAKEOFF: 8}
 
 
@@ -55,18 +58,20 @@ def test_standard_modes(mode):
 def test_offboard_and_hold_are_custom_only_and_unknown_standard_modes_refused():
     assert not mode_info(FlightMode.OFFBOARD).is_standard
     assert not mode_info(FlightMode.HOLD).is_standard
-    for unflown in (0, 2, 3, 4, 99):             # NON_STANDARD, ORBIT, CRUISE, ALTITUDE_HOLD
+    assert not mode_info(FlightMode.STABILIZED).is_standard
+    for unflown in (0, 2, 3, 99):                # NON_STANDARD, ORBIT, CRUISE
         assert mode_from_standard(unflown) is None
 
 
 def test_available_modes_table():
-    assert [info.mode for info in MODES] == [FlightMode.POSITION, FlightMode.HOLD, FlightMode.MISSION,
+    assert [info.mode for info in MODES] == [FlightMode.POSITION, FlightMode.ALTITUDE,
+                                             FlightMode.STABILIZED, FlightMode.HOLD, FlightMode.MISSION,
                                              FlightMode.RETURN, FlightMode.LAND, FlightMode.TAKEOFF,
                                              FlightMode.OFFBOARD]
     hidden = {info.mode for info in MODES if info.properties & PROPERTY_NOT_USER_SELECTABLE}
     assert hidden == {FlightMode.TAKEOFF, FlightMode.LAND}
-    assert {info.name for info in MODES} == {"Position", "Hold", "Mission", "Return", "Land",
-                                             "Takeoff", "Offboard"}
+    assert {info.name for info in MODES} == {"Position", "Altitude", "Stabilized", "Hold", "Mission",
+                                             "Return", "Land", "Takeoff", "Offboard"}
 
 
 @pytest.mark.parametrize("custom_mode, name", [(0x03040000, "Hold"), (0x00030000, "Position"),
