@@ -29,7 +29,7 @@ GLOBAL_RELATIVE = {mav.MAV_FRAME_GLOBAL_RELATIVE_ALT, mav.MAV_FRAME_GLOBAL_RELAT
                    mav.MAV_FRAME_GLOBAL_TERRAIN_ALT, mav.MAV_FRAME_GLOBAL_TERRAIN_ALT_INT}
 FTP_NAK, FTP_FILE_NOT_FOUND = 129, 10
 ROLL_RATE_IGNORE, PITCH_RATE_IGNORE, YAW_RATE_IGNORE_ATT = 1, 2, 4     # ATTITUDE_TARGET_TYPEMASK
-THRUST_BODY_SET, THROTTLE_IGNORE, ATTITUDE_IGNORE = 32, 64, 128
+THROTTLE_IGNORE, ATTITUDE_IGNORE = 64, 128
 
 ACCEPTED, DENIED, UNSUPPORTED, FAILED = (mav.MAV_RESULT_ACCEPTED, mav.MAV_RESULT_DENIED,
                                          mav.MAV_RESULT_UNSUPPORTED, mav.MAV_RESULT_FAILED)
@@ -314,17 +314,13 @@ class GcsHandlers:
     def on_SET_ATTITUDE_TARGET(self, msg) -> list:
         """PX4's type_mask semantics: the attitude (q, NED to body FRD) unless ignored, else
         the body rates if roll and pitch rates are given (an ignored yaw rate is 0); the
-        throttle (normalised collective thrust), thrust_body's -z with THRUST_BODY_SET, 0 when
-        ignored (as PX4). A body yaw rate given with an attitude is not used (no feed-forward)."""
+        throttle is the normalised collective thrust, 0 when ignored (as PX4). A body yaw rate
+        given with an attitude is not used (no feed-forward); thrust_body, an extension the
+        dialect does not carry, is not read."""
         if not self._for_us(msg):
             return []
         mask = msg.type_mask
-        if mask & THROTTLE_IGNORE:
-            thrust = 0.0
-        elif mask & THRUST_BODY_SET:
-            thrust = -float(msg.thrust_body[2])
-        else:
-            thrust = float(msg.thrust)
+        thrust = 0.0 if mask & THROTTLE_IGNORE else float(msg.thrust)
         attitude = rates = None
         if not mask & ATTITUDE_IGNORE:
             w, x, y, z = (float(v) for v in msg.q)

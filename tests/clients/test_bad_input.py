@@ -193,6 +193,21 @@ def test_non_finite_setpoints_are_ignored(flying):
     assert_still_flying(sitl, conn, 1.5)
 
 
+def test_non_finite_attitude_setpoints_are_ignored(flying):
+    sitl, ep, conn, raw = flying
+    nan = math.nan
+    for q, rates, thrust, mask in [((nan, 0, 0, 0), (0, 0, 0), 0.5, 0b111),     # attitude
+                                   ((0, 0, 0, 0), (0, 0, 0), 0.5, 0b111),       # no rotation at all
+                                   ((1, 0, 0, 0), (0, 0, 0), nan, 0b111),       # thrust
+                                   ((1, 0, 0, 0), (nan, 0, math.inf), 0.5, 128),   # body rates
+                                   ((1, 0, 0, 0), (0, 0, 0), 0.5, 128 | 0b11)]:    # neither
+        for _ in range(3):
+            conn.mav.set_attitude_target_send(0, 1, 1, mask, q, *rates, thrust)
+    ack = command(conn, M.MAV_CMD_DO_SET_MODE, 1, 6, 0)
+    assert ack.result == M.MAV_RESULT_DENIED
+    assert_still_flying(sitl, conn, 1.5)
+
+
 def test_offboard_ignores_non_finite_setpoints_between_good_ones(flying):
     sitl, ep, conn, raw = flying
     here = wait_until(conn, "LOCAL_POSITION_NED", lambda m: True, 5, "position")
