@@ -125,17 +125,28 @@ def load_flight(spec: str | Path) -> Flight:
 def parse_setpoint_csv(text: str, source: str = "<csv>"
                        ) -> tuple[list[float], list[tuple[float, float, float]], list[float]]:
     """Rows of ``t,north,east,down,yaw`` (yaw in degrees) -> times, NED points, yaws in rad."""
+    times, rows = parse_timed_csv(text, CSV_COLUMNS[1:], source)
+    return times, [(n, e, d) for n, e, d, _ in rows], [math.radians(yaw) for *_, yaw in rows]
+
+
+def parse_timed_csv(text: str, columns: tuple[str, ...], source: str = "<csv>"
+                    ) -> tuple[list[float], list[tuple[float, ...]]]:
+    """Rows of ``t`` and ``columns`` -> times and the rows' values (in ``columns`` order).
+
+    Every value a finite number, t from 0 or later and strictly increasing, at least two rows
+    (the last one marks the end); anything else is a FlightError naming the line."""
+    expected = ("t", *columns)
     reader = csv.DictReader(text.splitlines())
     header = [h.strip() for h in (reader.fieldnames or [])]
-    missing = [c for c in CSV_COLUMNS if c not in header]
+    missing = [c for c in expected if c not in header]
     if missing:
         raise FlightError(f"{source}: missing column(s) {', '.join(missing)} "
-                          f"(expected a header {','.join(CSV_COLUMNS)})")
+                          f"(expected a header {','.join(expected)})")
     reader.fieldnames = header
-    times, points, yaws = [], [], []
+    times, rows = [], []
     for line, row in enumerate(reader, start=2):
         values = {}
-        for c in CSV_COLUMNS:
+        for c in expected:
             raw = (row.get(c) or "").strip()
             try:
                 values[c] = float(raw)
@@ -149,8 +160,7 @@ def parse_setpoint_csv(text: str, source: str = "<csv>"
         if not times and values["t"] < 0.0:
             raise FlightError(f"{source}: line {line}: t must start at 0 or later")
         times.append(values["t"])
-        points.append((values["north"], values["east"], values["down"]))
-        yaws.append(math.radians(values["yaw"]))
+        rows.append(tuple(values[c] for c in columns))
     if len(times) < 2:
         raise FlightError(f"{source}: needs at least two rows (the last one marks the end)")
-    return times, points, yaws
+    return times, rows

@@ -2,7 +2,8 @@
 
 ``takeoff [--alt M]``, ``goto NORTH EAST DOWN [--yaw DEG]`` (metres from home,
 the vehicle's local NED origin), ``goto --lat --lon --alt`` (alt AMSL),
-``hold``, ``land``, ``rtl``, ``arm``, ``disarm``. Each returns 0 once the
+``hold``, ``land``, ``rtl``, ``arm``, ``disarm``, and ``manual`` (sticks from a
+keyboard or a ``t,x,y,z,r`` file, :mod:`gcs_tools.fly_manual`). Each returns 0 once the
 vehicle has done it (at the altitude or the point within ``--tolerance`` and
 settled; landed and disarmed; in the mode), or prints one line and returns 1
 after ``--max-wait`` seconds. goto is flown as DO_REPOSITION (MAVSDK
@@ -15,17 +16,19 @@ from __future__ import annotations
 import argparse
 import math
 
+from .fly_manual import add_arguments as add_manual_arguments
+from .fly_manual import run_manual
 from .modes import mavsdk_mode_name
 from .vehicle_link import VehicleError, add_link_args, connect, run_flow, say, wait_until, yaw_error_deg
 
 SETTLED_SPEED_M_S = 0.3
 DEFAULT_WAIT_S = {"takeoff": 60.0, "goto": 120.0, "hold": 15.0, "land": 120.0, "rtl": 300.0,
-                  "arm": 15.0, "disarm": 15.0}
+                  "arm": 15.0, "disarm": 15.0, "manual": 120.0}
 
 
 def add_parser(sub) -> None:
     p = sub.add_parser(
-        "fly", help="fly the vehicle: takeoff, goto, hold, land, rtl, arm, disarm",
+        "fly", help="fly the vehicle: takeoff, goto, hold, land, rtl, arm, disarm, manual",
         description="Send one command to the vehicle and wait until it has done it "
                     "(exit 0) or --max-wait expires (exit 1). Progress goes to stderr.")
     acts = p.add_subparsers(dest="action", metavar="ACTION", required=True)
@@ -57,6 +60,10 @@ def add_parser(sub) -> None:
     action("rtl", "return to launch, land; wait until landed and disarmed")
     action("arm", "arm the motors (the vehicle disarms by itself after COM_DISARM_PRFLT on the ground)")
     action("disarm", "disarm the motors (refused in the air)")
+    m = action("manual", "fly with sticks (MANUAL_CONTROL) in Position, Altitude or Stabilized mode, "
+                         "from the keyboard or a t,x,y,z,r file")
+    m.set_defaults(run=run_manual)
+    add_manual_arguments(m)
 
 
 class State:

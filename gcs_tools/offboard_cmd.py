@@ -22,7 +22,7 @@ import time
 from pathlib import Path
 
 from .modes import mavsdk_mode_name
-from .vehicle_link import VehicleError, add_link_args, connect, first, run_flow, say
+from .vehicle_link import VehicleError, add_link_args, connect, file_clock, first, run_flow, say
 
 SEND_PERIOD_S = 0.05          # wall clock; MAVSDK also re-sends the last setpoint at 20 Hz
 
@@ -78,22 +78,7 @@ async def fly_setpoints(vehicle, setpoint, duration_s: float, speed: float, hold
     except OffboardError as exc:
         raise VehicleError(f"the vehicle refused offboard: {exc}") from None
 
-    async def vehicle_s() -> float:
-        return (await t.attitude_euler()).timestamp_us * 1e-6
-
-    if clock == "vehicle":
-        await first(t.subscribe_attitude_euler(), timeout_s, "attitude")
-        if await vehicle_s() <= 0.0:
-            raise VehicleError("the vehicle's ATTITUDE carries no time: use --clock wall")
-        v0 = await vehicle_s()
-
-        async def now_s() -> float:
-            return await vehicle_s() - v0
-    else:
-        w0 = time.monotonic()
-
-        async def now_s() -> float:
-            return (time.monotonic() - w0) * speed
+    now_s = await file_clock(t, timeout_s, clock, speed)
     end = duration_s + hold_s
     next_print, sq_err, n_err, max_err = 0.0, 0.0, 0, 0.0
     last_mode_ok = time.monotonic()

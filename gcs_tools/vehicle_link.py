@@ -165,5 +165,30 @@ async def wait_until(probe, timeout_s: float, what: str, progress=None, period_s
         await asyncio.sleep(period_s)
 
 
+async def file_clock(telemetry, timeout_s: float, clock: str = "vehicle", speed: float = 1.0):
+    """``now_s()``: seconds since this call on a file's clock, the vehicle's (``clock``
+    "vehicle": the time since boot stamped on its ATTITUDE, simulation time in SITL, so a
+    file plays at the right pace at any SITL ``--speed``) or this computer's ("wall"),
+    ``speed`` times faster."""
+    if clock != "vehicle":
+        w0 = time.monotonic()
+
+        async def wall_s() -> float:
+            return (time.monotonic() - w0) * speed
+        return wall_s
+
+    async def vehicle_s() -> float:
+        return (await telemetry.attitude_euler()).timestamp_us * 1e-6
+
+    await first(telemetry.subscribe_attitude_euler(), timeout_s, "attitude")
+    v0 = await vehicle_s()
+    if v0 <= 0.0:
+        raise VehicleError("the vehicle's ATTITUDE carries no time: use --clock wall")
+
+    async def since_s() -> float:
+        return await vehicle_s() - v0
+    return since_s
+
+
 def yaw_error_deg(a: float, b: float) -> float:
     return abs((a - b + 180.0) % 360.0 - 180.0)
