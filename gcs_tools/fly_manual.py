@@ -289,7 +289,7 @@ async def fly_keyboard(vehicle, stream: StickStream, screen, step: float) -> Non
 
 
 def run_manual(args: argparse.Namespace) -> int:
-    from .cli import UsageError
+    from .cli import UsageError, read_text
 
     if not (args.max_wait > 0 and math.isfinite(args.max_wait)):
         raise UsageError(f"--max-wait must be a positive number of seconds, not {args.max_wait:g}")
@@ -299,13 +299,7 @@ def run_manual(args: argparse.Namespace) -> int:
         raise UsageError(f"--step must be in (0, 1], not {args.step:g}")
     times = rows = None
     if args.script is not None:
-        try:
-            text = args.script.read_text(encoding="utf-8")
-        except FileNotFoundError:
-            raise UsageError(f"{args.script}: no such file") from None
-        except (OSError, UnicodeDecodeError) as exc:
-            raise UsageError(f"{args.script}: cannot read: {exc}") from None
-        times, rows = parse_stick_csv(text, str(args.script))
+        times, rows = parse_stick_csv(read_text(args.script), str(args.script))
     elif not (sys.stdin.isatty() and sys.stdout.isatty()):
         raise UsageError("--keyboard needs a terminal (use --script FILE.csv otherwise)")
 

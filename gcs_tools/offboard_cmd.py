@@ -121,14 +121,9 @@ async def fly_setpoints(vehicle, setpoint, duration_s: float, speed: float, hold
 def run(args: argparse.Namespace) -> int:
     from autopilot.flights import FlightError, parse_setpoint_csv
 
-    from .cli import UsageError
+    from .cli import UsageError, read_text
 
-    try:
-        text = args.file.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise UsageError(f"{args.file}: no such file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise UsageError(f"{args.file}: cannot read: {exc}") from None
+    text = read_text(args.file)
     try:
         times, points, yaws = parse_setpoint_csv(text, str(args.file))
     except FlightError as exc:
