@@ -191,6 +191,7 @@ class Vehicle:
         self.output = None
         self.time_us = None
         self.navigator = Navigator(self.navigator.config, self.origin)
+        self.navigator.configure_manual(self._manual_config())
         if self.mission_items:
             self.navigator.set_mission(self.mission_items)
         self.events.append(Event(SEVERITY_WARNING, "Simulator restarted (time went backwards): disarmed"))

@@ -42,6 +42,8 @@ def test_time_going_backwards_disarms(vehicle):
     assert vehicle.on_sensors(0, state()) is None
     assert not vehicle.armed
     assert any(e.severity == SEVERITY_WARNING and "restarted" in e.text for e in vehicle.take_events())
+    # the new navigator has the parameters' manual-mode constants (4 Tmax for attitude thrust)
+    assert vehicle.navigator.manual_config.collective_max_N == 4 * vehicle.config.Tmax_N
 
 
 def test_sensors_lost_is_reported_once_and_blocks_arming(vehicle):
