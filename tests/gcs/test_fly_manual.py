@@ -4,6 +4,7 @@ simulator's true trajectory."""
 
 from __future__ import annotations
 
+import math
 import shutil
 import struct
 import subprocess
@@ -82,6 +83,40 @@ def test_fly_manual_script_takes_off_flies_north_and_holds(slow_vehicle, tmp_pat
     assert top > 5.0, top                                  # 3 s of full throttle
     assert max(r["north"] for r in rows) > 5.0 and max(r["vn"] for r in rows) > 1.5   # 3 s forward
     assert max(abs(r["east"]) for r in rows) < 0.1
+
+
+STABILIZED_SCRIPT = """t,x,y,z,r
+0,0,0,0,0
+1,0,0,0.6,0
+2.5,0,0,0.5,0
+3,0,0.3,0.5,0
+4,0,0,0.5,0
+4.5,0,0,0.5,0
+"""
+
+
+def test_fly_manual_stabilized_script_then_lands(slow_vehicle, tmp_path):
+    script = tmp_path / "sticks.csv"
+    script.write_text(STABILIZED_SCRIPT)
+    p = sectorpilot("fly", "manual", "--script", script, "--mode", "stabilized", "--connect",
+                    slow_vehicle.connect)
+    assert p.returncode == 0, p.stderr
+    assert "switching to Stabilized" in p.stderr and "landing" in p.stderr
+    assert slow_vehicle.listener.seen("HEARTBEAT", lambda m: m.custom_mode == 0x00070000)
+    rows = slow_vehicle.truth()
+    assert max(-r["down"] for r in rows) > 1.0                     # thrust above hover climbs
+    assert max(r["roll"] for r in rows) > 0.8 * math.radians(0.3 * 35.0)   # 30 % of MPC_MAN_TILT_MAX
+    assert rows[-1]["landed"] == 1.0
+
+
+def test_fly_manual_stabilized_arming_needs_the_throttle_low(slow_vehicle, tmp_path):
+    script = tmp_path / "sticks.csv"
+    script.write_text("t,x,y,z,r\n0,0,0,0.5,0\n2,0,0,0.5,0\n")
+    p = sectorpilot("fly", "manual", "--script", script, "--mode", "stabilized", "--connect",
+                    slow_vehicle.connect)
+    assert p.returncode == 1
+    assert p.stderr.strip().splitlines()[-1] == ("sectorpilot fly manual: the vehicle refused arming: "
+                                                 "Arming denied: high throttle")
 
 
 def test_fly_manual_keyboard_in_a_terminal(slow_vehicle, tmp_path):
