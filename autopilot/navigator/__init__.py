@@ -1,9 +1,11 @@
 """The navigator: flight modes and what each one asks of the controller.
 
 Pure, like ``autopilot.core``: no sockets and no clock. It turns commands
-(take off, land, return, hold, reposition, missions, offboard setpoints) into
-the position or velocity setpoint of each control step, which then goes
-through the paper's setpoint conditioning like any other.
+(take off, land, return, hold, reposition, missions, offboard setpoints) and
+sticks (the manual modes, :mod:`.manual`) into the setpoint of each control
+step: a position (or position-rate) setpoint goes through the paper's setpoint
+conditioning like any other; velocity, altitude, attitude and rate setpoints
+start further down the loops (docs/control-law.md).
 """
 
 from .config import NavigatorConfig

@@ -300,6 +300,33 @@ def test_qgc_virtual_joystick_altitude_stabilized_and_stick_loss(start_sitl, tmp
     assert RC_LOSS_T_S - 0.5 < returned_at - lost_at < RC_LOSS_T_S + 2.0
 
 
+def test_qgc_virtual_joystick_position_mode_moves_north_and_stops(start_sitl, tmp_path):
+    sitl, ep, record = start(start_sitl, tmp_path)
+    qgc = VirtualJoystick(ep.gcs_remote[1])
+    qgc.set_param("COM_RC_LOSS_T", RC_LOSS_T_S)
+    qgc.sticks = (0, 0, 500, 0)
+    qgc.wait_sim(0.3)
+    qgc.set_mode(POSCTL)
+    qgc.mode_is(POSCTL)
+    assert qgc.arm() == M.MAV_RESULT_ACCEPTED
+    qgc.sticks = (0, 0, 1000, 0)                                # take off with the throttle
+    qgc.wait_sim(3.0)
+    qgc.sticks = (0, 0, 500, 0)
+    push = qgc.wait_sim(15.0)
+    qgc.sticks = (1000, 0, 500, 0)                              # right stick fully up: forward
+    release = qgc.wait_sim(3.0)
+    qgc.sticks = (0, 0, 500, 0)
+    stopped = qgc.wait_sim(15.0)
+    held = qgc.wait_sim(5.0)
+    sitl.stop()
+    truth = Truth(record)
+    p0, p1, p2, p3 = (truth.at(t) for t in (push, release, stopped, held))
+    assert -p0["down"] > 4.0 and p1["vn"] > 1.5
+    assert p2["north"] - p0["north"] > 6.0 and abs(p2["east"] - p0["east"]) < 0.2
+    assert math.hypot(p2["vn"], p2["ve"], p2["vd"]) < 0.3
+    assert math.dist([p3[k] for k in ("north", "east", "down")], [p2[k] for k in ("north", "east", "down")]) < 0.5
+
+
 # =========================================================================== attitude offboard
 
 def test_mavsdk_attitude_offboard_holds_a_commanded_tilt_and_yaw_rate(start_sitl, tmp_path):
