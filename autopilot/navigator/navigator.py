@@ -178,10 +178,12 @@ class Navigator:
         return PositionSetpoint(self._target_ned_m, self._psi_s_rad)
 
     def _manual_control(self, t_s: float, state: VehicleState, on_ground: bool):
-        """The sticks' setpoint (the last sticks received: the RC-loss failsafe acts on their
-        age). On the ground Position and Altitude stay pressed onto it until the throttle
-        asks to climb; Stabilized flies the throttle's thrust from the ground up."""
-        c, s = self.manual_config, self.manual.sticks
+        """The sticks' setpoint: the last sticks received while they are fresh (the RC-loss
+        failsafe acts on their age), centred once they are not. On the ground Position and
+        Altitude stay pressed onto it until the throttle asks to climb; Stabilized flies the
+        throttle's thrust from the ground up."""
+        c = self.manual_config
+        s = self.manual.sticks if self.manual_fresh(t_s) else sticks_map.CENTRED
         dt = 0.0 if self._manual_step_s is None else t_s - self._manual_step_s
         self._manual_step_s = t_s
         psi = float(state.eta_rad[2])

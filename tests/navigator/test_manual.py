@@ -237,6 +237,18 @@ def test_stick_loss_in_flight_triggers_nav_rcl_act(action, mode):
     assert "Manual control lost" in f.events
 
 
+def test_stale_sticks_are_flown_centred():
+    f = Flight()
+    f.set_param("NAV_RCL_ACT", 4)                              # (undefined in PX4: a warning only)
+    f.take_off_in_position_mode()
+    f.sticks(x=1000, seconds=1.0)
+    f.stick = None                                             # lost while pushing forward
+    f.step(20.0)
+    assert f.vehicle.mode is FlightMode.POSITION and "Manual control lost" in f.events
+    assert np.linalg.norm(f.velocity()) < 0.3                  # it stopped: the sticks are centred
+    assert f.vehicle.output.zeta_d_ned_m[0] < 8.0              # after ~3 m of the push (SP_V_MAX 3 m/s)
+
+
 def test_stick_loss_disarms_with_nav_rcl_act_6():
     f = Flight()
     f.set_param("NAV_RCL_ACT", 6)
