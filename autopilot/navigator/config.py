@@ -17,7 +17,7 @@ class NavigatorConfig:
     acceptance_radius_m: float = 2.0        # NAV_ACC_RAD, horizontal
     alt_acceptance_radius_m: float = 0.8    # NAV_MC_ALT_RAD, vertical
     land_speed_m_s: float = 0.7             # MPC_LAND_SPEED, below land_alt2_m
-    descent_speed_m_s: float = 1.0          # MPC_Z_VEL_MAX_DN, landing above land_alt1_m
+    descent_speed_m_s: float = 1.0          # landing above land_alt1_m (PX4: MPC_Z_V_AUTO_DN; no parameter yet)
     land_alt1_m: float = 10.0               # MPC_LAND_ALT1: start slowing down
     land_alt2_m: float = 5.0                # MPC_LAND_ALT2: land_speed from here down
     takeoff_speed_m_s: float = 1.5          # MPC_TKO_SPEED
