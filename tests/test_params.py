@@ -12,6 +12,7 @@ from autopilot.params.doc import render_markdown
 from autopilot.core import ControllerConfig
 from autopilot.estimation import EstimatorConfig
 from autopilot.geofence import GeofenceConfig
+from autopilot.navigator.manual import ManualConfig
 
 DOC = Path(__file__).resolve().parents[1] / "docs" / "params.md"
 
@@ -44,8 +45,10 @@ def test_every_parameter_reaches_the_controller_or_the_monitor():
         "disarm_preflight_s", "offboard_loss_s"}
     estimator_fields = set(EstimatorConfig.field_names())     # ParamStore.build(EstimatorConfig)
     geofence_fields = {f.name for f in fields(GeofenceConfig)}      # Vehicle.geofence
+    manual_fields = {f.name for f in fields(ManualConfig)}          # ParamStore.build(ManualConfig)
+    rc_loss_fields = {"rcl_act", "rcl_except"}                      # Vehicle._manual_control_loss
     consumed = (config_fields | monitor_fields | telemetry_fields | guard_fields | navigator_fields
-                | estimator_fields | geofence_fields)
+                | estimator_fields | geofence_fields | manual_fields | rc_loss_fields)
     for d in store.definitions:
         assert d.target in consumed | {GCS_ONLY}, d.name
         if d.target == GCS_ONLY:

@@ -42,6 +42,8 @@ def test_time_going_backwards_disarms(vehicle):
     assert vehicle.on_sensors(0, state()) is None
     assert not vehicle.armed
     assert any(e.severity == SEVERITY_WARNING and "restarted" in e.text for e in vehicle.take_events())
+    # the new navigator has the parameters' manual-mode constants (4 Tmax for attitude thrust)
+    assert vehicle.navigator.manual_config.collective_max_N == 4 * vehicle.config.Tmax_N
 
 
 def test_sensors_lost_is_reported_once_and_blocks_arming(vehicle):
@@ -62,6 +64,7 @@ def test_scripted_flight_starts_armed_at_hover_thrust():
 def test_violation_and_recovery_are_announced(vehicle):
     vehicle.on_sensors(0, state())
     vehicle.arm()
+    vehicle.on_sensors(20_000, state())      # a step closes the loops (Hold: all four)
     vehicle.sector_reports()
     est = vehicle.monitor.loops[3]
     est.yx, est.xx = -10.0, 1.0            # a = -10: k_zeta = 1.5 > 0.1 violates
