@@ -37,6 +37,9 @@ LOOP_NAMES = ("angular momentum (k_yw)", "attitude (k_eta)", "velocity (k_vI)", 
 GAIN_LOOPS = {"ATT_K_YW": Loop.ANGULAR_MOMENTUM, "ATT_K_ETA": Loop.ATTITUDE,
               "POS_K_VI": Loop.VELOCITY, "POS_K_ZETA": Loop.POSITION,
               "MPC_XY_P": Loop.POSITION}          # PX4's name for POS_K_ZETA
+RECOVERED_MARGIN = 0.95
+"""A loop announced violated is announced recovered once its margin -k a is below this
+(hysteresis: a margin wandering about 1 would otherwise flood the ground station)."""
 FLYING = (LandedState.IN_AIR, LandedState.TAKEOFF, LandedState.LANDING)
 RCL_ACTION_MODES = {1: FlightMode.HOLD, 2: FlightMode.RETURN, 3: FlightMode.LAND}
 """NAV_RCL_ACT values that switch mode (5 Terminate and 6 Disarm stop the motors)."""
@@ -84,6 +87,7 @@ class Vehicle:
         self.nav_events: list[NavEvent] = []
         self._thrust_cmd_N: np.ndarray | None = None
         self._statuses: tuple[Status, ...] | None = None
+        self._announced_violated: set[Loop] = set()
         self._unfinished_dt_s: float | None = None
         self._manual_control_was_fresh = False
 
@@ -297,6 +301,7 @@ class Vehicle:
             self.controller.reset(self.state, rotor_thrust_N=0.0 if on_ground else self.config.hover_thrust_N / 4)
         self.monitor.reset()
         self._statuses = None
+        self._announced_violated = set()
         self.output = None                  # no loop closed until the first step
         self.armed = True
         self.events.append(Event(SEVERITY_INFO, "Armed"))
@@ -417,17 +422,22 @@ class Vehicle:
 
     def sector_reports(self) -> tuple[SectorReport, ...]:
         """The four loops' reports (IDLE for a loop that is not running); queues a STATUSTEXT
-        when a running loop turns violated or recovers."""
+        when a running loop turns violated, and when it has recovered: its margin back below
+        :data:`RECOVERED_MARGIN`, so a margin hovering at 1 is not announced at every report."""
         reports = self.monitor.reports(self.controller.gains, self.running_loops)
         statuses = tuple(r.status for r in reports)
         previous, self._statuses = self._statuses, statuses
-        if previous is not None:
-            for r, before in zip(reports, previous):
-                if r.status is Status.VIOLATED and before is not Status.VIOLATED:
-                    self.events.append(Event(SEVERITY_WARNING, f"Sector: {LOOP_NAMES[r.loop]} violated "
-                                             f"Corollary 1 (margin {r.margin:.2f})"))
-                elif before is Status.VIOLATED and r.status not in (Status.VIOLATED, Status.IDLE):
-                    self.events.append(Event(SEVERITY_INFO, f"Sector: {LOOP_NAMES[r.loop]} recovered"))
+        if previous is None:
+            return reports
+        for r in reports:
+            flagged = r.loop in self._announced_violated
+            if r.status is Status.VIOLATED and not flagged:
+                self._announced_violated.add(r.loop)
+                self.events.append(Event(SEVERITY_WARNING, f"Sector: {LOOP_NAMES[r.loop]} violated "
+                                         f"Corollary 1 (margin {r.margin:.2f})"))
+            elif flagged and r.status is not Status.IDLE and (r.margin is None or r.margin < RECOVERED_MARGIN):
+                self._announced_violated.discard(r.loop)
+                self.events.append(Event(SEVERITY_INFO, f"Sector: {LOOP_NAMES[r.loop]} recovered"))
         return reports
 
     def take_events(self) -> list[Event]:

@@ -76,6 +76,20 @@ def test_violation_and_recovery_are_announced(vehicle):
     assert any("position (k_zeta) recovered" in t for t in texts)
 
 
+def test_a_margin_hovering_about_1_is_announced_once(vehicle):
+    vehicle.on_sensors(0, state())
+    vehicle.arm()
+    vehicle.on_sensors(20_000, state())
+    vehicle.sector_reports()
+    est = vehicle.monitor.loops[3]
+    k = vehicle.controller.gains[3]
+    for margin in (1.02, 0.99, 1.01, 0.98, 1.03, 0.97, 0.5):     # -k a about 1, then well below
+        est.yx, est.xx = -margin / k, 1.0
+        vehicle.sector_reports()
+    texts = [e.text for e in vehicle.take_events() if "position (k_zeta)" in e.text]
+    assert len(texts) == 2 and "violated" in texts[0] and "recovered" in texts[1]
+
+
 def test_a_gain_the_measured_sector_coefficient_forbids_is_refused(vehicle):
     est = vehicle.monitor.loops[3]
     est.yx, est.xx = -0.6, 1.0             # a = -0.6: k_zeta must stay below 1.67

@@ -187,19 +187,16 @@ class MissionProtocol:
 
     def __init__(self, sysid: int, compid: int, on_mission: OnMission, get_items: GetItems,
                  set_current: SetCurrent, *, mission_state: Callable[[], int] | None = None,
-                 current: Callable[[], int] | None = None,
                  fence: MissionStore | None = None, rally: MissionStore | None = None,
                  timeout_s: float = 0.5, retries: int = 5):
         """``on_mission(items)``: a complete validated upload, or [] on clear; may return a
         refusal reason. ``get_items()``: the stored mission. ``set_current(seq)``: make seq
         current, or return why not. ``mission_state()``: MISSION_STATE for MISSION_CURRENT
-        (0, unknown, without it). ``current()``: the current item after a set-current (a
-        DO_JUMP set current in flight is followed at once; without it, the seq set).
+        (0, unknown, without it).
         ``fence``, ``rally``: the stores of those types (None: answered as empty)."""
         self.sysid, self.compid = sysid, compid
         self.get_items, self.set_current = get_items, set_current
         self.mission_state = mission_state or (lambda: 0)
-        self.current = current
         self.timeout_s, self.retries = timeout_s, retries
         self._kinds = {
             MISSION: _Kind(MISSION, "Mission", MissionStore(on_mission, get_items), MAX_ITEMS,
@@ -367,5 +364,7 @@ class MissionProtocol:
         refused = self.set_current(msg.seq)
         if refused:
             return self._warning(f"Mission item {msg.seq}: {refused}")
-        seq = msg.seq if self.current is None else self.current()
-        return [mav.MAVLink_mission_current_message(seq, len(items), self.mission_state(), 0)]
+        # The answer echoes the item asked for, even a DO_JUMP that the mission follows at
+        # once (the MISSION_CURRENT of its target comes next): MAVSDK's set-current re-sends
+        # MISSION_SET_CURRENT on every MISSION_CURRENT of another seq until it sees its own.
+        return [mav.MAVLink_mission_current_message(msg.seq, len(items), self.mission_state(), 0)]

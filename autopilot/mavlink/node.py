@@ -135,7 +135,6 @@ class AutopilotNode:
         missions = MissionProtocol(config.sysid, config.compid, vehicle.set_mission,
                                    lambda: vehicle.mission_items, vehicle.set_mission_current,
                                    mission_state=lambda: vehicle.mission_progress()[2],
-                                   current=lambda: vehicle.mission_progress()[0],
                                    fence=MissionStore(vehicle.set_fence, lambda: vehicle.geofence.items),
                                    rally=MissionStore(vehicle.set_rally_points,
                                                       lambda: vehicle.navigator.rally_points))

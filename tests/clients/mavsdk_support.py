@@ -10,9 +10,11 @@ Both client generations are covered:
 from __future__ import annotations
 
 import asyncio
+import concurrent.futures
 import contextlib
 import csv
 import socket
+import threading
 import time
 from pathlib import Path
 
@@ -38,9 +40,36 @@ def offset_latlon(north_m: float, east_m: float, lat0: float = HOME[0], lon0: fl
     return ned_to_geodetic(north_m, east_m, 0.0, (lat0, lon0, 0.0))[:2]
 
 
+class DaemonExecutor(concurrent.futures.ThreadPoolExecutor):
+    """``run_in_executor``'s default pool, on daemon threads that nobody joins.
+
+    MAVSDK 4.x runs each blocking native call in the loop's default executor. A call the
+    vehicle never completes (MAVSDK retries some forever) would block ``asyncio.run``'s
+    executor shutdown, and the whole suite with it; with this executor the flow's time-out
+    fails the test instead, and the stuck thread dies with the process. (A subclass only
+    because asyncio accepts nothing else as the default executor; no pool thread is used.)"""
+
+    def submit(self, fn, /, *args, **kwargs):
+        future = concurrent.futures.Future()
+
+        def call():
+            if future.set_running_or_notify_cancel():
+                try:
+                    future.set_result(fn(*args, **kwargs))
+                except BaseException as exc:        # noqa: BLE001 - handed to the awaiting task
+                    future.set_exception(exc)
+        threading.Thread(target=call, daemon=True).start()
+        return future
+
+    def shutdown(self, wait=True, *, cancel_futures=False):
+        pass
+
+
 def run(coro, timeout_s: float):
-    """Run one client flow with a hard wall-clock bound."""
+    """Run one client flow with a hard wall-clock bound (a client call that never returns
+    fails the test with a TimeoutError instead of hanging it)."""
     async def bounded():
+        asyncio.get_running_loop().set_default_executor(DaemonExecutor())
         return await asyncio.wait_for(coro, timeout_s)
     return asyncio.run(bounded())
 

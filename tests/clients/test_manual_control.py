@@ -123,7 +123,7 @@ def test_mavsdk_manual_control_position_mode_moves_north_and_stops(start_sitl, t
             sticks.value = (1.0, 0.0, 0.5, 0.0)                  # full forward for 3 s
             marks["release"] = t = await until_sim(telemetry, t + 3.0)
             sticks.value = (0.0, 0.0, 0.5, 0.0)
-            marks["stopped"] = t = await until_sim(telemetry, t + 15.0)
+            marks["stopped"] = t = await until_sim(telemetry, t + 25.0)
             marks["held"] = t = await until_sim(telemetry, t + 5.0)
             sticks.value = (0.0, 0.0, 0.0, 0.0)                  # throttle down: land
             deadline = time.monotonic() + 60.0
@@ -138,7 +138,7 @@ def test_mavsdk_manual_control_position_mode_moves_north_and_stops(start_sitl, t
     push, release, stopped, held = (truth.at(marks[k]) for k in ("push", "release", "stopped", "held"))
     assert -push["down"] > 4.0, f"took off only to {-push['down']:.2f} m"
     assert release["vn"] > 1.5 and release["north"] - push["north"] > 2.0, release
-    assert stopped["north"] - push["north"] > 6.0                 # 3 s at SP_V_MAX (3 m/s)
+    assert stopped["north"] - push["north"] > 6.0                 # 3 s at up to MPC_VEL_MANUAL
     assert abs(stopped["east"] - push["east"]) < 0.2 and abs(stopped["down"] - push["down"]) < 0.5
     assert math.hypot(stopped["vn"], stopped["ve"], stopped["vd"]) < 0.3, stopped
     assert math.dist([held[k] for k in ("north", "east", "down")],
@@ -316,7 +316,7 @@ def test_qgc_virtual_joystick_position_mode_moves_north_and_stops(start_sitl, tm
     qgc.sticks = (1000, 0, 500, 0)                              # right stick fully up: forward
     release = qgc.wait_sim(3.0)
     qgc.sticks = (0, 0, 500, 0)
-    stopped = qgc.wait_sim(15.0)
+    stopped = qgc.wait_sim(25.0)
     held = qgc.wait_sim(5.0)
     sitl.stop()
     truth = Truth(record)

@@ -384,12 +384,14 @@ def test_set_current_calls_back_and_answers_mission_current():
     assert "not in mission mode" in text.text
 
 
-def test_set_current_answers_the_item_the_vehicle_made_current():
-    """A set-current onto a DO_JUMP in flight: MISSION_CURRENT is the jump's target."""
+def test_set_current_echoes_the_item_asked_for():
+    """MAVSDK re-sends MISSION_SET_CURRENT on every MISSION_CURRENT of another seq until it
+    sees its own: the answer is the seq asked for, even a DO_JUMP the mission then follows
+    (its target's MISSION_CURRENT comes from the navigator next)."""
     vehicle = Vehicle([item_from_int(wire(item_int(s))) for s in range(4)])
-    protocol, _ = make(vehicle, current=lambda: 1)
+    protocol, _ = make(vehicle)
     (current,) = send(protocol, mav.MAVLink_mission_set_current_message(1, 1, 3))
-    assert (current.seq, vehicle.current) == (1, [3])
+    assert (current.seq, vehicle.current) == (3, [3])
 
 
 @pytest.mark.parametrize("mission_type", [1, 2])
