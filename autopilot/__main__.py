@@ -16,6 +16,8 @@ from pathlib import Path
 from airframes import AirframeError, load_airframe
 
 DEFAULT_HOME = (47.397742, 8.545594, 488.0)
+POLICIES = ("require", "accept", "off")
+"""autopilot.mavlink.signing.POLICIES, named here so that --help does not load the dialect."""
 
 
 def address(text: str) -> tuple[str, int]:
@@ -70,13 +72,54 @@ def build_parser() -> argparse.ArgumentParser:
                    help="poll the simulator this long before blocking; for --speed max with the "
                         "simulator on another core (default 0)")
     p.add_argument("--flight", help="fly a scripted flight from the first sample: paper, hifreq or a CSV")
+    net = add_security_arguments(p, "--link")
+    net.add_argument("--gcs-bind", type=host_address, metavar="ADDR", help="local address of the GCS link")
+    net.add_argument("--api-bind", type=host_address, metavar="ADDR", help="local address of the API link")
     return p
+
+
+def add_security_arguments(p: argparse.ArgumentParser, extra_links: str):
+    """--bind, --signing-key and the links' signing policies (shared with `sectorpilot sitl`,
+    whose extra links are ``extra_links``); returns the argument group."""
+    net = p.add_argument_group("network exposure and signing (docs/security.md)")
+    net.add_argument("--bind", type=host_address, metavar="ADDR",
+                     help="local address of every ground-station link (default 127.0.0.1: this "
+                          "machine only; 0.0.0.0: every interface)")
+    net.add_argument("--signing-key", type=Path, metavar="FILE",
+                     help="the vehicle's MAVLink 2 signing key (64 hex digits, mode 0600, from "
+                          "`sectorpilot keys create`); its timestamps are kept in FILE.timestamps")
+    for link, default, what in (("gcs", "require", "the GCS link"), ("api", "accept", "the API link"),
+                                ("link", "require", f"the {extra_links} links")):
+        net.add_argument(f"--{link}-signing", choices=POLICIES, metavar="require|accept|off",
+                         help=f"signing policy of {what} (default {default} with --signing-key, "
+                              "off without)")
+    return net
+
+
+def host_address(text: str) -> str:
+    import ipaddress
+    try:
+        return str(ipaddress.IPv4Address(text))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an IPv4 address such as 127.0.0.1 or "
+                                         f"0.0.0.0, got {text!r}") from None
+
+
+def signing_policies(args) -> dict[str, str]:
+    """Each link's policy: as given, else require (gcs, extra links) and accept (api, for
+    MAVSDK, which cannot sign) with a key file, off without."""
+    keyed = args.signing_key is not None
+    pick = lambda given, default: given or (default if keyed else "off")  # noqa: E731
+    policies = {"gcs": pick(args.gcs_signing, "require"), "api": pick(args.api_signing, "accept")}
+    policies.update({f"extra{n}": pick(args.link_signing, "require") for n in range(len(args.link))})
+    return policies
 
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     from .flights import FlightError, load_flight
     from .mavlink.node import AutopilotNode, NodeConfig
+    from .mavlink.signing import SigningError, fingerprint, is_loopback
     from .params import ParamStore
     from .vehicle import Vehicle
 
@@ -92,15 +135,27 @@ def main(argv: list[str] | None = None) -> int:
         print("autopilot: error: --sysid and --compid must be in 1..255", file=sys.stderr)
         return 2
     pick = lambda value, default: default if value is None else value  # noqa: E731
+    bind = args.bind or "127.0.0.1"
+    gcs_bind, api_bind = args.gcs_bind or bind, args.api_bind or bind
     links = [
-        ("gcs", ("127.0.0.1", pick(args.gcs_local_port, 18570 + i)), ("127.0.0.1", pick(args.gcs_port, 14550 + i))),
-        ("api", ("127.0.0.1", pick(args.api_local_port, 14580 + i)), ("127.0.0.1", pick(args.api_port, 14540 + i))),
-    ] + [(f"extra{n}", ("127.0.0.1", 0), remote) for n, remote in enumerate(args.link)]
+        ("gcs", (gcs_bind, pick(args.gcs_local_port, 18570 + i)), ("127.0.0.1", pick(args.gcs_port, 14550 + i))),
+        ("api", (api_bind, pick(args.api_local_port, 14580 + i)), ("127.0.0.1", pick(args.api_port, 14540 + i))),
+    ] + [(f"extra{n}", (bind, 0), remote) for n, remote in enumerate(args.link)]
+    for name, (bind, _), (host, port) in links:
+        if is_loopback(bind) and not is_loopback(host):
+            print(f"autopilot: error: link {name} sends to {host}:{port}, another machine, but is "
+                  f"bound to {bind}: give --bind 0.0.0.0 (or this machine's address on that "
+                  "network)", file=sys.stderr)
+            return 2
     config = NodeConfig(hil_address=args.hil or ("127.0.0.1", 4560 + i), links=links, sysid=sysid,
                         compid=args.compid, home=args.home, log_dir=args.log_dir, instance=i,
-                        identity=args.autopilot, busy_poll_s=args.busy_poll_us * 1e-6)
+                        identity=args.autopilot, busy_poll_s=args.busy_poll_us * 1e-6,
+                        signing_key=args.signing_key, signing=signing_policies(args))
     try:
         node = AutopilotNode(Vehicle(ParamStore(airframe), flight, sysid, args.home), config)
+    except SigningError as exc:
+        print(f"autopilot: error: {exc}", file=sys.stderr)
+        return 2
     except OSError as exc:
         print(f"autopilot: error: cannot open links: {exc}", file=sys.stderr)
         return 2
@@ -112,9 +167,22 @@ def main(argv: list[str] | None = None) -> int:
 
     print(f"autopilot: {airframe.name}, system {sysid}, simulator at {config.hil_address[0]}:"
           f"{config.hil_address[1]}", flush=True)
+    if node.signing.key_path is not None:
+        key = node.signing.key
+        print(f"autopilot: signing key {node.signing.key_path} " + (
+            f"(fingerprint {fingerprint(key)})" if key is not None else
+            "does not exist yet: SETUP_SIGNING on a loopback link installs it"), flush=True)
     for link in node.links:
         remote = f"{link.remote[0]}:{link.remote[1]}" if link.remote else "-"
-        print(f"autopilot: link {link.name} local {link.local[0]}:{link.local[1]} remote {remote}", flush=True)
+        print(f"autopilot: link {link.name} local {link.local[0]}:{link.local[1]} remote {remote} "
+              f"{link.signing.describe()}", flush=True)
+        if not link.signing.loopback and link.signing.policy != "require":
+            option = f"--{'link' if link.name.startswith('extra') else link.name}-signing require"
+            print(f"autopilot: WARNING: link {link.name} is reachable from other machines "
+                  f"({link.local[0]}:{link.local[1]}) and does not require signing: anyone who can "
+                  f"send it a UDP datagram can command the vehicle (give it {option}"
+                  f"{'' if node.signing.key_path else ' with --signing-key FILE'}, or bind it to "
+                  "127.0.0.1)", flush=True)
     if node.tlog_path:
         print(f"autopilot: log {node.tlog_path}", flush=True)
     node.run()

@@ -55,6 +55,11 @@ class SitlOptions:
     gcs_local_port: int | None = None
     api_local_port: int | None = None
     pin_cpu: str = "auto"                               # auto | none | N | A,B
+    bind: str | None = None                             # local address of the links (autopilot --bind)
+    signing_key: Path | None = None                     # docs/security.md
+    gcs_signing: str | None = None                      # require | accept | off (autopilot defaults)
+    api_signing: str | None = None
+    link_signing: str | None = None
 
     def port(self, explicit: int | None, base: int) -> int:
         return base + self.instance if explicit is None else explicit
@@ -168,6 +173,18 @@ def pinned_cores(choice: str) -> tuple[int, ...]:
     return cores
 
 
+def _security_args(o: SitlOptions) -> list[str]:
+    """The autopilot's --bind, --signing-key and --*-signing of the options."""
+    argv = ["--bind", o.bind] if o.bind else []
+    if o.signing_key:
+        argv += ["--signing-key", str(o.signing_key)]
+    for link in ("gcs", "api", "link"):
+        policy = getattr(o, f"{link}_signing")
+        if policy:
+            argv += [f"--{link}-signing", policy]
+    return argv
+
+
 def _has_taskset() -> bool:
     from shutil import which
     return which("taskset") is not None
@@ -218,6 +235,7 @@ class Sitl:
                 ap_argv += ["--log-dir", str(o.log_dir)]
             if o.flight:
                 ap_argv += ["--flight", o.flight]
+            ap_argv += _security_args(o)
             self.autopilot = _Child("autopilot", ap_argv, self.echo)
             self.endpoints = self._read_endpoints(hil_port)
         except BaseException:

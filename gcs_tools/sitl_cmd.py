@@ -34,6 +34,8 @@ def add_parser(sub) -> None:
                    help="core placement: auto (at --speed max: one core each, polling, on two "
                         "cores; both on one core otherwise), none, both on core N, or the "
                         "simulator on A and the autopilot on B")
+    from autopilot.__main__ import add_security_arguments
+    add_security_arguments(p, "--gcs")
     ports = p.add_argument_group("ports (override the instance defaults)")
     for name in ("hil-port", "gcs-port", "api-port", "gcs-local-port", "api-local-port"):
         ports.add_argument(f"--{name}", type=int)
@@ -67,6 +69,18 @@ def _validate(args) -> None:
             raise UsageError(str(exc)) from None
     if not 0 <= args.instance <= 100:
         raise UsageError("--instance must be in 0..100")
+    _validate_security(args)
+
+
+def _validate_security(args) -> None:
+    """The autopilot's own check before anything starts: a usable key file for a policy."""
+    from autopilot.mavlink.signing import SigningError, check_policies
+
+    from .cli import UsageError
+    try:
+        check_policies(args.signing_key, (args.gcs_signing, args.api_signing, args.link_signing))
+    except SigningError as exc:
+        raise UsageError(str(exc)) from None
 
 
 def run(args: argparse.Namespace) -> int:
@@ -78,7 +92,9 @@ def run(args: argparse.Namespace) -> int:
         log_dir=args.log_dir, effects=args.effects, seed=args.seed, flight=args.flight,
         state_message=args.state_message, record=args.record, pin_cpu=args.pin_cpu,
         hil_port=args.hil_port, gcs_port=args.gcs_port, api_port=args.api_port,
-        gcs_local_port=args.gcs_local_port, api_local_port=args.api_local_port)
+        gcs_local_port=args.gcs_local_port, api_local_port=args.api_local_port, bind=args.bind,
+        signing_key=args.signing_key, gcs_signing=args.gcs_signing, api_signing=args.api_signing,
+        link_signing=args.link_signing)
     sitl = Sitl(options, echo=True)
     stopping = []
     signal.signal(signal.SIGTERM, lambda *_: stopping.append("SIGTERM"))

@@ -8,12 +8,17 @@ with the dialect's XML loaded (``load_custom_xml(xml_text())``): one port, no
 second listener, and the message carries k, a, bound, margin and status
 exactly (the NAMED_VALUE_FLOAT mirror has no k and no bound). The vehicle
 sends it only while armed; disarmed, ``sector`` is empty.
+
+``links`` are the vehicle's ground-station links from LINK_SECURITY_STATUS (id
+62002, twice a wall second): each link's signing policy and the frames it accepted
+and rejected (bad signature, replay, unsigned, bad CRC), so an attack shows.
 """
 
 from __future__ import annotations
 
 import argparse
 import asyncio
+import contextlib
 import json
 import math
 
@@ -24,6 +29,10 @@ from .vehicle_link import add_link_args, connect, first, run_flow
 
 LOOPS = ("angular_momentum", "attitude", "velocity", "position")
 SECTOR_WAIT_S = 2.0
+LINK_COUNTERS = ("signed_accepted", "unsigned_accepted", "unsigned_dropped", "bad_signature",
+                 "replayed", "bad_crc")
+POLICY_NAMES = {0: "off", 1: "accept", 2: "require"}
+LINKS_GRACE_S = 0.1
 
 
 def add_parser(sub) -> None:
@@ -43,8 +52,7 @@ def _num(value) -> float | None:
     return value if math.isfinite(value) else None
 
 
-async def read_sector(vehicle, wait_s: float) -> dict:
-    direct = await vehicle.mavlink_direct()
+async def read_sector(vehicle, direct, wait_s: float) -> dict:
     loops: dict[str, dict] = {}
 
     async def collect():
@@ -69,8 +77,42 @@ async def read_sector(vehicle, wait_s: float) -> dict:
     return {name: loops[name] for name in LOOPS if name in loops}
 
 
+async def read_links(vehicle, direct, wait_s: float) -> dict:
+    """Each link's LINK_SECURITY_STATUS, by link name: the vehicle reports every link together
+    twice a (wall) second, so the first report and :data:`LINKS_GRACE_S` after it."""
+    from autopilot.mavlink.dialect import mavlink as mav
+
+    links: dict[str, dict] = {}
+    flags = {"key_set": mav.LINK_SECURITY_FLAGS_KEY_SET,
+             "signing_outgoing": mav.LINK_SECURITY_FLAGS_SIGNING_OUTGOING,
+             "exposed": mav.LINK_SECURITY_FLAGS_EXPOSED}
+
+    async def collect():
+        async for msg in direct.subscribe_message("LINK_SECURITY_STATUS"):
+            if msg.system_id != vehicle.system_id:
+                continue
+            f = json.loads(msg.fields_json)
+            link_id, flag_bits = int(f["link_id"]), int(f["flags"])
+            links[str(f["link_name"]) or f"link{link_id}"] = {
+                "link_id": link_id, "policy": POLICY_NAMES.get(int(f["policy"]), str(f["policy"])),
+                **{name: bool(flag_bits & bit) for name, bit in flags.items()},
+                **{name: int(f[name]) for name in LINK_COUNTERS}}
+    task = asyncio.ensure_future(collect())
+    deadline = asyncio.get_running_loop().time() + wait_s
+    while not links and asyncio.get_running_loop().time() < deadline:
+        await asyncio.sleep(0.02)
+    if links:
+        await asyncio.sleep(LINKS_GRACE_S)
+    task.cancel()
+    with contextlib.suppress(asyncio.CancelledError):
+        await task
+    return dict(sorted(links.items(), key=lambda item: item[1]["link_id"]))
+
+
 async def snapshot(vehicle, timeout_s: float) -> dict:
     t = vehicle.telemetry
+    direct = await vehicle.mavlink_direct()
+    links = asyncio.ensure_future(read_links(vehicle, direct, SECTOR_WAIT_S))
     (mode, armed, landed, pv, pos, home, att, battery) = await asyncio.gather(
         first(t.subscribe_flight_mode(), timeout_s, "flight mode (HEARTBEAT)"),
         first(t.subscribe_armed(), timeout_s, "armed state (HEARTBEAT)"),
@@ -81,7 +123,7 @@ async def snapshot(vehicle, timeout_s: float) -> dict:
         first(t.subscribe_attitude_euler(), timeout_s, "attitude (ATTITUDE)"),
         first(t.subscribe_battery(), timeout_s, "battery (BATTERY_STATUS)"))
     autopilot = await vehicle.system.autopilot_type()
-    sector = await read_sector(vehicle, SECTOR_WAIT_S)
+    sector = await read_sector(vehicle, direct, SECTOR_WAIT_S)
     p, v = pv.position, pv.velocity
     return {
         "connect": vehicle.url,
@@ -102,6 +144,7 @@ async def snapshot(vehicle, timeout_s: float) -> dict:
         "battery": {"voltage_v": _num(battery.voltage_v),
                     "remaining_percent": _num(battery.remaining_percent)},
         "sector": sector,
+        "links": await links,
     }
 
 
@@ -128,6 +171,16 @@ def human(s: dict) -> str:
         for name, r in s["sector"].items():
             lines.append(f"             {name:<18}{_f(r['k'], '.4g'):>9}{_f(r['a'], '.4g'):>11}"
                          f"{_f(r['bound'], '.4g'):>10}{_f(r['margin'], '.3f'):>9}  {r['status']}")
+    if not s["links"]:
+        lines.append("links        not reported (no LINK_SECURITY_STATUS from the vehicle)")
+    else:
+        lines.append(f"links        {'link':<8}{'signing':<9}{'signed':>8}{'unsigned':>9}"
+                     f"{'dropped':>9}{'bad sig':>9}{'replay':>8}{'bad CRC':>9}")
+        for name, r in s["links"].items():
+            lines.append(f"             {name:<8}{r['policy']:<9}{r['signed_accepted']:>8}"
+                         f"{r['unsigned_accepted']:>9}{r['unsigned_dropped']:>9}"
+                         f"{r['bad_signature']:>9}{r['replayed']:>8}{r['bad_crc']:>9}"
+                         + ("  (reachable from other machines)" if r["exposed"] else ""))
     return "\n".join(lines)
 
 

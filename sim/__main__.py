@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import ipaddress
 import math
 import signal
 import sys
@@ -75,6 +76,13 @@ def _number(text: str, check, what: str, kind=float):
     return value
 
 
+def _host(text: str) -> str:
+    try:
+        return str(ipaddress.ip_address(text))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an IP address, got {text!r}") from None
+
+
 def _speed(text: str) -> float:
     if text.strip().lower() == "max":
         return math.inf
@@ -94,6 +102,9 @@ def _parser() -> argparse.ArgumentParser:
                 "HIL_ACTUATOR_CONTROLS) over UDP in lockstep; see docs/hil-link.md.")
     p.add_argument("--airframe", required=True, help="starmac, hummingbird or a TOML file")
     p.add_argument("--hil-host", default="127.0.0.1", help="address to bind (default %(default)s)")
+    p.add_argument("--autopilot-host", action="append", default=[], type=_host, metavar="ADDR",
+                   help="an address besides the loopback the autopilot may send from (repeatable); "
+                        "datagrams from any other address are ignored")
     p.add_argument("--hil-port", type=lambda t: _number(t, lambda v: 0 <= v <= 65535,
                                                         "a port 0..65535", int),
                    default=4560, help="UDP port to bind, 0 = ephemeral (default %(default)s)")
@@ -198,12 +209,15 @@ def _serve(args) -> int:
             recorder = CsvRecorder(args.record)
             resources.callback(recorder.close)
         try:
-            link = HilLink(args.hil_host, args.hil_port, busy_poll_s=args.busy_poll_us * 1e-6)
+            link = HilLink(args.hil_host, args.hil_port, busy_poll_s=args.busy_poll_us * 1e-6,
+                           allowed_hosts=args.autopilot_host)
         except OSError as exc:
             print(f"sim: error: cannot bind udp {args.hil_host}:{args.hil_port}: {exc}",
                   file=sys.stderr)
             return 1
         resources.callback(link.close)
+        resources.callback(lambda: link.log(f"stopped after {link.steps} steps, "
+                                            f"{link.resends} re-sent"))
         host, port = link.address
         print(f"sim: listening on udp {host}:{port}", flush=True)
         pacer = None if math.isinf(args.speed) else Pacer(args.speed)

@@ -1,14 +1,17 @@
 """The simulator's end of the HIL link: a UDP socket in lockstep with one autopilot.
 
 :class:`HilLink` owns the socket and the autopilot's address (the source of the
-latest valid MAVLink datagram, so a restarted autopilot is picked up), and
+first valid MAVLink datagram; a restarted autopilot at a new address takes over
+once the old one has been silent for a re-send period), and
 :meth:`HilLink.exchange` sends one step's datagram until the matching
-HIL_ACTUATOR_CONTROLS arrives. :func:`run_lockstep` is the step loop. The
+HIL_ACTUATOR_CONTROLS arrives. Only the loopback and the hosts given as
+``allowed_hosts`` may be the autopilot. :func:`run_lockstep` is the step loop. The
 protocol is specified in ``docs/hil-link.md``.
 """
 
 from __future__ import annotations
 
+import ipaddress
 import socket
 import struct
 import sys
@@ -50,12 +53,21 @@ class HilLink:
         once). With the autopilot on another core this saves the ~80-100 us wake-up of
         a blocked process at every step (docs/sitl.md, Speed); a silent autopilot still
         finds the simulator blocked after the window, not spinning.
+    allowed_hosts : iterable of str
+        Hosts besides the loopback that may be the autopilot; datagrams from any
+        other host are ignored (logged once per host).
     """
 
-    def __init__(self, host: str, port: int, log=_log, busy_poll_s: float = 0.0):
+    def __init__(self, host: str, port: int, log=_log, busy_poll_s: float = 0.0,
+                 allowed_hosts=()):
         self.log = log
         self.busy_poll_s = busy_poll_s
         self.autopilot = None
+        self.steps = 0                  # exchanges answered
+        self.resends = 0                # datagrams sent again after RESEND_TIMEOUT_S
+        self._allowed = {h: True for h in allowed_hosts}
+        self._heard_s = 0.0             # wall time of the autopilot's latest valid datagram
+        self._candidate = None          # a new address, adopted once the autopilot is silent
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         try:
             self.sock.bind((host, port))
@@ -87,13 +99,18 @@ class HilLink:
             previous = self.autopilot
             for answer_usec, controls in self._receive():
                 if answer_usec == time_usec:
+                    self.steps += 1
                     return controls
+            now = monotonic()
+            if self._candidate is not None and now - self._heard_s >= RESEND_TIMEOUT_S:
+                self._adopt(self._candidate, now)
             if self.autopilot != previous:
                 self._send(datagram)
-                deadline = monotonic() + RESEND_TIMEOUT_S
-            elif monotonic() >= deadline:
+                deadline = now + RESEND_TIMEOUT_S
+            elif now >= deadline:
                 if on_resend is not None:
                     on_resend()
+                self.resends += 1
                 self._send(datagram)
                 deadline = monotonic() + RESEND_TIMEOUT_S
 
@@ -117,22 +134,53 @@ class HilLink:
         return self.sock.recvfrom(MAX_DATAGRAM_BYTES)
 
     def _receive(self):
-        """The HIL_ACTUATOR_CONTROLS answers of one received datagram, [] on a timeout,
-        a socket error (an ICMP port-unreachable of a gone autopilot) or an invalid
-        datagram; a valid datagram also updates :attr:`autopilot`."""
+        """The HIL_ACTUATOR_CONTROLS answers of one datagram from the autopilot; [] on a
+        timeout, a socket error (an ICMP port-unreachable of a gone autopilot), an
+        invalid datagram or one from anyone else. A valid datagram from an allowed new
+        address makes it the autopilot if there is none yet or the current one has been
+        silent for :data:`RESEND_TIMEOUT_S` (a restart), else it waits as the candidate
+        until that silence: a second sender cannot steal a live link."""
         try:
             data, source = self._recvfrom()
         except OSError:
             return []
         valid, answers = decode_datagram(data)
-        if valid and source != self.autopilot:
-            if self.autopilot is None:
-                self.log(f"autopilot connected from udp {_address(source)}")
-            else:
-                self.log(f"autopilot moved from udp {_address(self.autopilot)} to "
-                         f"{_address(source)} (restart)")
-            self.autopilot = source
+        if not valid:
+            return []
+        now = monotonic()
+        if source == self.autopilot:
+            self._heard_s, self._candidate = now, None
+            return answers
+        if not self._may_be_autopilot(source):
+            return []
+        if self.autopilot is not None and now - self._heard_s < RESEND_TIMEOUT_S:
+            self._candidate = source
+            return []
+        self._adopt(source, now)
         return answers
+
+    def _adopt(self, source, now: float) -> None:
+        if self.autopilot is None:
+            self.log(f"autopilot connected from udp {_address(source)}")
+        else:
+            self.log(f"autopilot moved from udp {_address(self.autopilot)} to "
+                     f"{_address(source)} (restart)")
+        self.autopilot, self._heard_s, self._candidate = source, now, None
+
+    def _may_be_autopilot(self, source) -> bool:
+        """Loopback or an allowed host (each other host is logged once)."""
+        host = source[0]
+        allowed = self._allowed.get(host)
+        if allowed is None:
+            try:
+                allowed = ipaddress.ip_address(host).is_loopback
+            except ValueError:
+                allowed = False
+            self._allowed[host] = allowed
+            if not allowed:
+                self.log(f"ignoring datagrams from udp {_address(source)}: not loopback nor an "
+                         "--autopilot-host")
+        return allowed
 
 
 def run_lockstep(sim, link: HilLink, encoder: HilEncoder, pacer=None, recorder=None) -> None:

@@ -143,11 +143,30 @@ def test_message_id_instance_field_and_xml_metadata():
 
     root = ET.fromstring(dialect.xml_text())               # the packaged XML (MAVSDK uses this)
     assert [i.text for i in root.iter("include")] == ["development.xml"]
-    (msg,) = root.iter("message")
+    (msg,) = [m for m in root.iter("message") if m.get("name") == MSG.msgname]
     assert msg.get("id") == str(dialect.MSG_ID)
     fields = {f.get("name"): f for f in msg.iter("field")}
     assert fields["loop"].get("instance") == "true"
     assert all(f.text and f.text.strip() for f in fields.values())   # every field documented
+
+
+def test_every_message_is_in_the_reserved_range_and_documented():
+    root = ET.fromstring(dialect.xml_text())
+    ids = [int(m.get("id")) for m in root.iter("message")]
+    assert len(ids) == len(set(ids)) and all(62000 <= i <= 62099 for i in ids), ids
+    for m in root.iter("message"):
+        assert m.find("description").text.strip(), m.get("name")
+        assert all(f.text and f.text.strip() for f in m.iter("field")), m.get("name")
+
+
+def test_link_security_status_layout():
+    cls = sp.MAVLink_link_security_status_message
+    assert cls.id == 62002 and cls.instance_field == "link_id"
+    assert cls.fieldenums_by_name == {"policy": "LINK_SIGNING_POLICY", "flags": "LINK_SECURITY_FLAGS"}
+    assert (sp.LINK_SIGNING_POLICY_OFF, sp.LINK_SIGNING_POLICY_ACCEPT, sp.LINK_SIGNING_POLICY_REQUIRE) == (0, 1, 2)
+    msg = cls(5, 2, b"extra0", 2, 7, 1, 2, 3, 4, 5, 6)
+    back = sp.MAVLink(None).parse_char(msg.pack(sp.MAVLink(None, 1, 1)))
+    assert (back.link_name, back.replayed, back.bad_crc, back.flags) == ("extra0", 5, 6, 7)
 
 
 def test_enums():

@@ -133,9 +133,18 @@ class FrameDecoder:
         return messages
 
     def _slow(self, data: bytes) -> list:
-        try:
-            return [m for m in self.fallback.parse_buffer(data) or []
-                    if not isinstance(m, mav.MAVLink_bad_data)]
-        except Exception:       # malformed input never reaches the control loop
-            self.fallback.buf = bytearray()
-            return []
+        messages = parse_datagram(self.fallback, data)
+        return [m for m in messages if not isinstance(m, mav.MAVLink_bad_data)]
+
+
+def parse_datagram(parser: "mav.MAVLink", data: bytes) -> list:
+    """pymavlink's ``parse_buffer`` on the frames of one datagram, nothing carried over from
+    the previous one: a UDP datagram holds whole frames, so a truncated frame or a stray 0xFD
+    in one must not swallow the next. Robust parsing gives bad frames as ``BAD_DATA``;
+    input pymavlink raises on anyway gives []."""
+    parser.buf, parser.buf_index, parser.expected_length, parser.have_prefix_error = (
+        bytearray(), 0, mav.HEADER_LEN_V1 + 2, False)
+    try:
+        return parser.parse_buffer(data) or []
+    except Exception:           # malformed input never reaches the control loop
+        return []

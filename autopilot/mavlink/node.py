@@ -30,6 +30,7 @@ from .handlers import GcsHandlers
 from .links import Address, TlogWriter, UdpLink
 from .mission_protocol import MissionProtocol
 from .param_protocol import ParamProtocol
+from .signing import Signing
 from .telemetry import DEFAULT_RATES_HZ, Scheduler, VehicleTelemetry, statustext
 from .translate import actuator_controls, state_from_hil_state_quaternion, state_from_odometry
 
@@ -56,6 +57,8 @@ class NodeConfig:
     identity: str = "px4"                                # or "generic" (MAV_AUTOPILOT_GENERIC)
     telemetry_rates_hz: dict[str, float] = field(default_factory=lambda: dict(DEFAULT_RATES_HZ))
     busy_poll_s: float = 0.0                             # poll the simulator socket this long before select
+    signing_key: Path | None = None                      # key file (docs/security.md)
+    signing: dict[str, str] = field(default_factory=dict)   # link name -> require | accept | off (default)
 
     @property
     def autopilot_type(self) -> int:
@@ -70,6 +73,7 @@ class HilLink:
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.sock.setblocking(False)
         self.sock.bind(("127.0.0.1" if sim_address[0] in ("127.0.0.1", "localhost") else "0.0.0.0", 0))
+        self.sock.connect(sim_address)      # the kernel drops datagrams from anyone else
         self.packer = mav.MAVLink(None, srcSystem=sysid, srcComponent=compid)
         self.encoder = FrameEncoder(sysid, compid)
         fallback = mav.MAVLink(None)
@@ -88,7 +92,7 @@ class HilLink:
 
     def _sendto(self, frame: bytes) -> None:
         try:
-            self.sock.sendto(frame, self.sim_address)
+            self.sock.send(frame)
         except OSError:
             pass                # the simulator is not there (yet)
 
@@ -124,7 +128,10 @@ class AutopilotNode:
         self.vehicle = vehicle
         self.config = config
         self.hil = HilLink(config.hil_address, config.sysid, config.compid)
-        self.links = [UdpLink(name, local, remote) for name, local, remote in config.links]
+        self.signing = Signing(config.signing_key)
+        self.links = [UdpLink(name, local, remote, self.signing.link(
+            name, config.signing.get(name, "off"), local[0], config.sysid, config.compid))
+            for name, local, remote in config.links]
         self.packer = mav.MAVLink(None, srcSystem=config.sysid, srcComponent=config.compid)
         self.telemetry = VehicleTelemetry(vehicle, config.autopilot_type, self.hil.decoder.latest)
         self.scheduler = self._scheduler()
@@ -175,10 +182,19 @@ class AutopilotNode:
         return self._epoch_us + (self.vehicle.time_us or 0)
 
     def send(self, messages: list) -> None:
+        """Pack each message once for the unsigned links and the log, and once more for
+        each signing link (its own link id, timestamp and sequence)."""
+        packer = self.packer
         for msg in messages:
-            frame = msg.pack(self.packer)
+            frame = msg.pack(packer)
+            packer.seq = (packer.seq + 1) & 0xFF
             for link in self.links:
-                link.send(frame)
+                signer = link.signing.packer
+                if signer is None:
+                    link.send(frame)
+                else:
+                    link.send(msg.pack(signer))
+                    signer.seq = (signer.seq + 1) & 0xFF
             if self.tlog:
                 self.tlog.write(self._timestamp_us(), frame)
 
@@ -196,7 +212,7 @@ class AutopilotNode:
             elif isinstance(event, MissionCurrentChanged):
                 self.send([mav.MAVLink_mission_current_message(event.seq, event.total,
                                                                int(event.mission_state))])
-        for event in self.vehicle.take_events():
+        for event in self.vehicle.take_events() + self.signing.take_events():
             self._statustext_id = self._statustext_id % 65535 + 1
             self.send(statustext(event.severity, event.text, self._statustext_id))
 
@@ -232,6 +248,9 @@ class AutopilotNode:
 
     def _on_gcs(self, link: UdpLink) -> None:
         for msg in link.receive():
+            if msg.get_msgId() == mav.MAVLINK_MSG_ID_SETUP_SIGNING:
+                self.signing.setup(link.signing, msg)       # never logged: it holds a key
+                continue
             if self.tlog:
                 self.tlog.write(self._timestamp_us(), bytes(msg.get_msgbuf()))
             self.send(self.handlers.handle(msg))
@@ -250,6 +269,8 @@ class AutopilotNode:
                 self.send(self.telemetry.heartbeat() + self.telemetry.sys_status())
             self._send_events()
         self.send(self.handlers.poll())
+        self.signing.tick(now)
+        self.send(self.signing.report(now, self.telemetry.time_boot_ms))
         if self.tlog and now - self._last_flush_wall >= 0.5:
             self.tlog.flush()
             self._last_flush_wall = now
@@ -298,5 +319,6 @@ class AutopilotNode:
         self.hil.close()
         for link in self.links:
             link.close()
+        self.signing.close()
         if self.tlog:
             self.tlog.close()

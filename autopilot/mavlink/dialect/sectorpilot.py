@@ -390,6 +390,30 @@ enums["SECTOR_STATUS"][3] = EnumEntry("SECTOR_STATUS_IDLE", """The loop is not r
 SECTOR_STATUS_ENUM_END = 4
 enums["SECTOR_STATUS"][4] = EnumEntry("SECTOR_STATUS_ENUM_END", """""")
 
+# LINK_SIGNING_POLICY
+enums["LINK_SIGNING_POLICY"] = Enum()
+enums["LINK_SIGNING_POLICY"].bitmask = False
+LINK_SIGNING_POLICY_OFF = 0
+enums["LINK_SIGNING_POLICY"][0] = EnumEntry("LINK_SIGNING_POLICY_OFF", """No signing on this link: frames are accepted signed or unsigned without checking the signature, and sent unsigned.""")
+LINK_SIGNING_POLICY_ACCEPT = 1
+enums["LINK_SIGNING_POLICY"][1] = EnumEntry("LINK_SIGNING_POLICY_ACCEPT", """Signed frames are checked (a bad signature or a replayed timestamp is dropped); unsigned frames are accepted. Outgoing frames are signed once a key is in force.""")
+LINK_SIGNING_POLICY_REQUIRE = 2
+enums["LINK_SIGNING_POLICY"][2] = EnumEntry("LINK_SIGNING_POLICY_REQUIRE", """Only frames signed with the vehicle's key are accepted, except RADIO_STATUS (which the signing specification allows unsigned). Outgoing frames are signed.""")
+LINK_SIGNING_POLICY_ENUM_END = 3
+enums["LINK_SIGNING_POLICY"][3] = EnumEntry("LINK_SIGNING_POLICY_ENUM_END", """""")
+
+# LINK_SECURITY_FLAGS
+enums["LINK_SECURITY_FLAGS"] = Enum()
+enums["LINK_SECURITY_FLAGS"].bitmask = True
+LINK_SECURITY_FLAGS_KEY_SET = 1
+enums["LINK_SECURITY_FLAGS"][1] = EnumEntry("LINK_SECURITY_FLAGS_KEY_SET", """A signing key is in force (from the key file or installed with SETUP_SIGNING).""")
+LINK_SECURITY_FLAGS_SIGNING_OUTGOING = 2
+enums["LINK_SECURITY_FLAGS"][2] = EnumEntry("LINK_SECURITY_FLAGS_SIGNING_OUTGOING", """The vehicle signs the frames it sends on this link.""")
+LINK_SECURITY_FLAGS_EXPOSED = 4
+enums["LINK_SECURITY_FLAGS"][4] = EnumEntry("LINK_SECURITY_FLAGS_EXPOSED", """The link's socket is bound to an address other machines can reach (not loopback).""")
+LINK_SECURITY_FLAGS_ENUM_END = 5
+enums["LINK_SECURITY_FLAGS"][5] = EnumEntry("LINK_SECURITY_FLAGS_ENUM_END", """""")
+
 # RADIO_RC_CHANNELS_FLAGS
 enums["RADIO_RC_CHANNELS_FLAGS"] = Enum()
 enums["RADIO_RC_CHANNELS_FLAGS"].bitmask = True
@@ -6569,6 +6593,7 @@ enums["MAV_COMPONENT"][251] = EnumEntry("MAV_COMPONENT_ENUM_END", """""")
 MAVLINK_MSG_ID_BAD_DATA = -1
 MAVLINK_MSG_ID_UNKNOWN = -2
 MAVLINK_MSG_ID_SECTOR_STABILITY_STATUS = 62000
+MAVLINK_MSG_ID_LINK_SECURITY_STATUS = 62002
 MAVLINK_MSG_ID_MISSION_CHECKSUM = 53
 MAVLINK_MSG_ID_RADIO_RC_CHANNELS = 420
 MAVLINK_MSG_ID_AVAILABLE_MODES = 435
@@ -6839,6 +6864,60 @@ class MAVLink_sector_stability_status_message(MAVLink_message):
 # Define name on the class for backwards compatibility (it is now msgname).
 # Done with setattr to hide the class variable from mypy.
 setattr(MAVLink_sector_stability_status_message, "name", mavlink_msg_deprecated_name_property())
+
+
+class MAVLink_link_security_status_message(MAVLink_message):
+    """
+    Signing policy and counters of one ground-station link of the
+    vehicle (one message per link; link_id is the instance field),
+    sent together twice a second of wall time on every link. The
+    counters count frames since the vehicle started; a frame is
+    counted once, under the first check it fails (CRC, then signature,
+    then timestamp).
+    """
+
+    id = MAVLINK_MSG_ID_LINK_SECURITY_STATUS
+    msgname = "LINK_SECURITY_STATUS"
+    fieldnames = ["time_boot_ms", "link_id", "link_name", "policy", "flags", "signed_accepted", "unsigned_accepted", "unsigned_dropped", "bad_signature", "replayed", "bad_crc"]
+    ordered_fieldnames = ["time_boot_ms", "signed_accepted", "unsigned_accepted", "unsigned_dropped", "bad_signature", "replayed", "bad_crc", "link_id", "link_name", "policy", "flags"]
+    fieldtypes = ["uint32_t", "uint8_t", "char", "uint8_t", "uint8_t", "uint32_t", "uint32_t", "uint32_t", "uint32_t", "uint32_t", "uint32_t"]
+    fielddisplays_by_name: Dict[str, str] = {"flags": "bitmask"}
+    fieldenums_by_name: Dict[str, str] = {"policy": "LINK_SIGNING_POLICY", "flags": "LINK_SECURITY_FLAGS"}
+    fieldunits_by_name: Dict[str, str] = {"time_boot_ms": "ms"}
+    native_format = bytearray(b"<IIIIIIIBcBB")
+    orders = [0, 7, 8, 9, 10, 1, 2, 3, 4, 5, 6]
+    lengths = [1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1]
+    array_lengths = [0, 0, 0, 0, 0, 0, 0, 0, 10, 0, 0]
+    crc_extra = 160
+    unpacker = struct.Struct("<IIIIIIIB10sBB")
+    instance_field = "link_id"
+    instance_offset = 28
+
+    def __init__(self, time_boot_ms: int, link_id: int, link_name: bytes, policy: int, flags: int, signed_accepted: int, unsigned_accepted: int, unsigned_dropped: int, bad_signature: int, replayed: int, bad_crc: int):
+        MAVLink_message.__init__(self, MAVLink_link_security_status_message.id, MAVLink_link_security_status_message.msgname)
+        self._fieldnames = MAVLink_link_security_status_message.fieldnames
+        self._instance_field = MAVLink_link_security_status_message.instance_field
+        self._instance_offset = MAVLink_link_security_status_message.instance_offset
+        self.time_boot_ms = time_boot_ms
+        self.link_id = link_id
+        self._link_name_raw = link_name
+        self.link_name = link_name.split(b"\x00", 1)[0].decode("ascii", errors="replace")
+        self.policy = policy
+        self.flags = flags
+        self.signed_accepted = signed_accepted
+        self.unsigned_accepted = unsigned_accepted
+        self.unsigned_dropped = unsigned_dropped
+        self.bad_signature = bad_signature
+        self.replayed = replayed
+        self.bad_crc = bad_crc
+
+    def pack(self, mav: "MAVLink", force_mavlink1: bool = False) -> bytes:
+        return self._pack(mav, self.crc_extra, self.unpacker.pack(self.time_boot_ms, self.signed_accepted, self.unsigned_accepted, self.unsigned_dropped, self.bad_signature, self.replayed, self.bad_crc, self.link_id, self._link_name_raw, self.policy, self.flags), force_mavlink1=force_mavlink1)
+
+
+# Define name on the class for backwards compatibility (it is now msgname).
+# Done with setattr to hide the class variable from mypy.
+setattr(MAVLink_link_security_status_message, "name", mavlink_msg_deprecated_name_property())
 
 
 class MAVLink_mission_checksum_message(MAVLink_message):
@@ -17287,6 +17366,7 @@ setattr(MAVLink_heartbeat_message, "name", mavlink_msg_deprecated_name_property(
 
 mavlink_map: Dict[int, Type[MAVLink_message]] = {
     MAVLINK_MSG_ID_SECTOR_STABILITY_STATUS: MAVLink_sector_stability_status_message,
+    MAVLINK_MSG_ID_LINK_SECURITY_STATUS: MAVLink_link_security_status_message,
     MAVLINK_MSG_ID_MISSION_CHECKSUM: MAVLink_mission_checksum_message,
     MAVLINK_MSG_ID_RADIO_RC_CHANNELS: MAVLink_radio_rc_channels_message,
     MAVLINK_MSG_ID_AVAILABLE_MODES: MAVLink_available_modes_message,
@@ -17947,6 +18027,54 @@ class MAVLink(object):
 
         """
         self.send(self.sector_stability_status_encode(time_boot_ms, loop, k, a, bound, margin, input_energy, a_windowed, status), force_mavlink1=force_mavlink1)
+
+    def link_security_status_encode(self, time_boot_ms: int, link_id: int, link_name: bytes, policy: int, flags: int, signed_accepted: int, unsigned_accepted: int, unsigned_dropped: int, bad_signature: int, replayed: int, bad_crc: int) -> MAVLink_link_security_status_message:
+        """
+        Signing policy and counters of one ground-station link of the vehicle
+        (one message per link; link_id is the instance field), sent
+        together twice a second of wall time on every link. The
+        counters count frames since the vehicle started; a frame is
+        counted once, under the first check it fails (CRC, then
+        signature, then timestamp).
+
+        time_boot_ms              : Timestamp (time since system boot). [ms] (type:uint32_t)
+        link_id                   : The link's MAVLink 2 signing link id (the one the vehicle signs its frames on this link with). (type:uint8_t)
+        link_name                 : The link's name on the vehicle's command line (gcs, api, extra0, ...). (type:char)
+        policy                    : Signing policy of the link. (type:uint8_t, values:LINK_SIGNING_POLICY)
+        flags                     : Link state. (type:uint8_t, values:LINK_SECURITY_FLAGS)
+        signed_accepted           : Frames accepted with a good signature and a fresh timestamp. (type:uint32_t)
+        unsigned_accepted         : Unsigned frames accepted (policy accept, or a frame the specification allows unsigned). (type:uint32_t)
+        unsigned_dropped          : Unsigned frames dropped (policy require). (type:uint32_t)
+        bad_signature             : Signed frames dropped because the signature does not verify with the vehicle's key (another key, a forged or altered frame). (type:uint32_t)
+        replayed                  : Signed frames with a good signature dropped because their timestamp is not newer than the last one of the same stream (system, component, link id), or more than one minute behind the vehicle's clock for a new stream: replays. (type:uint32_t)
+        bad_crc                   : Frames of known messages dropped because their CRC does not match. (type:uint32_t)
+
+        """
+        return MAVLink_link_security_status_message(time_boot_ms, link_id, link_name, policy, flags, signed_accepted, unsigned_accepted, unsigned_dropped, bad_signature, replayed, bad_crc)
+
+    def link_security_status_send(self, time_boot_ms: int, link_id: int, link_name: bytes, policy: int, flags: int, signed_accepted: int, unsigned_accepted: int, unsigned_dropped: int, bad_signature: int, replayed: int, bad_crc: int, force_mavlink1: bool = False) -> None:
+        """
+        Signing policy and counters of one ground-station link of the vehicle
+        (one message per link; link_id is the instance field), sent
+        together twice a second of wall time on every link. The
+        counters count frames since the vehicle started; a frame is
+        counted once, under the first check it fails (CRC, then
+        signature, then timestamp).
+
+        time_boot_ms              : Timestamp (time since system boot). [ms] (type:uint32_t)
+        link_id                   : The link's MAVLink 2 signing link id (the one the vehicle signs its frames on this link with). (type:uint8_t)
+        link_name                 : The link's name on the vehicle's command line (gcs, api, extra0, ...). (type:char)
+        policy                    : Signing policy of the link. (type:uint8_t, values:LINK_SIGNING_POLICY)
+        flags                     : Link state. (type:uint8_t, values:LINK_SECURITY_FLAGS)
+        signed_accepted           : Frames accepted with a good signature and a fresh timestamp. (type:uint32_t)
+        unsigned_accepted         : Unsigned frames accepted (policy accept, or a frame the specification allows unsigned). (type:uint32_t)
+        unsigned_dropped          : Unsigned frames dropped (policy require). (type:uint32_t)
+        bad_signature             : Signed frames dropped because the signature does not verify with the vehicle's key (another key, a forged or altered frame). (type:uint32_t)
+        replayed                  : Signed frames with a good signature dropped because their timestamp is not newer than the last one of the same stream (system, component, link id), or more than one minute behind the vehicle's clock for a new stream: replays. (type:uint32_t)
+        bad_crc                   : Frames of known messages dropped because their CRC does not match. (type:uint32_t)
+
+        """
+        self.send(self.link_security_status_encode(time_boot_ms, link_id, link_name, policy, flags, signed_accepted, unsigned_accepted, unsigned_dropped, bad_signature, replayed, bad_crc), force_mavlink1=force_mavlink1)
 
     def mission_checksum_encode(self, mission_type: int, checksum: int) -> MAVLink_mission_checksum_message:
         """

@@ -49,6 +49,30 @@
         <description>The loop is not running: the vehicle is disarmed, or the flight mode does not close this loop. The estimate takes no new samples; a, bound, margin and input_energy are those of the last run (NaN if there was none). Sent so that a ground station connected on the ground sees the dialect.</description>
       </entry>
     </enum>
+    <enum name="LINK_SIGNING_POLICY">
+      <description>What a ground-station link of the vehicle does with MAVLink 2 signatures (docs/security.md).</description>
+      <entry value="0" name="LINK_SIGNING_POLICY_OFF">
+        <description>No signing on this link: frames are accepted signed or unsigned without checking the signature, and sent unsigned.</description>
+      </entry>
+      <entry value="1" name="LINK_SIGNING_POLICY_ACCEPT">
+        <description>Signed frames are checked (a bad signature or a replayed timestamp is dropped); unsigned frames are accepted. Outgoing frames are signed once a key is in force.</description>
+      </entry>
+      <entry value="2" name="LINK_SIGNING_POLICY_REQUIRE">
+        <description>Only frames signed with the vehicle's key are accepted, except RADIO_STATUS (which the signing specification allows unsigned). Outgoing frames are signed.</description>
+      </entry>
+    </enum>
+    <enum name="LINK_SECURITY_FLAGS" bitmask="true">
+      <description>State of one ground-station link, in LINK_SECURITY_STATUS.</description>
+      <entry value="1" name="LINK_SECURITY_FLAGS_KEY_SET">
+        <description>A signing key is in force (from the key file or installed with SETUP_SIGNING).</description>
+      </entry>
+      <entry value="2" name="LINK_SECURITY_FLAGS_SIGNING_OUTGOING">
+        <description>The vehicle signs the frames it sends on this link.</description>
+      </entry>
+      <entry value="4" name="LINK_SECURITY_FLAGS_EXPOSED">
+        <description>The link's socket is bound to an address other machines can reach (not loopback).</description>
+      </entry>
+    </enum>
   </enums>
   <messages>
     <message id="62000" name="SECTOR_STABILITY_STATUS">
@@ -62,6 +86,20 @@
       <field type="float" name="input_energy">Cumulative input energy ||x_T||^2 = sum_i x(i)^T x(i) since the monitor started [square of the units of x, e.g. (N.m)^2 for SECTOR_LOOP_ANGULAR_MOMENTUM]. a is computed once this exceeds eps_min.</field>
       <field type="float" name="a_windowed">Exponentially forgetting estimate of a (both sums decayed with the monitor's window time constant), for watching recent behaviour [same units as a]. NaN while its own windowed input energy is below eps_min. Informational only: status is always decided from the cumulative a.</field>
       <field type="uint8_t" name="status" enum="SECTOR_STATUS">Verdict of Corollary 1 for k and the cumulative a.</field>
+    </message>
+    <message id="62002" name="LINK_SECURITY_STATUS">
+      <description>Signing policy and counters of one ground-station link of the vehicle (one message per link; link_id is the instance field), sent together twice a second of wall time on every link. The counters count frames since the vehicle started; a frame is counted once, under the first check it fails (CRC, then signature, then timestamp).</description>
+      <field type="uint32_t" name="time_boot_ms" units="ms">Timestamp (time since system boot).</field>
+      <field type="uint8_t" name="link_id" instance="true">The link's MAVLink 2 signing link id (the one the vehicle signs its frames on this link with).</field>
+      <field type="char[10]" name="link_name">The link's name on the vehicle's command line (gcs, api, extra0, ...).</field>
+      <field type="uint8_t" name="policy" enum="LINK_SIGNING_POLICY">Signing policy of the link.</field>
+      <field type="uint8_t" name="flags" enum="LINK_SECURITY_FLAGS" display="bitmask">Link state.</field>
+      <field type="uint32_t" name="signed_accepted">Frames accepted with a good signature and a fresh timestamp.</field>
+      <field type="uint32_t" name="unsigned_accepted">Unsigned frames accepted (policy accept, or a frame the specification allows unsigned).</field>
+      <field type="uint32_t" name="unsigned_dropped">Unsigned frames dropped (policy require).</field>
+      <field type="uint32_t" name="bad_signature">Signed frames dropped because the signature does not verify with the vehicle's key (another key, a forged or altered frame).</field>
+      <field type="uint32_t" name="replayed">Signed frames with a good signature dropped because their timestamp is not newer than the last one of the same stream (system, component, link id), or more than one minute behind the vehicle's clock for a new stream: replays.</field>
+      <field type="uint32_t" name="bad_crc">Frames of known messages dropped because their CRC does not match.</field>
     </message>
   </messages>
 </mavlink>
