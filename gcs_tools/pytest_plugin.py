@@ -15,10 +15,19 @@ The fixture starts ``python -m sim`` and ``python -m autopilot`` on free ports
 always stops both processes, whatever the test does. Options, in order of
 precedence: the ``sitl`` marker's keywords, then ``--sitl-airframe``,
 ``--sitl-speed`` and ``--sitl-instance`` on the pytest command line.
+
+With ``@pytest.mark.sitl(signing_key=True)`` the vehicle gets a fresh MAVLink 2
+signing key (the GCS link then requires signing, the API link accepts MAVSDK
+unsigned; ``gcs_signing=``/``api_signing=`` change that), and the handle's
+``signing_key`` holds it for the test's own client::
+
+    conn = mavutil.mavlink_connection(sitl.gcs_url, source_system=255)
+    conn.setup_signing(sitl.signing_key)
 """
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -34,6 +43,7 @@ class SitlHandle:
     log_dir: Path           # where the autopilot writes its .tlog
     endpoints: Endpoints
     sitl: Sitl
+    signing_key: bytes | None = None    # the vehicle's key (marker signing_key=True or a file)
 
     @property
     def tlog(self) -> Path | None:
@@ -62,15 +72,24 @@ def sitl(request, tmp_path_factory):
     chosen = dict(marker.kwargs) if marker else {}
     opt = request.config.getoption
     log_dir = Path(chosen.pop("log_dir", tmp_path_factory.mktemp("sitl-logs")))
+    key_file = chosen.pop("signing_key", None)
+    if key_file is True:
+        from autopilot.mavlink.signing import KEY_BYTES, write_key
+        key_file = tmp_path_factory.mktemp("sitl-key") / "vehicle.key"
+        write_key(key_file, os.urandom(KEY_BYTES))
     options = SitlOptions(
         airframe=chosen.pop("airframe", opt("--sitl-airframe")),
         speed=str(chosen.pop("speed", opt("--sitl-speed"))),
         instance=chosen.pop("instance", opt("--sitl-instance")),
         log_dir=log_dir, hil_port=0, gcs_port=free_udp_port(), api_port=free_udp_port(),
-        gcs_local_port=0, api_local_port=0, **chosen)
+        gcs_local_port=0, api_local_port=0, signing_key=key_file, **chosen)
     runner = Sitl(options)
     try:
         endpoints = runner.start()
-        yield SitlHandle(endpoints.api_url, endpoints.gcs_url, log_dir, endpoints, runner)
+        key = None
+        if key_file:
+            from autopilot.mavlink.signing import load_key
+            key = load_key(key_file)
+        yield SitlHandle(endpoints.api_url, endpoints.gcs_url, log_dir, endpoints, runner, key)
     finally:
         runner.stop()

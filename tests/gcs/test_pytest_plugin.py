@@ -28,6 +28,15 @@ USER_TEST = textwrap.dedent('''
     def test_the_cli_option_sets_the_airframe(sitl, request):
         assert request.config.getoption("--sitl-airframe") == "starmac"
         assert sitl.endpoints.sysid == 1
+
+    @pytest.mark.sitl(signing_key=True)
+    def test_a_signing_vehicle_answers_a_signed_client_only(sitl):
+        conn = mavutil.mavlink_connection(sitl.gcs_url, source_system=255)
+        conn.setup_signing(sitl.signing_key)        # no unsigned callback: only signed frames
+        hb = conn.wait_heartbeat(timeout=30)
+        assert hb is not None and hb.get_signed() and len(sitl.signing_key) == 32
+        conn.mav.command_long_send(sitl.sysid, 1, 520, 0, 1, 0, 0, 0, 0, 0, 0)   # capabilities
+        assert conn.recv_match(type="AUTOPILOT_VERSION", blocking=True, timeout=10) is not None
 ''')
 
 
@@ -38,8 +47,8 @@ def test_the_sitl_fixture_works_from_a_test_outside_the_project(tmp_path):
                            f"--basetemp={basetemp}", str(tmp_path / "test_user.py")],
                           cwd=tmp_path, capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stdout + proc.stderr
-    assert "2 passed" in proc.stdout
-    # the fixture's logs are there, and both vehicles were stopped: no child is left
-    assert len(list(basetemp.glob("sitl-logs[0-9]*/*.tlog"))) == 2      # one per test
+    assert "3 passed" in proc.stdout
+    # the fixture's logs are there, and every vehicle was stopped: no child is left
+    assert len(list(basetemp.glob("sitl-logs[0-9]*/*.tlog"))) == 3      # one per test
     leftover = subprocess.run(["pgrep", "-f", f"--log-dir {basetemp}"], capture_output=True, text=True)
     assert leftover.stdout.strip() == ""

@@ -97,7 +97,7 @@ class SimProcess:
             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         ready, _, _ = select.select([self.proc.stdout], [], [], 30.0)
         line = self.proc.stdout.readline() if ready else ""
-        assert line.startswith("sim: listening on udp 127.0.0.1:"), (line, self.stop())
+        assert line.startswith("sim: listening on udp "), (line, self.stop())
         self.port = int(line.rsplit(":", 1)[1])
 
     def stop(self, sig=signal.SIGTERM):
@@ -346,3 +346,67 @@ def test_pacer_sleeps_only_when_ahead_and_forgets_long_stalls():
     pacer.pace(1.06)
     assert clock.slept[1:] == [pytest.approx(0.01)]
     assert MAX_LAG_S < 10.0
+
+
+def test_a_second_sender_cannot_steal_a_live_link(launch):
+    sim, peer = launch(*HOVERING_AT_1M)
+    peer.heartbeat()
+    msgs = peer.fly(5, [HOVER] * 4)
+    thief = Peer(sim.port)
+    try:
+        for _ in range(20):                     # valid frames while the autopilot is live
+            thief.heartbeat()
+            peer.answer(msgs["HIL_SENSOR"].time_usec, [HOVER] * 4)
+            msgs = peer.receive()
+        assert msgs["HIL_SENSOR"].time_usec == 25 * TS_US
+        thief.answer(msgs["HIL_SENSOR"].time_usec, [0.0] * 4)     # an answer from it is ignored:
+        with pytest.raises(socket.timeout):
+            peer.receive(timeout_s=0.05)                          # no next step yet
+        peer.answer(msgs["HIL_SENSOR"].time_usec, [HOVER] * 4)
+        assert peer.receive()["HIL_SENSOR"].time_usec == 26 * TS_US
+        thief.sock.settimeout(0.3)
+        with pytest.raises(socket.timeout):
+            thief.sock.recv(65535)              # it never got a step
+    finally:
+        thief.close()
+    rc, err = sim.stop()
+    assert rc == 0 and "moved" not in err and "stopped after" in err
+
+
+def _this_machines_address() -> str | None:
+    """An address of this machine that is not loopback (None if it has none)."""
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        try:
+            s.connect(("192.0.2.123", 9))       # no packet is sent: only routes
+            address = s.getsockname()[0]
+        except OSError:
+            return None
+    return None if address.startswith("127.") else address
+
+
+@pytest.mark.parametrize("allowed", [False, True])
+def test_only_loopback_or_an_autopilot_host_may_be_the_autopilot(launch, allowed):
+    address = _this_machines_address()
+    if address is None:
+        pytest.skip("this machine has no address besides loopback")
+    args = ["--hil-host", "0.0.0.0"] + (["--autopilot-host", address] if allowed else [])
+    sim, local = launch(*HOVERING_AT_1M, *args)
+    outsider = Peer(sim.port)
+    outsider.sock.close()
+    outsider.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    outsider.sock.bind((address, 0))
+    outsider.sim = (address, sim.port)
+    try:
+        outsider.heartbeat()
+        if allowed:
+            assert outsider.fly(3, [HOVER] * 4)["HIL_SENSOR"].time_usec == 3 * TS_US
+        else:
+            outsider.sock.settimeout(0.5)
+            with pytest.raises(socket.timeout):
+                outsider.sock.recv(65535)
+            local.heartbeat()                   # loopback is always allowed
+            assert local.receive()["HIL_SENSOR"].time_usec == 0
+    finally:
+        outsider.close()
+    rc, err = sim.stop()
+    assert rc == 0 and ("ignoring datagrams from udp " + address in err) != allowed, err
