@@ -108,6 +108,9 @@ def run(args: argparse.Namespace) -> int:
         print(f"  QGroundControl, MAVProxy, pymavlink: UDP {ep.gcs_remote[1]}  "
               f"(e.g. mavproxy.py --master=udpin:127.0.0.1:{ep.gcs_remote[1]})", flush=True)
         print(f"  MAVSDK and other API clients:       {ep.api_url}", flush=True)
+        if args.signing_key:
+            print(f"  MAVLink 2 signing key:              {args.signing_key} (the hex key for a ground "
+                  f"station: sectorpilot keys show {args.signing_key})", flush=True)
         if ep.tlog:
             print(f"  telemetry log:                      {ep.tlog}", flush=True)
         print("  Ctrl-C stops both processes.", flush=True)
