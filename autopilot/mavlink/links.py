@@ -8,7 +8,6 @@ import struct
 from pathlib import Path
 
 from .dialect import mavlink
-from .fastpath import parse_datagram
 from .signing import LinkSigning
 
 Address = tuple[str, int]
@@ -135,8 +134,16 @@ class UdpLink:
                 messages.extend(good)
 
     def _parse(self, data: bytes) -> list:
-        """The frames of one datagram (nothing carried over from the previous one)."""
-        return parse_datagram(self.parser, data)
+        """The frames of one datagram. A UDP datagram holds whole frames, so nothing carries
+        over: a truncated frame or a stray 0xFD in one datagram must not swallow the next."""
+        p = self.parser
+        p.buf, p.buf_index, p.expected_length, p.have_prefix_error = (
+            bytearray(), 0, mavlink.HEADER_LEN_V1 + 2, False)
+        try:
+            return p.parse_buffer(data) or []
+        except Exception:       # pymavlink raises on some malformed input even when robust
+            self.parser = self.signing.parser()
+            return []
 
     def close(self) -> None:
         self.flush()

@@ -21,11 +21,13 @@ from time import perf_counter
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from mavkit.frames import FrameDecoder, FrameEncoder
+from mavkit.geo import PX4_SITL_HOME
+
 from ..navigator.events import (LandedStateChanged, MissionCurrentChanged, MissionItemReached,
                                 ModeChanged)
 from ..vehicle import Vehicle
 from .dialect import mavlink as mav
-from .fastpath import FrameDecoder, FrameEncoder
 from .handlers import GcsHandlers
 from .links import Address, TlogWriter, UdpLink
 from .mission_protocol import MissionProtocol
@@ -50,7 +52,7 @@ class NodeConfig:
     links: list[tuple[str, Address, Address | None]]    # (name, local, remote)
     sysid: int = 1
     compid: int = 1
-    home: tuple[float, float, float] = (47.397742, 8.545594, 488.0)
+    home: tuple[float, float, float] = PX4_SITL_HOME
     log_dir: Path | None = None
     instance: int = 0
     sensor_timeout_s: float = SENSOR_TIMEOUT_S

@@ -10,7 +10,7 @@ from hypothesis import example, given
 from hypothesis import strategies as st
 
 from autopilot.mavlink.dialect import mavlink as mav
-from autopilot.mavlink.fastpath import FrameDecoder
+from mavkit.frames import FrameDecoder
 from autopilot.mavlink.links import UdpLink
 from autopilot.mavlink.signing import LinkSigning
 from sim.hil_messages import decode_datagram
