@@ -36,6 +36,8 @@ UNSIGNED_ALLOWED = frozenset({mav.MAVLINK_MSG_ID_RADIO_STATUS})
 radio's own status, which the radio cannot sign)."""
 
 KEY_BYTES = 32
+MAX_TIMESTAMP = 2 ** 48 - 2 ** 32
+"""Timestamps are 48 bits on the wire; a SETUP_SIGNING may not set ours closer to that."""
 EPOCH_2015_S = 1420070400
 NEW_STREAM_WINDOW = 6_000_000
 """A stream not seen before is accepted if its timestamp is at most one minute (10 us
@@ -302,7 +304,8 @@ class Signing:
 
     def link(self, name: str, policy: str, bind_host: str, sysid: int, compid: int) -> LinkSigning:
         """The signing state of the next link (link ids 0, 1, 2, ... in order)."""
-        check_policies(self.key_path, [policy])
+        if self.key_path is None:
+            check_policies(None, [policy])
         link = LinkSigning(name, policy, len(self.links), bind_host, sysid, compid, keys=self)
         streams, timestamp = self._restored.get(name, {}), self.saved_timestamp
         link.signing.stream_timestamps.update(streams)
@@ -369,7 +372,12 @@ class Signing:
             self.events.append(Event(SEVERITY_WARNING, f"SETUP_SIGNING refused: {refused}"))
             return
         key = bytes(msg.secret_key)
-        write_key(self.key_path, key)
+        try:
+            write_key(self.key_path, key)
+        except OSError as exc:
+            self.events.append(Event(SEVERITY_WARNING, f"SETUP_SIGNING refused: cannot write "
+                                     f"{self.key_path.name}: {exc.strerror}"))
+            return
         self.key = key
         for each in self.links:
             each.rekey()
@@ -387,6 +395,8 @@ class Signing:
         key = bytes(msg.secret_key)
         if len(key) != KEY_BYTES or not any(key):
             return "a key of zeros would disable signing (restart with the policy off instead)"
+        if not 0 <= msg.initial_timestamp < MAX_TIMESTAMP:
+            return "initial timestamp beyond 48 bits"
         if msg.get_signed():
             return None
         if self.key is not None:

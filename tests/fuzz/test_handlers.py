@@ -15,7 +15,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import event, given
 from hypothesis import strategies as st
 
 from airframes import load_airframe
@@ -23,10 +23,11 @@ from autopilot.core import VehicleState
 from autopilot.mavlink.dialect import mavlink as mav
 from autopilot.mavlink.handlers import GcsHandlers
 from autopilot.mavlink.node import AutopilotNode, NodeConfig
+from autopilot.mavlink.signing import MAX_TIMESTAMP, Signing, load_key, now_timestamp, write_key
 from autopilot.params import ParamStore
 from autopilot.vehicle import Vehicle
 
-from .frames import addressed
+from .frames import addressed, frame, payloads
 
 BY_NAME = {cls.msgname: cls for cls in mav.mavlink_map.values()}
 HANDLED = sorted(name[3:] for name in dir(GcsHandlers) if name.startswith("on_"))
@@ -99,3 +100,41 @@ def test_handlers_never_raise_replies_pack_and_the_vehicle_flies_on(situation, m
             node._send_events()                     # STATUSTEXT of refusals pack too
     finally:
         node.close()
+
+
+# -- SETUP_SIGNING (handled by the node's signing, not GcsHandlers) -------------------------------
+SETUP = mav.MAVLink_setup_signing_message
+KEY = bytes(range(32))
+
+
+@given(policy=st.sampled_from(["require", "accept", "off"]), bind=st.sampled_from(["127.0.0.1", "0.0.0.0"]),
+       have_key=st.booleans(), signer=st.sampled_from([None, "ours", "other"]), payload=payloads(SETUP),
+       target=st.sampled_from([0, 1, 7]))
+def test_setup_signing_never_raises_and_installs_only_where_allowed(
+        tmp_path_factory, policy, bind, have_key, signer, payload, target):
+    key_file = tmp_path_factory.mktemp("key") / "vehicle.key"
+    if have_key:
+        write_key(key_file, KEY)
+    signing = Signing(key_file)
+    link = signing.link("gcs", policy, bind, 1, 1)
+    packer = mav.MAVLink(None, srcSystem=255, srcComponent=190)
+    if signer is not None:
+        packer.signing.secret_key = KEY if signer == "ours" else bytes(32)[:-1] + b"\x05"
+        packer.signing.sign_outgoing, packer.signing.timestamp = True, now_timestamp()
+    fields = SETUP.unpacker.unpack(payload)
+    payload = SETUP.unpacker.pack(fields[0], target, *fields[2:])       # target_system
+    msg = link.parser().parse_char(frame(SETUP, payload, packer))
+    if msg is None or msg.get_type() != "SETUP_SIGNING":
+        return                                      # dropped by the link's policy: nothing to do
+    signing.setup(link, msg)
+    [said] = signing.take_events()
+    new_key = bytes(msg.secret_key)
+    allowed = (policy != "off" and target in (0, 1) and any(new_key)
+               and msg.initial_timestamp < MAX_TIMESTAMP
+               and (msg.get_signed() or (not have_key and bind == "127.0.0.1")))
+    event("installed" if allowed else "refused")
+    assert (load_key(key_file) == new_key) == allowed or (have_key and new_key == KEY), said
+    assert said.text.startswith("Signing key" if allowed else "SETUP_SIGNING refused"), said
+    if allowed:
+        assert link.packer is not None and link.packer.signing.secret_key == new_key
+        mav.MAVLink_heartbeat_message(2, 12, 0, 0, 3, 3).pack(link.packer)   # signs, in range
