@@ -341,3 +341,14 @@ def test_counters_are_reported_twice_a_second_and_a_warning_at_most_once_per_int
     # it packs and decodes as the dialect says
     packed = status.pack(mav.MAVLink(None, 1, 1))
     assert mav.MAVLink(None).parse_char(packed).unsigned_dropped == 1
+
+
+def test_setup_signing_with_a_timestamp_beyond_48_bits_is_refused(rig):
+    """It would have pushed the link's timestamp past what pymavlink can pack: the next
+    outgoing frame raised struct.error out of the node's loop."""
+    r = rig("require")
+    [msg] = r.deliver(setup_signing(client(KEY), OTHER_KEY, 2 ** 64 - 1))
+    r.signing.setup(r.link.signing, msg)
+    assert "48 bits" in r.signing.take_events()[0].text
+    for _ in range(3):
+        C.MAVLink_heartbeat_message(2, 12, 0, 0, 3, 3).pack(r.link.signing.packer)
