@@ -11,6 +11,8 @@ message classes, or a CRC_EXTRA map, come in as arguments
 dialect in the autopilot).
 
 - :class:`FrameEncoder`: unsigned frames of one system/component, counting ``seq``.
+- :func:`sign_frame`: the signed copy of an unsigned frame (MAVLink 2 signing), the
+  bytes pymavlink's signing ``pack`` gives, without packing the message again.
 - :class:`FrameSplitter`: a datagram -> ``(msgid, payload)`` of its frames whose CRC
   checks, in order; bad CRCs counted and dropped. The one splitting loop of both ends.
 - :class:`MessageLayout`: a payload -> a pymavlink message object.
@@ -24,12 +26,13 @@ CRC-checked like any other.
 
 from __future__ import annotations
 
+import hashlib
 import struct
 from operator import itemgetter
 
 from pymavlink.generator import mavcrc
 
-__all__ = ["MAGIC_V2", "HEADER_LEN", "SIGNATURE_LEN", "crc_extras", "FrameEncoder", "FrameSplitter",
+__all__ = ["MAGIC_V2", "HEADER_LEN", "SIGNATURE_LEN", "crc_extras", "FrameEncoder", "sign_frame", "FrameSplitter",
            "MessageLayout", "FrameDecoder"]
 
 MAGIC_V2 = 0xFD
@@ -96,6 +99,21 @@ class FrameEncoder:
             bytes((self.system_id, self.component_id)) + cls.id.to_bytes(3, "little"),
             bytes((cls.crc_extra,)))
         return layout
+
+
+def sign_frame(frame: bytes, crc_extra: int, seq: int, key: bytes, link_id: int, timestamp: int) -> bytes:
+    """The signed copy of the unsigned MAVLink 2 ``frame`` (of a message whose CRC_EXTRA is
+    ``crc_extra``), numbered ``seq``: the incompat flag set, the CRC over the new header,
+    then link id, the 48-bit ``timestamp`` (10 us units since 2015-01-01) and the first 6
+    bytes of SHA-256(key + frame + link id + timestamp), as the MAVLink 2 signing
+    specification and pymavlink's ``sign_packet`` have it. It saves packing the message
+    again for each signing link (pymavlink's ``pack`` with signing: ~18 us a frame)."""
+    body = bytearray(frame[1:-CRC_LEN])
+    body[1] |= IFLAG_SIGNED
+    body[3] = seq
+    signed = b"".join((_MAGIC_V2_BYTE, body, _CRC.pack(_mcrf4xx(bytes((crc_extra,)), _mcrf4xx(body, 0xFFFF))),
+                       bytes((link_id,)), timestamp.to_bytes(6, "little")))
+    return signed + hashlib.sha256(key + signed).digest()[:6]
 
 
 class FrameSplitter:

@@ -184,19 +184,15 @@ class AutopilotNode:
         return self._epoch_us + (self.vehicle.time_us or 0)
 
     def send(self, messages: list) -> None:
-        """Pack each message once for the unsigned links and the log, and once more for
-        each signing link (its own link id, timestamp and sequence)."""
+        """Pack each message once, for every link and the log; a signing link sends its
+        signed copy (its own link id, timestamp and sequence)."""
         packer = self.packer
         for msg in messages:
             frame = msg.pack(packer)
             packer.seq = (packer.seq + 1) & 0xFF
             for link in self.links:
-                signer = link.signing.packer
-                if signer is None:
-                    link.send(frame)
-                else:
-                    link.send(msg.pack(signer))
-                    signer.seq = (signer.seq + 1) & 0xFF
+                signing = link.signing
+                link.send(signing.sign(frame, msg.crc_extra) if signing.signs else frame)
             if self.tlog:
                 self.tlog.write(self._timestamp_us(), frame)
 

@@ -5,9 +5,11 @@ policy per link (:data:`POLICIES`), timestamps in 10 us units since 2015-01-01 t
 never go back across restarts (kept in ``<key file>.timestamps``), replays rejected,
 and counters per link that the vehicle reports (LINK_SECURITY_STATUS, STATUSTEXT).
 
-pymavlink does the framing: a link's parser and packer share one
-``MAVLinkSigning`` (key, link id, timestamp, the streams' last timestamps), so the
-generated ``decode`` verifies and ``pack`` signs. One piece is our own,
+pymavlink does the receiving: a link's parser holds the link's ``MAVLinkSigning``
+(key, link id, timestamp, the streams' last timestamps), so the generated ``decode``
+verifies. Outgoing frames are packed once for every link and signed per link by
+:func:`mavkit.frames.sign_frame` (pymavlink's bytes, tested, without packing again). One
+piece is our own,
 :meth:`LinkSigning.check_signature`: pymavlink's records a stream's timestamp *before*
 it checks the signature, so one forged frame with a far-future timestamp would lock
 the real ground station out until that time, and it cannot tell a replay from a bad
@@ -24,6 +26,8 @@ import os
 import time
 from dataclasses import dataclass
 from pathlib import Path
+
+from mavkit.frames import sign_frame
 
 from ..vehicle import SEVERITY_INFO, SEVERITY_WARNING, Event
 from .dialect import mavlink as mav
@@ -160,9 +164,9 @@ class Counters:
 
 
 class LinkSigning:
-    """The signing side of one ground-station link: its policy, link id and counters; the
-    ``MAVLinkSigning`` its parser and packer share; :attr:`packer` (None while the link
-    sends unsigned)."""
+    """The signing side of one ground-station link: its policy, link id and counters, the
+    ``MAVLinkSigning`` of its parser, and :meth:`sign` for its outgoing frames while
+    :attr:`signs`."""
 
     def __init__(self, name: str, policy: str, link_id: int, bind_host: str,
                  sysid: int = 1, compid: int = 1, keys: "Signing | None" = None):
@@ -178,7 +182,8 @@ class LinkSigning:
         self.signing.allow_unsigned_callback = self._allow_unsigned
         self._sysid, self._compid = sysid, compid
         self._rejected: str | None = None
-        self.packer = None
+        self._seq = 0
+        self.signs = False
         self.rekey()
 
     @property
@@ -195,12 +200,16 @@ class LinkSigning:
         key = self.key
         # no key yet: a random one nobody holds, so that every signature fails (counted)
         self.signing.secret_key = key if key is not None else os.urandom(KEY_BYTES)
-        if self.checks and key is not None:
-            if self.packer is None:
-                self.packer = mav.MAVLink(None, srcSystem=self._sysid, srcComponent=self._compid)
-                self.packer.signing = self.signing
-        else:
-            self.packer = None
+        self.signs = self.checks and key is not None
+
+    def sign(self, frame: bytes, crc_extra: int) -> bytes:
+        """The signed copy of one of our unsigned frames, with this link's link id, its next
+        timestamp and its own sequence number."""
+        s = self.signing
+        signed = sign_frame(frame, crc_extra, self._seq, s.secret_key, self.link_id, s.timestamp)
+        s.timestamp += 1
+        self._seq = (self._seq + 1) & 0xFF
+        return signed
 
     def parser(self) -> "mav.MAVLink":
         """A robust pymavlink parser for this link's incoming datagrams."""
@@ -259,7 +268,7 @@ class LinkSigning:
 
     def flags(self) -> int:
         return ((mav.LINK_SECURITY_FLAGS_KEY_SET if self.key is not None else 0)
-                | (mav.LINK_SECURITY_FLAGS_SIGNING_OUTGOING if self.packer is not None else 0)
+                | (mav.LINK_SECURITY_FLAGS_SIGNING_OUTGOING if self.signs else 0)
                 | (0 if self.loopback else mav.LINK_SECURITY_FLAGS_EXPOSED))
 
     def describe(self) -> str:
@@ -349,7 +358,7 @@ class Signing:
         saved every :data:`SAVE_PERIOD_S`."""
         timestamp = now_timestamp(self._wall_s())
         for link in self.links:
-            if link.packer is not None:
+            if link.signs:
                 if link.signing.timestamp < timestamp:
                     link.signing.timestamp = timestamp
                 self.dirty = True

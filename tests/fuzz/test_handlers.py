@@ -136,5 +136,6 @@ def test_setup_signing_never_raises_and_installs_only_where_allowed(
     assert (load_key(key_file) == new_key) == allowed or (have_key and new_key == KEY), said
     assert said.text.startswith("Signing key" if allowed else "SETUP_SIGNING refused"), said
     if allowed:
-        assert link.packer is not None and link.packer.signing.secret_key == new_key
-        mav.MAVLink_heartbeat_message(2, 12, 0, 0, 3, 3).pack(link.packer)   # signs, in range
+        assert link.signs and link.signing.secret_key == new_key
+        beat = mav.MAVLink_heartbeat_message(2, 12, 0, 0, 3, 3)
+        link.sign(beat.pack(mav.MAVLink(None, 1, 1)), beat.crc_extra)        # in range

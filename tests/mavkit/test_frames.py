@@ -260,3 +260,25 @@ def test_lazy_messages_are_kept_and_built_only_when_asked():
     d.decode(packed(sectorpilot, [newer])[0])
     assert d.latest(sectorpilot.MAVLink_hil_sensor_message).time_usec == 7
     assert d.latest(sectorpilot.MAVLink_hil_gps_message) is None
+
+
+def test_sign_frame_gives_pymavlinks_signed_bytes_and_pymavlink_verifies_them():
+    key = bytes(range(7, 39))
+    plain = common.MAVLink(None, srcSystem=1, srcComponent=1)
+    signer = common.MAVLink(None, srcSystem=1, srcComponent=1)
+    signer.signing.secret_key, signer.signing.sign_outgoing, signer.signing.link_id = key, True, 3
+    signer.signing.timestamp = 2 ** 40 + 12345
+    receiver = common.MAVLink(None)
+    receiver.signing.secret_key = key                   # no callback: unsigned frames refused
+    messages = [common.MAVLink_heartbeat_message(2, 12, 81, 0x03040000, 4, 3),
+                common.MAVLink_attitude_message(1234, 0.1, -0.2, 3.1, 0.0, 0.0, 0.0),
+                common.MAVLink_statustext_message(6, b"x" * 50, 7, 1)]
+    for seq, msg in enumerate(messages, start=250):
+        plain.seq = 17
+        signer.seq = seq % 256
+        stamp = signer.signing.timestamp
+        expected = msg.pack(signer)                     # pymavlink signs (and counts stamp up)
+        got = frames.sign_frame(msg.pack(plain), msg.crc_extra, seq % 256, key, 3, stamp)
+        assert got == expected
+        decoded = receiver.parse_char(got)
+        assert decoded is not None and decoded.get_signed() and decoded.get_link_id() == 3

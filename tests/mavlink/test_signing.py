@@ -44,6 +44,13 @@ def signed_timestamp(frame: bytes) -> int:
     return int.from_bytes(frame[-12:-6], "little")
 
 
+def heartbeats(link, n: int = 1) -> list[bytes]:
+    """``n`` HEARTBEAT frames as the node sends them on ``link``: packed once, signed by it."""
+    msg = C.MAVLink_heartbeat_message(2, 12, 0, 0, 3, 3)
+    packer = C.MAVLink(None, srcSystem=1, srcComponent=1)
+    return [link.sign(msg.pack(packer), msg.crc_extra) for _ in range(n)]
+
+
 @pytest.fixture
 def key_file(tmp_path):
     path = tmp_path / "vehicle.key"
@@ -204,15 +211,14 @@ def test_off_takes_everything_without_checking(rig):
     r = rig("off")
     got = r.deliver(arm(client(None)), arm(client(OTHER_KEY)))
     assert len(got) == 2 and not any(m.get_signed() for m in got)
-    assert r.link.signing.packer is None
+    assert not r.link.signing.signs
 
 
 # -- outgoing --------------------------------------------------------------------------------------
 @pytest.mark.parametrize("policy", ["require", "accept"])
 def test_outgoing_frames_verify_with_the_key_in_pymavlink(rig, policy):
     r = rig(policy)
-    packer = r.link.signing.packer
-    frames = [C.MAVLink_heartbeat_message(2, 12, 0, 0, 3, 3).pack(packer) for _ in range(3)]
+    frames = heartbeats(r.link.signing, 3)
     receiver = C.MAVLink(None)
     receiver.signing.secret_key = KEY               # no unsigned callback: unsigned is refused
     msgs = [receiver.parse_char(f) for f in frames]
@@ -229,9 +235,8 @@ def test_outgoing_frames_verify_with_the_key_in_pymavlink(rig, policy):
 
 def test_each_link_signs_with_its_own_link_id(key_file):
     signing = Signing(key_file)
-    ids = [signing.link(name, "require", "127.0.0.1", 1, 1).packer.signing.link_id
-           for name in ("gcs", "api", "extra0")]
-    assert ids == [0, 1, 2]
+    links = [signing.link(name, "require", "127.0.0.1", 1, 1) for name in ("gcs", "api", "extra0")]
+    assert [heartbeats(link)[0][-13] for link in links] == [0, 1, 2]
 
 
 # -- timestamps across restarts --------------------------------------------------------------------
@@ -239,7 +244,7 @@ def test_timestamps_never_go_back_across_a_restart_even_if_the_clock_does(key_fi
     wall = [time.time()]
     first = Signing(key_file, wall_s=lambda: wall[0])
     link = first.link("gcs", "require", "127.0.0.1", 1, 1)
-    frames = [C.MAVLink_heartbeat_message(2, 12, 0, 0, 3, 3).pack(link.packer) for _ in range(1000)]
+    frames = heartbeats(link, 1000)
     last = signed_timestamp(frames[-1])
     first.tick(10.0)                                # saves
     saved = json.loads(timestamps_path(key_file).read_text())
@@ -248,7 +253,7 @@ def test_timestamps_never_go_back_across_a_restart_even_if_the_clock_does(key_fi
 
     wall[0] -= 3600.0                               # the clock went back an hour
     second = Signing(key_file, wall_s=lambda: wall[0]).link("gcs", "require", "127.0.0.1", 1, 1)
-    again = C.MAVLink_heartbeat_message(2, 12, 0, 0, 3, 3).pack(second.packer)
+    [again] = heartbeats(second)
     assert signed_timestamp(again) > last
     assert signed_timestamp(again) >= saved["timestamp"] + RESTART_MARGIN
 
@@ -301,12 +306,12 @@ def test_setup_signing_is_refused_where_it_is_not_allowed(rig, key_file, case):
 def test_the_first_key_is_installed_from_loopback_only(tmp_path, rig):
     path = tmp_path / "new.key"                      # given, not created yet
     r = rig("require", path=path)
-    assert r.link.signing.packer is None             # nothing to sign with yet
+    assert not r.link.signing.signs                  # nothing to sign with yet
     assert r.deliver(arm(client(None))) == []        # require without a key: nothing gets in
     [msg] = r.deliver(setup_signing(client(None), KEY, now_timestamp()))
     r.signing.setup(r.link.signing, msg)
     assert load_key(path) == KEY
-    assert r.link.signing.packer is not None
+    assert r.link.signing.signs
     assert r.deliver(arm(client(KEY)))[0].get_signed()
 
 
@@ -350,5 +355,4 @@ def test_setup_signing_with_a_timestamp_beyond_48_bits_is_refused(rig):
     [msg] = r.deliver(setup_signing(client(KEY), OTHER_KEY, 2 ** 64 - 1))
     r.signing.setup(r.link.signing, msg)
     assert "48 bits" in r.signing.take_events()[0].text
-    for _ in range(3):
-        C.MAVLink_heartbeat_message(2, 12, 0, 0, 3, 3).pack(r.link.signing.packer)
+    heartbeats(r.link.signing, 3)
