@@ -27,6 +27,7 @@ failed; the chatter's answers; the links' rejection counters.
 from __future__ import annotations
 
 import argparse
+import collections
 import json
 import math
 import os
@@ -75,6 +76,8 @@ class Missions(threading.Thread):
         self.first_done = threading.Event()
         self.failures: list[str] = []
         self.security: dict[str, dict] = {}
+        self.texts: collections.deque[str] = collections.deque(maxlen=5)
+        self.last: dict[str, object] = {}
 
     def recv(self, kind, timeout_s: float, condition=lambda m: True):
         deadline = time.monotonic() + timeout_s
@@ -83,6 +86,10 @@ class Missions(threading.Thread):
             if m is None:
                 continue
             t = m.get_type()
+            if t in ("HEARTBEAT", "EXTENDED_SYS_STATE", "MISSION_CURRENT") and m.get_srcComponent() == 1:
+                self.last[t] = m
+            elif t == "STATUSTEXT":
+                self.texts.append(f"{self.sim_time_s:.1f} s: {m.text}")
             if t == "ATTITUDE":
                 self.sim_time_s = m.time_boot_ms / 1000.0
             elif t == "LINK_SECURITY_STATUS":
@@ -142,7 +149,12 @@ class Missions(threading.Thread):
                 if self.stop_event.is_set():
                     return
                 self.failed += 1
-                self.failures.append(f"mission {self.flown + self.failed}: {exc}")
+                hb, ext, cur = (self.last.get(k) for k in ("HEARTBEAT", "EXTENDED_SYS_STATE", "MISSION_CURRENT"))
+                self.failures.append(
+                    f"mission {self.flown + self.failed} at {self.sim_time_s:.1f} s: {exc}; mode "
+                    f"0x{getattr(hb, 'custom_mode', 0):08x} base {getattr(hb, 'base_mode', 0)}, landed "
+                    f"{getattr(ext, 'landed_state', None)}, mission item {getattr(cur, 'seq', None)} "
+                    f"state {getattr(cur, 'mission_state', None)}; STATUSTEXT {list(self.texts)}")
                 self.command(mav.MAV_CMD_NAV_LAND)
                 try:
                     self.recv(["HEARTBEAT"], 120, lambda m: not m.base_mode & mav.MAV_MODE_FLAG_SAFETY_ARMED)
