@@ -246,6 +246,7 @@ class Vehicle:
         if self.armed:
             self.armed = False
             self._thrust_cmd_N = None
+            self.navigator.disarmed()
             self.events.append(Event(SEVERITY_INFO, text))
 
     def set_mode(self, mode: FlightMode) -> str | None:

@@ -141,3 +141,21 @@ def test_fence_and_rally_points_survive_a_simulator_restart(vehicle):
     assert len(vehicle.geofence.items) == 4 and len(vehicle.navigator.rally_points) == 1
     vehicle.on_sensors(20000, at(60.0))
     assert vehicle.geofence_breach() == "outside the inclusion polygon (items 0-3)"
+
+
+def test_arming_again_right_after_an_auto_disarm_is_a_new_arming(vehicle):
+    """Found by the soak: a client that armed right after the automatic disarm (before the
+    next sample) was disarmed again at once, the navigator never having seen the disarm."""
+    t = 0
+    vehicle.on_sensors(t, state())
+    assert vehicle.arm() is None
+    while vehicle.armed and t < 30_000_000:        # on the ground: COM_DISARM_PRFLT disarms
+        t += 20_000
+        vehicle.on_sensors(t, state())
+    assert not vehicle.armed and t == pytest.approx(10_000_000, abs=40_000)
+    assert vehicle.arm() is None                   # at once, before the next sample
+    armed_at = t
+    while vehicle.armed and t < armed_at + 30_000_000:
+        t += 20_000
+        vehicle.on_sensors(t, state())
+    assert t - armed_at == pytest.approx(10_000_000, abs=40_000)   # a whole new COM_DISARM_PRFLT

@@ -228,6 +228,13 @@ class Navigator:
         self._reposition = (target, None)
 
     # -- arming, failsafes, landed state ---------------------------------------------------
+    def disarmed(self) -> None:
+        """The vehicle disarmed, between two steps or after :attr:`NavOutput.disarm`: told at
+        once, so that arming again before the next step starts afresh (the auto-disarm
+        timers, the plan) instead of looking like the same arming."""
+        if self._armed:
+            self._arming_changed(False, self._state)
+
     def _arming_changed(self, armed: bool, state: VehicleState) -> None:
         self._armed = armed
         self._plan, self._reposition = None, None
