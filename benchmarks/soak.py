@@ -46,6 +46,7 @@ from autopilot.mavlink.signing import KEY_BYTES, load_key, write_key
 from gcs_tools.launcher import Sitl, SitlOptions, free_udp_port
 
 VEHICLE = (1, 1)
+CHATTER = (254, 191)
 HOLD_ALT_M = 5.0
 
 
@@ -126,11 +127,15 @@ class Missions(threading.Thread):
                 int(lat * 1e7), int(lon * 1e7), HOLD_ALT_M, 0)
 
     def fly_once(self) -> None:
+        """Mission mode first, then arm: armed on the ground in Mission, the vehicle takes off
+        by itself. (Arming first, a client that lags more than COM_DISARM_PRFLT (10 s of
+        simulation time, 0.3 s of wall time at 30x) behind the telemetry starts the
+        mission on a vehicle that has disarmed meanwhile, as PX4 does.)"""
         self.upload()
-        if self.command(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1) != mav.MAV_RESULT_ACCEPTED:
-            raise RuntimeError("arming refused")
         if self.command(mav.MAV_CMD_MISSION_START, 0, 0) != mav.MAV_RESULT_ACCEPTED:
             raise RuntimeError("mission start refused")
+        if self.command(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1) != mav.MAV_RESULT_ACCEPTED:
+            raise RuntimeError("arming refused")
         self.recv(["EXTENDED_SYS_STATE"], 30, lambda m: m.landed_state == mav.MAV_LANDED_STATE_IN_AIR)
         self.recv(["HEARTBEAT"], 120, lambda m: not m.base_mode & mav.MAV_MODE_FLAG_SAFETY_ARMED)
 
@@ -206,7 +211,7 @@ class Chatter(threading.Thread):
         self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4 << 20)
         self.sock.bind(("127.0.0.1", port))
         self.sock.setblocking(False)
-        self.mav = mav.MAVLink(None, srcSystem=254, srcComponent=191)
+        self.mav = mav.MAVLink(None, srcSystem=CHATTER[0], srcComponent=CHATTER[1])
         if key is not None:
             self.mav.signing.secret_key, self.mav.signing.sign_outgoing = key, True
             self.mav.signing.link_id = 9
@@ -268,13 +273,18 @@ class Chatter(threading.Thread):
 
 def read_tlog(path: Path) -> dict:
     """Every record whole; the vehicle's frames' sequence numbers and timestamps in order;
-    the clients' frames per sender (a gap: a frame that never reached the vehicle)."""
+    the clients' frames per sender (a gap: frames that never reached the vehicle; a jump
+    back of more than 200 in the 8-bit sequence is counted as ``reordered``, which a burst
+    of more than 200 lost frames also looks like). The chatter's PINGs carry a 32-bit
+    sequence: ``chatter_pings`` counts exactly the ones missing and out of order."""
     data = path.read_bytes()
     i, records, torn = 0, 0, False
     vehicle = {"frames": 0, "lost": 0, "reordered": 0, "time_backwards": 0}
     senders: dict[tuple[int, int], dict] = {}
     last_seq: dict[tuple[int, int], int] = {}
     last_stamp = 0
+    pings = {"logged": 0, "missing": 0, "out_of_order": 0}
+    ping_max = 0
     while i < len(data):
         if i + 20 > len(data) or data[i + 8] != 0xFD:
             torn = True
@@ -300,12 +310,22 @@ def read_tlog(path: Path) -> dict:
             if stamp < last_stamp:
                 vehicle["time_backwards"] += 1
             last_stamp = stamp
+        elif source == CHATTER and data[f + 7] == mav.MAVLINK_MSG_ID_PING and not data[f + 8] | data[f + 9]:
+            payload = data[f + 10:f + 10 + data[f + 1]].ljust(12, b"\0")
+            (ping_seq,) = struct.unpack_from("<I", payload, 8)
+            pings["logged"] += 1
+            if ping_seq < ping_max:
+                pings["out_of_order"] += 1
+            else:
+                pings["missing"] += ping_seq - ping_max - 1
+                ping_max = ping_seq
         records += 1
         i = end
     # and pymavlink reads the last part back (all of it would take minutes)
     tail = pymavlink_tail(path, data, 20000)
     return {"bytes": len(data), "records": records, "torn_tail": torn, "vehicle": vehicle,
-            "senders": {f"{s[0]}/{s[1]}": v for s, v in senders.items()}, "pymavlink_tail": tail}
+            "senders": {f"{s[0]}/{s[1]}": v for s, v in senders.items()}, "chatter_pings": pings,
+            "pymavlink_tail": tail}
 
 
 def pymavlink_tail(path: Path, data: bytes, n: int) -> dict:
@@ -332,9 +352,13 @@ def main(argv=None) -> int:
     p.add_argument("--rate-hz", type=float, default=500.0, help="the chatter's PING rate, wall Hz")
     p.add_argument("--signing", action="store_true", help="a key; GCS and extra links require signing")
     p.add_argument("--out", type=Path, default=Path("soak-out"), help="the .tlog and the summary go here")
+    p.add_argument("--read-tlog", type=Path, metavar="TLOG", help="only read back this soak's .tlog")
     args = p.parse_args(argv)
-    args.out.mkdir(parents=True, exist_ok=True)
     use_dialect(make_current=False)
+    if args.read_tlog:
+        print(json.dumps(read_tlog(args.read_tlog), indent=2))
+        return 0
+    args.out.mkdir(parents=True, exist_ok=True)
     key, key_file = None, None
     if args.signing:
         key_file = args.out / "vehicle.key"
