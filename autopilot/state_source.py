@@ -8,17 +8,25 @@ control step yields an :class:`Estimate`: the :class:`~autopilot.core.VehicleSta
 controller flies (a part that is not valid holds its last valid value) and a
 :class:`Validity` the navigator and the failsafes read (PX4's attitude / local velocity
 / local position / altitude validity).
+
+:class:`GroundTruthSource` is the ``ground-truth`` source: it turns the state message's
+NaN fields into validity flags and holds the last valid values, so that every step has a
+state to fly and the node always answers the step.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+from mavkit.geo import geodetic_to_ned
 
 from .core import VehicleState
 
 
-@dataclass(frozen=True, slots=True)
-class Validity:
+class Validity(NamedTuple):
     """Which parts of the state can be trusted (PX4: attitude, v_xy_valid, xy_valid, z_valid)."""
 
     attitude: bool = True               # eta and the body rates
@@ -33,10 +41,91 @@ class Validity:
 
 ALL_VALID = Validity()
 
+_VALIDITY = {(a, hv, hp, v): Validity(a, hv, hp, v) for a in (True, False) for hv in (True, False)
+             for hp in (True, False) for v in (True, False)}
+_VALIDITY[True, True, True, True] = ALL_VALID
+"""Every combination, built once: a step never allocates one."""
 
-@dataclass(frozen=True, slots=True)
-class Estimate:
+
+class Estimate(NamedTuple):
     """One control step's state, as flown, and what of it is valid."""
 
     state: VehicleState
     valid: Validity = ALL_VALID
+
+
+def quaternion_to_euler(w: float, x: float, y: float, z: float) -> tuple[float, float, float]:
+    """[w, x, y, z] -> (roll, pitch, yaw), 3-2-1."""
+    roll = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
+    pitch = math.asin(max(-1.0, min(1.0, 2.0 * (w * y - z * x))))
+    yaw = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+    return roll, pitch, yaw
+
+
+def _finite(*values: float) -> bool:
+    s = sum(values)
+    return s - s == 0.0                 # NaN and inf propagate; a finite sum: all finite
+
+
+class GroundTruthSource:
+    """The ``ground-truth`` state source: the simulator's state message -> :class:`Estimate`.
+
+    A field group with a NaN (or a quaternion that is not one) is invalid and flies on its
+    last valid value (zeros before the first one): horizontal position (x, y), horizontal
+    velocity (vx, vy), vertical (z and vz together), attitude (q and the body rates).
+    """
+
+    def __init__(self):
+        self._xy = (0.0, 0.0)
+        self._vxy = (0.0, 0.0)
+        self._zvz = (0.0, 0.0)
+        self._eta = (0.0, 0.0, 0.0)
+        self._w = (0.0, 0.0, 0.0)
+
+    def from_odometry(self, msg) -> Estimate:
+        """ODOMETRY (frame LOCAL_NED, velocity NED)."""
+        x, y, z, vx, vy, vz = msg.x, msg.y, msg.z, msg.vx, msg.vy, msg.vz
+        q = msg.q
+        p, r, yr = msg.rollspeed, msg.pitchspeed, msg.yawspeed
+        if _finite(x, y, z, vx, vy, vz, q[0], q[1], q[2], q[3], p, r, yr) and _unit(q):
+            self._xy, self._vxy, self._zvz = (x, y), (vx, vy), (z, vz)
+            eta = self._eta = quaternion_to_euler(*q)
+            self._w = (p, r, yr)
+            return Estimate(VehicleState(np.array([x, y, z]), np.array([vx, vy, vz]),
+                                         np.array(eta), np.array([p, r, yr])), ALL_VALID)
+        hp = _finite(x, y)
+        if hp:
+            self._xy = (x, y)
+        hv = _finite(vx, vy)
+        if hv:
+            self._vxy = (vx, vy)
+        vert = _finite(z, vz)
+        if vert:
+            self._zvz = (z, vz)
+        att = self._attitude(q, p, r, yr)
+        (x, y), (vx, vy), (z, vz) = self._xy, self._vxy, self._zvz
+        return Estimate(VehicleState(np.array([x, y, z]), np.array([vx, vy, vz]),
+                                     np.array(self._eta), np.array(self._w)),
+                        _VALIDITY[att, hv, hp, vert])
+
+    def from_hil_state_quaternion(self, msg, home: tuple[float, float, float]) -> Estimate:
+        """HIL_STATE_QUATERNION (degE7, mm, cm/s): only the attitude can be NaN."""
+        q = msg.attitude_quaternion
+        att = self._attitude(q, msg.rollspeed, msg.pitchspeed, msg.yawspeed)
+        north, east, down = geodetic_to_ned(msg.lat * 1e-7, msg.lon * 1e-7, msg.alt * 1e-3, home)
+        self._xy, self._vxy, self._zvz = (north, east), (msg.vx * 0.01, msg.vy * 0.01), (down, msg.vz * 0.01)
+        state = VehicleState(np.array([north, east, down]),
+                             np.array([msg.vx, msg.vy, msg.vz]) * 0.01,
+                             np.array(self._eta), np.array(self._w))
+        return Estimate(state, ALL_VALID if att else _VALIDITY[False, True, True, True])
+
+    def _attitude(self, q, p: float, r: float, yr: float) -> bool:
+        if _finite(q[0], q[1], q[2], q[3], p, r, yr) and _unit(q):
+            self._eta = quaternion_to_euler(*q)
+            self._w = (p, r, yr)
+            return True
+        return False
+
+
+def _unit(q) -> bool:
+    return abs(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3] - 1.0) <= 1e-3

@@ -1,33 +1,37 @@
 """The vehicle's own logic between the MAVLink adapter and the control law.
 
-Arming and pre-arm checks, the navigator (modes, missions, offboard), a
+Arming and pre-arm checks, the commander (failsafes, failure injection: the mode a
+failsafe imposes over the user's), the navigator (modes, missions, offboard), a
 scripted flight, lockstep bookkeeping (a duplicate sensor sample gets the
 cached answer, time going backwards means the simulator restarted), sensor
-health, the battery, gain changes guarded by Corollary 1 and the sector
-monitor's status transitions. No sockets and no clock: the adapter feeds
-sensor samples with their simulation time and reads back rotor commands,
-events and state.
+health, gain changes guarded by Corollary 1 and the sector monitor's status
+transitions. No sockets and no clock: the adapter feeds sensor samples with their
+simulation time (and the battery, GCS heartbeats) and reads back rotor commands,
+events, state, and what to tell the simulator (:meth:`Vehicle.take_world_messages`).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 
 import numpy as np
 
 from mavkit.geo import PX4_SITL_HOME
 
-from .battery import Battery
+from .commander import Action, BatteryReading, Commander, CommanderConfig, Failure, Verdict
+from .commander.failures import TYPE_OFF, UNIT_MAVLINK_SIGNAL, LOCAL_UNITS
 from .core import (ControlOutput, FlightController, Loop, PositionSetpoint, SectorReport, Status,
                    VehicleState, corollary1)
 from .flights import Flight, start_at_hover
 from .navigator.config import NavigatorConfig
-from .navigator.events import LandedState, NavEvent, StatusText
+from .navigator.events import LandedState, MissionState, NavEvent, StatusText
 from .navigator.mission_items import MissionItem
 from .navigator.modes import MODES, FlightMode, mode_info
 from .navigator.navigator import Navigator
 from .navigator.offboard import OffboardSetpoint
 from .params import ParamStore
+from .params.definitions import SIM_PREFIX
+from .state_source import ALL_VALID, Validity
 
 SEVERITY_CRITICAL, SEVERITY_WARNING, SEVERITY_INFO = 2, 4, 6
 LOOP_NAMES = ("angular momentum (k_yw)", "attitude (k_eta)", "velocity (k_vI)", "position (k_zeta)")
@@ -49,9 +53,12 @@ class Vehicle:
     (or :meth:`on_sensors`) per sensor sample, commands in between.
 
     Owns the parameter table, the control law (:class:`~autopilot.core.FlightController`),
-    the sector-stability monitor, the navigator, the battery reading and the arming state.
-    Commands answer None when accepted, else the reason (the adapter turns it into DENIED
-    and a STATUSTEXT); what the ground station should be told queues as events.
+    the sector-stability monitor, the commander (:class:`~autopilot.commander.Commander`:
+    failsafes, the battery as reported, injected failures), the navigator and the arming
+    state. Two modes: :attr:`user_mode` (what the user, a mission or the navigator chose)
+    and :attr:`mode` (what is flown: the user's, or the failsafe's). Commands answer None
+    when accepted, else the reason (the adapter turns it into DENIED and a STATUSTEXT);
+    what the ground station should be told queues as events.
     """
 
     def __init__(self, params: ParamStore, flight: Flight | None = None, sysid: int = 1,
@@ -61,7 +68,13 @@ class Vehicle:
         self.controller = FlightController(self.config)
         self.monitor = params.stability_monitor()
         self.navigator = Navigator(self._navigator_config(), origin=home)
-        self.battery = Battery(self.config.m_kg)
+        self.commander = Commander(params.build(CommanderConfig),
+                                   [self.monitor.loops[loop] for loop in Loop],
+                                   [self.controller.gains[loop] for loop in Loop])
+        self.user_mode = FlightMode.HOLD        # PX4's user intended mode
+        self.valid: Validity = ALL_VALID
+        self.manual_control_s: float | None = None     # time of the last manual-control input
+        self.world_messages: list = []          # for the simulator: Failure, (SIM_* name, value)
         self.mission_items: list[MissionItem] = []
         self.armed = False
         self.time_us: int | None = None
@@ -73,25 +86,26 @@ class Vehicle:
         self._thrust_cmd_N: np.ndarray | None = None
         self._statuses: tuple[Status, ...] | None = None
         self._unfinished_dt_s: float | None = None
+        self._user_mode_updated = False
+        self._controlled = False
 
     def _navigator_config(self) -> NavigatorConfig:
-        names = {f.name for f in fields(NavigatorConfig)}
-        values = {d.target: self.params.get(d.name) for d in self.params.definitions if d.target in names}
-        return NavigatorConfig(**values)
+        return self.params.build(NavigatorConfig, velocity_tau_s=self.config.m_kg / self.config.k_vI)
 
     # -- lockstep ---------------------------------------------------------------------------
-    def on_sensors(self, time_us: int, state: VehicleState) -> np.ndarray | None:
+    def on_sensors(self, time_us: int, state: VehicleState, valid: Validity = ALL_VALID) -> np.ndarray | None:
         """One control step at simulation time ``time_us``; returns rotor thrust commands
         (None while disarmed). A repeated time gets the same answer without a new step.
         The same as :meth:`control` then :meth:`finish_step`."""
-        thrust = self.control(time_us, state)
+        thrust = self.control(time_us, state, valid)
         self.finish_step()
         return thrust
 
-    def control(self, time_us: int, state: VehicleState) -> np.ndarray | None:
-        """The part of :meth:`on_sensors` the answer needs: the navigator and the control
-        law. :meth:`finish_step` must follow before the next step (the node sends the
-        answer in between)."""
+    def control(self, time_us: int, state: VehicleState, valid: Validity = ALL_VALID) -> np.ndarray | None:
+        """The part of :meth:`on_sensors` the answer needs: the commander, the navigator and
+        the control law, on ``state`` of which ``valid`` says what can be trusted.
+        :meth:`finish_step` must follow before the next step (the node sends the answer in
+        between)."""
         if self.time_us is not None and time_us == self.time_us:
             return self._thrust_cmd_N
         dt = 0.0
@@ -100,7 +114,7 @@ class Vehicle:
         elif self.time_us is not None:
             dt = (time_us - self.time_us) * 1e-6
         first = self.time_us is None
-        self.time_us, self.state = time_us, state
+        self.time_us, self.state, self.valid = time_us, state, valid
         self.sensors_healthy = True
         if first and self.flight is not None:
             self._start_flight(state)
@@ -110,33 +124,61 @@ class Vehicle:
 
     def finish_step(self) -> None:
         """The rest of the step :meth:`control` ran (nothing after a repeated time): the
-        stability monitor on the step's loop signals and the battery."""
+        stability monitor on the step's loop signals."""
         dt, self._unfinished_dt_s = self._unfinished_dt_s, None
         if dt is None:
             return
-        thrust = self._thrust_cmd_N
-        if thrust is not None:              # the control law ran: self.output is this step's
+        if self._controlled:                # the control law ran: self.output is this step's
             self.monitor.update(self.output.signals)
-        self.battery.update(dt, None if thrust is None else sum(thrust.tolist()) / self.config.hover_thrust_N)
 
     def _control(self, t_s: float, state: VehicleState) -> np.ndarray | None:
+        self._controlled = False
         if self.flight is not None:
             if not self.armed:
                 return None
             zeta_s, psi_s = self.flight.setpoint(t_s)
-            setpoint = PositionSetpoint(zeta_s, psi_s)
-        else:
-            nav = self.navigator.step(t_s, state, self.armed)
-            self.nav_events += nav.events
-            self.events += [Event(e.severity, e.text) for e in nav.events if isinstance(e, StatusText)]
-            if nav.disarm and self.armed:
-                self._disarm("Disarmed: landed")
-            if not self.armed:
-                return None
-            self.output = self.controller.step(state, nav.setpoint, self._speed_limit(nav.speed_limit_m_s))
+            self.output = self.controller.step(state, PositionSetpoint(zeta_s, psi_s))
+            self._controlled = True
             return self.output.thrust_cmd_N
-        self.output = self.controller.step(state, setpoint)
+        nav_mode = self._commander_step(t_s)
+        flying_user_mode = nav_mode is self.user_mode
+        nav = self.navigator.step(t_s, state, self.armed, self.valid)
+        if flying_user_mode and self.navigator.mode is not self.user_mode:
+            self._user_mode_changed()           # the navigator's own (takeoff done, mission RTL)
+        self.nav_events += nav.events
+        self.events += [Event(e.severity, e.text) for e in nav.events if isinstance(e, StatusText)]
+        if nav.disarm and self.armed:
+            self._disarm("Disarmed: landed")
+        if not self.armed:
+            return None
+        if self.commander.terminated:
+            return np.zeros(4)                  # flight termination: the motors stop
+        self.output = self.controller.step(state, nav.setpoint, self._speed_limit(nav.speed_limit_m_s))
+        self._controlled = True
         return self.output.thrust_cmd_N
+
+    def _commander_step(self, t_s: float) -> FlightMode:
+        """The commander's verdict this step: the mode to fly, imposed on the navigator."""
+        nav = self.navigator
+        c = self.commander
+        mc = self.manual_control_s
+        nav_mode = c.update(t_s, self.armed, self.user_mode, self._user_mode_updated, self.valid,
+                            nav.offboard_fresh(t_s), None if mc is None else t_s - mc,
+                            self.geofence_breach(), nav.mission.total > 0,
+                            nav.mission_state is MissionState.COMPLETE)
+        self._user_mode_updated = False
+        self.user_mode = c.user_mode
+        if c.notices:
+            self.events += [Event(severity, text) for severity, text in c.take_notices()]
+        if c.action is Action.DISARM and self.armed:
+            self._disarm("Disarmed by failsafe")
+        if nav_mode is not nav.mode:
+            nav.impose(nav_mode)
+        return nav_mode
+
+    def _user_mode_changed(self) -> None:
+        self.user_mode = self.navigator.mode
+        self._user_mode_updated = True
 
     def _speed_limit(self, speed_m_s: float | None) -> float | None:
         """The rate limiter's speed this step: the navigator's (MPC_XY_CRUISE, DO_CHANGE_SPEED),
@@ -156,7 +198,10 @@ class Vehicle:
         self.navigator = Navigator(self.navigator.config, self.origin)
         if self.mission_items:
             self.navigator.set_mission(self.mission_items)
+        self.commander.reset()
+        self.user_mode, self._user_mode_updated = FlightMode.HOLD, False
         self.events.append(Event(SEVERITY_WARNING, "Simulator restarted (time went backwards): disarmed"))
+        self.push_sim_params()
 
     def sensors_lost(self) -> None:
         """The adapter saw no sensor sample for too long (by its wall clock)."""
@@ -170,7 +215,13 @@ class Vehicle:
         return self.sensors_healthy and self.state is not None
 
     @property
+    def prearm_ok(self) -> bool:
+        """The pre-arm checks pass (SYS_STATUS PREARM_CHECK health)."""
+        return self.armable and self.commander.prearm_failure(self.user_mode) is None
+
+    @property
     def mode(self) -> FlightMode:
+        """The mode flown (PX4's nav_state): the user's, or the one a failsafe imposes."""
         return self.navigator.mode
 
     @property
@@ -183,7 +234,18 @@ class Vehicle:
 
     @property
     def intended_custom_mode(self) -> int:
-        return self.custom_mode
+        """The user's mode (CURRENT_MODE.intended_custom_mode; differs during a failsafe)."""
+        return mode_info(self.user_mode).custom_mode
+
+    @property
+    def in_failsafe(self) -> bool:
+        """A failsafe acts (Hold, Return, Land, Descend, ...; not a mere warning)."""
+        return self.commander.in_failsafe
+
+    @property
+    def mavlink_signal_lost(self) -> bool:
+        """FAILURE_UNIT_SYSTEM_MAVLINK_SIGNAL OFF is injected: the ground-station links are silent."""
+        return self.commander.failures.active(UNIT_MAVLINK_SIGNAL) == TYPE_OFF
 
     @property
     def landed_state(self) -> int:
@@ -227,6 +289,10 @@ class Vehicle:
             return None
         if not force and not self.armable:
             return "Arming denied: sensors unhealthy (no simulator data)"
+        if not force:
+            refused = self.commander.prearm_failure(self.user_mode)
+            if refused is not None:
+                return refused
         if self.state is not None:
             on_ground = self.navigator.landed_state not in FLYING
             self.controller.reset(self.state, rotor_thrust_N=0.0 if on_ground else self.config.hover_thrust_N / 4)
@@ -248,20 +314,37 @@ class Vehicle:
             self._thrust_cmd_N = None
             self.events.append(Event(SEVERITY_INFO, text))
 
+    def _user_command(self, mode: FlightMode, command, *args) -> str | None:
+        """A command that changes the user's mode: refused while flight termination is active,
+        or, armed, into a mode the state cannot support (PX4); accepted, it is the user's mode
+        and takes over from a failsafe where PX4 allows it."""
+        if self.commander.terminated:
+            return "Mode change denied: flight termination active"
+        if self.armed:
+            refused = self.commander.mode_refused(mode)
+            if refused is not None:
+                return refused
+        if not self.commander.takeover_allowed():
+            return f"Mode change denied: failsafe {self.commander.action.text} active"
+        refused = command(*args)
+        if refused is None:
+            self._user_mode_changed()
+        return refused
+
     def set_mode(self, mode: FlightMode) -> str | None:
-        return self.navigator.set_mode(mode)
+        return self._user_command(mode, self.navigator.set_mode, mode)
 
     def takeoff(self, alt_rel_m: float | None) -> str | None:
-        return self.navigator.takeoff(alt_rel_m)
+        return self._user_command(FlightMode.TAKEOFF, self.navigator.takeoff, alt_rel_m)
 
     def land(self) -> str | None:
-        return self.navigator.land()
+        return self._user_command(FlightMode.LAND, self.navigator.land)
 
     def return_to_launch(self) -> str | None:
-        return self.navigator.return_to_launch()
+        return self._user_command(FlightMode.RETURN, self.navigator.return_to_launch)
 
     def reposition(self, north_m: float, east_m: float, down_m: float, yaw_rad: float | None) -> str | None:
-        return self.navigator.reposition(north_m, east_m, down_m, yaw_rad)
+        return self._user_command(FlightMode.HOLD, self.navigator.reposition, north_m, east_m, down_m, yaw_rad)
 
     def set_yaw(self, yaw_rad: float) -> str | None:
         return self.navigator.set_yaw(yaw_rad)
@@ -273,15 +356,18 @@ class Vehicle:
         return self.navigator.set_home(*(lat_lon_alt or ()))
 
     def start_mission(self, first: int | None = None) -> str | None:
-        return self.navigator.start_mission(first)
+        return self._user_command(FlightMode.MISSION, self.navigator.start_mission, first)
 
     def set_mission_current(self, seq: int) -> str | None:
         return self.navigator.set_current(seq)
 
     def set_mission(self, items: list[MissionItem]) -> str | None:
+        before = self.navigator.mode
         refused = self.navigator.set_mission(items)
         if refused is None:
             self.mission_items = list(items)
+            if self.navigator.mode is not before:       # a cleared mission ends MISSION: Hold
+                self._user_mode_changed()
         return refused
 
     def offboard_setpoint(self, sp: OffboardSetpoint) -> None:
@@ -305,11 +391,54 @@ class Vehicle:
     def on_param_change(self, name: str, value: float | int) -> None:
         """A parameter was set: every user of the table gets its new values now, so that any
         message handled after the PARAM_VALUE echo sees them (the node is single-threaded and
-        runs a control step only between messages, so gains too change at the next step)."""
+        runs a control step only between messages, so gains too change at the next step).
+        A simulator parameter (SIM_*) queues for the simulator."""
         self.config = self.params.controller_config()
         self.controller.configure(self.config)
         self.monitor.configure(*self.params.monitor_settings())
         self.navigator.configure(self._navigator_config())
+        self.commander.configure(self.params.build(CommanderConfig))
+        self.commander.set_gains([self.controller.gains[loop] for loop in Loop])
+        if name.startswith(SIM_PREFIX):
+            self.world_messages.append((name, self.params.get(name)))
+
+    def push_sim_params(self) -> None:
+        """Queue every simulator parameter (the first sensor sample, a simulator restart)."""
+        self.world_messages += [(d.name, self.params.get(d.name)) for d in self.params.definitions
+                                if d.name.startswith(SIM_PREFIX)]
+
+    # -- the world, the links and the battery -------------------------------------------------
+    def inject_failure(self, failure: Failure) -> Verdict:
+        """MAV_CMD_INJECT_FAILURE: refused unless SYS_FAILURE_EN, UNSUPPORTED unless the
+        simulator (or the autopilot, for the RC and MAVLink signals) models it; accepted,
+        it is remembered and, for the simulator's units, queued for it."""
+        c = self.commander
+        verdict = c.failures.verdict(failure, bool(c.config.failure_injection))
+        if verdict is Verdict.ACCEPTED:
+            c.failures.apply(failure)
+            c.failures_changed()
+            if failure.unit not in LOCAL_UNITS:
+                self.world_messages.append(failure)
+            self.events.append(Event(SEVERITY_INFO, f"Failure injected: {failure.label}"))
+        return verdict
+
+    def take_world_messages(self) -> list:
+        """What to send the simulator: :class:`~autopilot.commander.Failure` (COMMAND_LONG 420)
+        and ``(SIM_* name, value)`` (PARAM_SET), in order."""
+        messages, self.world_messages = self.world_messages, []
+        return messages
+
+    def gcs_heartbeat(self) -> None:
+        """A HEARTBEAT from a MAV_TYPE_GCS sender arrived (now: the last step's time)."""
+        self.commander.gcs_heartbeat((self.time_us or 0) * 1e-6)
+
+    def battery_status(self, time_us: int, reading: BatteryReading) -> None:
+        """The simulator's BATTERY_STATUS, in the datagram of the step at ``time_us``."""
+        self.commander.battery_status(time_us * 1e-6, reading)
+
+    def geofence_breach(self) -> str | None:
+        """Why the vehicle is outside its geofence now, or None (the geofence work fills it in)."""
+        return None
 
     # -- monitor ----------------------------------------------------------------------------
     @property

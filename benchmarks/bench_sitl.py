@@ -32,7 +32,8 @@ import numpy as np
 from airframes import load_airframe
 from autopilot.core import FlightController, PositionSetpoint, VehicleState
 from autopilot.mavlink.dialect import mavlink as mav
-from autopilot.mavlink.translate import actuator_controls, state_from_odometry
+from autopilot.mavlink.translate import actuator_controls
+from autopilot.state_source import GroundTruthSource
 from autopilot.params import ParamStore
 from gcs_tools.launcher import Sitl, SitlOptions
 from mavkit.frames import FrameDecoder, FrameEncoder
@@ -116,6 +117,7 @@ def split(name: str, effects: frozenset) -> dict[str, float]:
     decoder = FrameDecoder([mav.MAVLink_odometry_message, mav.MAVLink_hil_state_quaternion_message],
                            fallback, lazy=[mav.MAVLink_hil_sensor_message, mav.MAVLink_hil_gps_message])
     time_usec = [0]
+    source = GroundTruthSource()
 
     def sim_side():
         time_usec[0] += 10_000
@@ -124,7 +126,7 @@ def split(name: str, effects: frozenset) -> dict[str, float]:
     def autopilot_side(datagram: bytes) -> bytes:
         for msg in decoder.decode(datagram):
             if msg.get_type() == "ODOMETRY":
-                state_from_odometry(msg)
+                source.from_odometry(msg)
         return encoder_ap.frame(mav.MAVLink_hil_actuator_controls_message, time_usec[0], 1,
                                 *actuator_controls(out.thrust_cmd_N, config.Tmax_N), 129)
 

@@ -15,7 +15,8 @@ dialect in the autopilot).
   checks, in order; bad CRCs counted and dropped. The one splitting loop of both ends.
 - :class:`MessageLayout`: a payload -> a pymavlink message object.
 - :class:`FrameDecoder`: a datagram -> message objects (the autopilot's end): known
-  classes unpacked here, "lazy" classes kept as bytes until :meth:`FrameDecoder.latest`,
+  classes unpacked here, "lazy" classes kept as bytes until :meth:`FrameDecoder.latest`
+  (:meth:`FrameDecoder.received` counts their arrivals),
   everything else handed to a pymavlink parser.
 
 Signatures are not verified (the HIL link is unsigned); a signed frame is split and
@@ -204,6 +205,7 @@ class FrameDecoder:
                                       keep_unchecked=fallback is not None)
         self._latest: dict[int, bytes] = {}
         self._built: dict[int, object] = {}
+        self._received: dict[int, int] = {}
 
     @property
     def bad_frames(self) -> int:
@@ -217,6 +219,10 @@ class FrameDecoder:
             built = self._built[cls.id] = self.layouts[cls.id].build(self._latest[cls.id])
         return built
 
+    def received(self, cls) -> int:
+        """How many frames of a lazy class have arrived so far (a change means a new one)."""
+        return self._received.get(cls.id, 0)
+
     def decode(self, data: bytes) -> list:
         """The messages in one datagram, in its order (lazy classes left out)."""
         messages, eager = [], self._eager
@@ -229,6 +235,7 @@ class FrameDecoder:
             else:                                       # a lazy class
                 self._latest[msgid] = payload
                 self._built.pop(msgid, None)
+                self._received[msgid] = self._received.get(msgid, 0) + 1
         return messages
 
     def _slow(self, data: bytes) -> list:

@@ -143,11 +143,34 @@ def test_message_id_instance_field_and_xml_metadata():
 
     root = ET.fromstring(dialect.xml_text())               # the packaged XML (MAVSDK uses this)
     assert [i.text for i in root.iter("include")] == ["development.xml"]
-    (msg,) = root.iter("message")
+    (msg,) = [m for m in root.iter("message") if m.get("name") == "SECTOR_STABILITY_STATUS"]
     assert msg.get("id") == str(dialect.MSG_ID)
     fields = {f.get("name"): f for f in msg.iter("field")}
     assert fields["loop"].get("instance") == "true"
     assert all(f.text and f.text.strip() for f in fields.values())   # every field documented
+
+
+def test_failsafe_status_is_pinned_and_carries_the_failsafe_and_the_failures():
+    fs = sp.MAVLink_failsafe_status_message
+    assert fs.id == 62001 and fs.crc_extra == 199 and fs.unpacker.size == 45
+    assert fs.ordered_fieldnames == ["time_boot_ms", "delay", "conditions", "user_custom_mode", "action",
+                                     "delayed_action", "cause", "user_takeover", "failure_count",
+                                     "failure_unit", "failure_type", "failure_instance"]
+    assert fs.fieldenums_by_name["action"] == "FAILSAFE_ACTION"
+    assert fs.fieldenums_by_name["failure_unit"] == "FAILURE_UNIT"
+    commander = pytest.importorskip("autopilot.commander")
+    for a in commander.Action:
+        name = {"FALLBACK_STAB": "FALLBACK_STABILIZED"}.get(a.name, a.name)
+        assert getattr(sp, "FAILSAFE_ACTION_" + name) == int(a)
+    for c in commander.Cause:
+        assert getattr(sp, "FAILSAFE_CAUSE_" + c.name) == int(c)
+    tx, rx = sp.MAVLink(None, srcSystem=1, srcComponent=1), sp.MAVLink(None)
+    msg = fs(1234, sp.FAILSAFE_ACTION_HOLD, sp.FAILSAFE_ACTION_RTL, 3.5, sp.FAILSAFE_CAUSE_GCS_CONNECTION_LOSS,
+             sp.FAILSAFE_CONDITION_GCS_LOST, 0x03040000, 0, 1, [101, 0, 0, 0, 0, 0, 0, 0],
+             [1] + [0] * 7, [2] + [0] * 7)
+    m = rx.decode(bytearray(msg.pack(tx)))
+    assert (m.action, m.delayed_action, m.delay, m.failure_count) == (5, 6, 3.5, 1)
+    assert list(m.failure_unit[:1]) == [101] and list(m.failure_instance[:1]) == [2]
 
 
 def test_enums():

@@ -6,7 +6,8 @@ import pytest
 
 from airframes import load_airframe
 from autopilot.params import ParamError, ParamStore
-from autopilot.params.definitions import GCS_ONLY
+from autopilot.commander import CommanderConfig
+from autopilot.params.definitions import GCS_ONLY, SIM_PREFIX
 from autopilot.params.doc import render_markdown
 from autopilot.core import ControllerConfig
 
@@ -38,7 +39,10 @@ def test_every_parameter_reaches_the_controller_or_the_monitor():
         "takeoff_alt_m", "rtl_return_alt_m", "acceptance_radius_m", "land_speed_m_s",
         "takeoff_speed_m_s", "cruise_speed_m_s", "xy_vel_max_m_s",
         "disarm_land_s", "disarm_preflight_s", "offboard_loss_s"}
-    consumed = config_fields | monitor_fields | telemetry_fields | guard_fields | navigator_fields
+    commander_fields = set(CommanderConfig.field_names())      # autopilot/commander/config.py
+    simulator = {d.target for d in store.definitions if d.name.startswith(SIM_PREFIX)}  # pushed to sim
+    consumed = (config_fields | monitor_fields | telemetry_fields | guard_fields | navigator_fields
+                | commander_fields | simulator)
     for d in store.definitions:
         assert d.target in consumed | {GCS_ONLY}, d.name
         if d.target == GCS_ONLY:

@@ -23,7 +23,7 @@ from autopilot.mavlink.dialect import mavlink as mav
 from autopilot.mavlink.node import AutopilotNode, NodeConfig
 from autopilot.mavlink.param_protocol import int32_to_float
 from autopilot.params import ParamStore
-from autopilot.params.definitions import GCS_ONLY
+from autopilot.params.definitions import GCS_ONLY, SIM_PREFIX
 from autopilot.vehicle import Vehicle
 from sim import Simulator
 from verification.run import vehicle_state
@@ -46,7 +46,10 @@ def _in_force(node: AutopilotNode, target: str):
         return int(v.params.by_target("gain_guard"))
     if target == "lead_enabled":
         return int(not isinstance(v.controller.lead, NoLead))
-    for config in (v.controller.config, v.navigator.config):
+    for d in v.params.definitions:                          # SIM_*: pushed to the simulator
+        if d.target == target and d.name.startswith(SIM_PREFIX):
+            return node.hil.params_sent.get(d.name)
+    for config in (v.controller.config, v.navigator.config, v.commander.config):
         if hasattr(config, target):
             return getattr(config, target)
     raise AssertionError(f"no consumer known for {target!r}: add it to _in_force")

@@ -95,8 +95,8 @@ def test_a_parameter_change_is_in_force_at_once_and_flown_from_the_next_step(veh
 
 
 def test_control_then_finish_step_is_on_sensors_split_at_the_answer():
-    """The node answers between the two halves; the monitor and the battery still see
-    every step once, and a repeated time changes neither."""
+    """The node answers between the two halves; the monitor still sees every step once,
+    and a repeated time does not change it."""
     whole, split = (Vehicle(ParamStore(load_airframe("starmac")), load_flight("paper")) for _ in range(2))
     for k in range(200):
         s = state(z=-1.0 - 0.001 * k)
@@ -107,4 +107,3 @@ def test_control_then_finish_step_is_on_sensors_split_at_the_answer():
         split.finish_step()
     sums = lambda v: [(e.samples, e.yx, e.xx) for e in v.monitor.loops.values()]  # noqa: E731
     assert sums(split) == sums(whole) and all(e.samples == 200 for e in split.monitor.loops.values())
-    assert split.battery.consumed_mAh == whole.battery.consumed_mAh > 0

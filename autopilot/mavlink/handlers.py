@@ -15,6 +15,8 @@ import math
 from dataclasses import dataclass, field
 from typing import Callable
 
+from ..commander import Verdict
+from ..commander import failures as injection
 from ..navigator.modes import FlightMode, mode_from_custom_mode, mode_from_px4, mode_from_standard
 from ..navigator.offboard import OffboardSetpoint
 from ..vehicle import Vehicle
@@ -78,6 +80,7 @@ class GcsHandlers:
             mav.MAV_CMD_SET_MESSAGE_INTERVAL: self._set_message_interval,
             mav.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: self._autopilot_capabilities,
             mav.MAV_CMD_GET_HOME_POSITION: lambda c: self._reply(c, self.telemetry.home_position()),
+            mav.MAV_CMD_INJECT_FAILURE: self._inject_failure,
         }
 
     # -- dispatch ---------------------------------------------------------------------------
@@ -258,8 +261,25 @@ class GcsHandlers:
         self.scheduler.set_interval(entry.msgname, interval)
         return ACCEPTED
 
+    def _inject_failure(self, c: Command) -> int:
+        """MAV_CMD_INJECT_FAILURE: DENIED while SYS_FAILURE_EN is 0 (PX4's answer: MAVSDK reports
+        it disabled), UNSUPPORTED for a combination nobody models, else ACCEPTED (forwarded to
+        the simulator, or the autopilot's own RC and MAVLink signals)."""
+        failure = injection.parse(c.p(1), c.p(2), c.p(3))
+        if failure is None:
+            return DENIED
+        verdict = self.vehicle.inject_failure(failure)
+        return {Verdict.ACCEPTED: ACCEPTED, Verdict.DENIED: DENIED}.get(verdict, UNSUPPORTED)
+
     def _autopilot_capabilities(self, c: Command) -> int:
         return self._reply(c, self.telemetry.autopilot_version()) if c.p(1) == 1.0 else DENIED
+
+    # -- links --------------------------------------------------------------------------------
+    def on_HEARTBEAT(self, msg) -> list:
+        """A ground station's heartbeat (MAV_TYPE_GCS, any system) keeps the GCS link alive."""
+        if msg.type == mav.MAV_TYPE_GCS:
+            self.vehicle.gcs_heartbeat()
+        return []
 
     # -- modes --------------------------------------------------------------------------------
     def on_SET_MODE(self, msg) -> list:

@@ -2,8 +2,11 @@
 
 Single-threaded: ``select`` on every socket. A sensor datagram from the
 simulator drives one control step (lockstep: the autopilot's clock *is* the
-simulation time in the datagram): the answer goes out first, then the telemetry
-due at that time, queued per link and sent together when the loop turns. With
+simulation time in the datagram): the answer goes out first, always (a state the
+state source cannot trust in part still gets an answer), then the telemetry due at
+that time, queued per link and sent together when the loop turns. What the vehicle
+has for the simulator (injected failures, SIM_* parameters) goes out on the HIL link
+after the step or message that queued it. With
 ``busy_poll_s`` the simulator socket is polled between steps instead (the
 simulator on another core answers within microseconds at ``--speed max``), and
 the ground-station sockets are read and the queued telemetry sent every
@@ -24,8 +27,11 @@ from pathlib import Path
 from mavkit.frames import FrameDecoder, FrameEncoder
 from mavkit.geo import PX4_SITL_HOME
 
+from ..commander import Failure
+from ..commander.failures import UNIT_MAVLINK_SIGNAL
 from ..navigator.events import (LandedStateChanged, MissionCurrentChanged, MissionItemReached,
                                 ModeChanged)
+from ..state_source import GroundTruthSource
 from ..vehicle import Vehicle
 from .dialect import mavlink as mav
 from .handlers import GcsHandlers
@@ -33,9 +39,10 @@ from .links import Address, TlogWriter, UdpLink
 from .mission_protocol import MissionProtocol
 from .param_protocol import ParamProtocol
 from .telemetry import DEFAULT_RATES_HZ, Scheduler, VehicleTelemetry, statustext
-from .translate import actuator_controls, state_from_hil_state_quaternion, state_from_odometry
+from .translate import actuator_controls, battery_reading
 
 LOCKSTEP_FLAG = 1
+SIM_SYSID, SIM_COMPID = 1, mav.MAV_COMP_ID_SYSTEM_CONTROL
 SENSOR_TIMEOUT_S = 1.0
 FALLBACK_PERIOD_S = 1.0
 GCS_POLL_S = 0.005
@@ -78,10 +85,25 @@ class HilLink:
         fallback.robust_parsing = True
         self.decoder = FrameDecoder(
             [mav.MAVLink_odometry_message, mav.MAVLink_hil_state_quaternion_message], fallback,
-            lazy=[mav.MAVLink_hil_sensor_message, mav.MAVLink_hil_gps_message])
+            lazy=[mav.MAVLink_hil_sensor_message, mav.MAVLink_hil_gps_message,
+                  mav.MAVLink_battery_status_message])
+        self.params_sent: dict[str, float | int] = {}
 
     def send(self, msg) -> None:
         self._sendto(msg.pack(self.packer))
+
+    def send_failure(self, failure: Failure) -> None:
+        """MAV_CMD_INJECT_FAILURE to the simulator (docs/hil-link.md)."""
+        self.send(mav.MAVLink_command_long_message(SIM_SYSID, SIM_COMPID, mav.MAV_CMD_INJECT_FAILURE, 0,
+                                                   failure.unit, failure.type, failure.instance,
+                                                   0, 0, 0, 0))
+
+    def send_param(self, name: str, value: float | int) -> None:
+        """PARAM_SET of a simulator parameter, target 0/0; the value C-cast to float (the
+        simulator announces no byte-wise encoding), typed INT32 or REAL32."""
+        kind = mav.MAV_PARAM_TYPE_INT32 if isinstance(value, int) else mav.MAV_PARAM_TYPE_REAL32
+        self.send(mav.MAVLink_param_set_message(0, 0, name.encode(), float(value), kind))
+        self.params_sent[name] = value
 
     def send_controls(self, time_us: int, controls: list[float], mode: int) -> None:
         """HIL_ACTUATOR_CONTROLS answering ``time_us``, flagged lockstep."""
@@ -128,8 +150,10 @@ class AutopilotNode:
         self.hil = HilLink(config.hil_address, config.sysid, config.compid)
         self.links = [UdpLink(name, local, remote) for name, local, remote in config.links]
         self.packer = mav.MAVLink(None, srcSystem=config.sysid, srcComponent=config.compid)
-        self.telemetry = VehicleTelemetry(vehicle, config.autopilot_type, self.hil.decoder.latest)
+        self.telemetry = VehicleTelemetry(vehicle, config.autopilot_type, self.hil.decoder.latest,
+                                          logging=config.log_dir is not None)
         self.scheduler = self._scheduler()
+        self.source = GroundTruthSource()
         params = ParamProtocol(vehicle.params, config.sysid, config.compid, config.identity,
                                guard=vehicle.gain_guard, on_change=self._param_changed)
         missions = MissionProtocol(config.sysid, config.compid, vehicle.set_mission,
@@ -145,6 +169,8 @@ class AutopilotNode:
         self._last_flush_wall = time.monotonic()
         self._epoch_us = int(time.time() * 1e6)
         self._Tmax_N = vehicle.config.Tmax_N
+        self._battery_frames = 0
+        self._failsafe_version = 0
 
     def _scheduler(self) -> Scheduler:
         builders = self.telemetry.builders()
@@ -176,7 +202,11 @@ class AutopilotNode:
         """tlog time: the wall-clock epoch at start plus the simulation time."""
         return self._epoch_us + (self.vehicle.time_us or 0)
 
-    def send(self, messages: list) -> None:
+    def send(self, messages: list, force: bool = False) -> None:
+        """To every ground-station link (and the .tlog); nothing while a MAVLINK_SIGNAL OFF
+        failure is injected, unless ``force`` (the acknowledgement of that very command)."""
+        if not force and self.vehicle.mavlink_signal_lost:
+            return
         for msg in messages:
             frame = msg.pack(self.packer)
             for link in self.links:
@@ -210,18 +240,25 @@ class AutopilotNode:
         for msg in messages:
             kind = msg.get_type()
             if kind == "ODOMETRY":
-                self._control_step(msg.time_usec, state_from_odometry(msg))
+                self._control_step(msg.time_usec, self.source.from_odometry(msg))
             elif kind == "HIL_STATE_QUATERNION":
-                self._control_step(msg.time_usec, state_from_hil_state_quaternion(msg, self.config.home))
+                self._control_step(msg.time_usec, self.source.from_hil_state_quaternion(msg, self.config.home))
+            elif kind == "COMMAND_ACK" and msg.command == mav.MAV_CMD_INJECT_FAILURE and msg.result:
+                self.vehicle.refuse(f"Simulator refused the failure injection (MAV_RESULT {msg.result})")
 
-    def _control_step(self, time_us: int, state) -> None:
-        if state is None:
-            return              # unusable sample (non-finite): wait for the next one
+    def _control_step(self, time_us: int, estimate) -> None:
+        """One lockstep step; always answered, whatever the state source could trust."""
+        battery = self.hil.decoder.received(mav.MAVLink_battery_status_message)
+        if battery != self._battery_frames:
+            self._battery_frames = battery
+            self.vehicle.battery_status(time_us, battery_reading(
+                self.hil.decoder.latest(mav.MAVLink_battery_status_message)))
         restarted = self.vehicle.time_us is not None and time_us < self.vehicle.time_us
-        thrust = self.vehicle.control(time_us, state)
+        thrust = self.vehicle.control(time_us, estimate.state, estimate.valid)
         if self._last_sensor_wall is None:
             # one line for the launcher: from now on the vehicle is armable
             print(f"autopilot: simulator data from t = {time_us * 1e-6:.3f} s", flush=True)
+            self.vehicle.push_sim_params()
         self._last_sensor_wall = time.monotonic()
         mode = mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | (
             mav.MAV_MODE_FLAG_SAFETY_ARMED if self.vehicle.armed else 0)
@@ -230,14 +267,33 @@ class AutopilotNode:
         if restarted:
             self.scheduler.reset()
         self.send(self.scheduler.due(time_us))
+        version = self.vehicle.commander.version
+        if version != self._failsafe_version:
+            self._failsafe_version = version
+            self.send(self.telemetry.failsafe_status())
         self._send_events()
+        if self.vehicle.world_messages:
+            self._send_world()
+
+    def _send_world(self) -> None:
+        """What the vehicle queued for the simulator, in order."""
+        for item in self.vehicle.take_world_messages():
+            if isinstance(item, Failure):
+                self.hil.send_failure(item)
+            else:
+                self.hil.send_param(*item)
 
     def _on_gcs(self, link: UdpLink) -> None:
         for msg in link.receive():
+            silent = self.vehicle.mavlink_signal_lost
+            if silent and not _restores_mavlink_signal(msg):
+                continue                # MAVLINK_SIGNAL OFF: the ground-station links hear nothing
             if self.tlog:
                 self.tlog.write(self._timestamp_us(), bytes(msg.get_msgbuf()))
-            self.send(self.handlers.handle(msg))
+            self.send(self.handlers.handle(msg), force=not silent)
         self._send_events()
+        if self.vehicle.world_messages:
+            self._send_world()
 
     # -- wall-clock housekeeping --------------------------------------------------------------
     def _housekeeping(self) -> None:
@@ -302,3 +358,10 @@ class AutopilotNode:
             link.close()
         if self.tlog:
             self.tlog.close()
+
+
+def _restores_mavlink_signal(msg) -> bool:
+    """MAV_CMD_INJECT_FAILURE of FAILURE_UNIT_SYSTEM_MAVLINK_SIGNAL: the one message a silenced
+    link still hears (so that FAILURE_TYPE_OK can restore it)."""
+    return (msg.get_type() == "COMMAND_LONG" and msg.command == mav.MAV_CMD_INJECT_FAILURE
+            and msg.param1 == UNIT_MAVLINK_SIGNAL)

@@ -12,20 +12,34 @@ import math
 from dataclasses import dataclass
 from typing import Callable
 
+from ..commander import actions as A
+from ..commander.failures import TYPE_OFF
 from ..vehicle import Vehicle
 from .dialect import mavlink as mav
 from .translate import euler_to_quaternion, ned_to_geodetic, sector_mirror, sector_status_fields
 
-SENSORS = (mav.MAV_SYS_STATUS_SENSOR_3D_GYRO | mav.MAV_SYS_STATUS_SENSOR_3D_ACCEL
-           | mav.MAV_SYS_STATUS_SENSOR_3D_MAG | mav.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE
-           | mav.MAV_SYS_STATUS_SENSOR_GPS)
+GYRO, ACCEL, MAG = (mav.MAV_SYS_STATUS_SENSOR_3D_GYRO, mav.MAV_SYS_STATUS_SENSOR_3D_ACCEL,
+                    mav.MAV_SYS_STATUS_SENSOR_3D_MAG)
+BARO, GPS = mav.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE, mav.MAV_SYS_STATUS_SENSOR_GPS
+SENSORS = GYRO | ACCEL | MAG | BARO | GPS
 PREARM = mav.MAV_SYS_STATUS_PREARM_CHECK
+BATTERY, GEOFENCE, LOGGING = (mav.MAV_SYS_STATUS_SENSOR_BATTERY, mav.MAV_SYS_STATUS_GEOFENCE,
+                              mav.MAV_SYS_STATUS_LOGGING)
+SENSOR_UNITS = ((GYRO, 0), (ACCEL, 1), (MAG, 2), (BARO, 3), (GPS, 4))
+"""SYS_STATUS sensor bit and FAILURE_UNIT of each simulated sensor."""
+
+CHARGE_STATE = {A.WARNING_NONE: mav.MAV_BATTERY_CHARGE_STATE_OK, A.WARNING_LOW: mav.MAV_BATTERY_CHARGE_STATE_LOW,
+                A.WARNING_CRITICAL: mav.MAV_BATTERY_CHARGE_STATE_CRITICAL,
+                A.WARNING_EMERGENCY: mav.MAV_BATTERY_CHARGE_STATE_EMERGENCY,
+                A.WARNING_FAILED: mav.MAV_BATTERY_CHARGE_STATE_FAILED}
+"""PX4's BATTERY_STATUS stream: the warning level as MAV_BATTERY_CHARGE_STATE."""
+FAILURES_SENT = 8
 
 DEFAULT_RATES_HZ = {
     "HEARTBEAT": 1.0, "SYS_STATUS": 1.0, "EXTENDED_SYS_STATE": 1.0, "GLOBAL_POSITION_INT": 5.0,
     "LOCAL_POSITION_NED": 10.0, "ATTITUDE": 10.0, "ATTITUDE_QUATERNION": 10.0, "VFR_HUD": 4.0,
     "GPS_RAW_INT": 1.0, "HOME_POSITION": 0.5, "BATTERY_STATUS": 0.5, "MISSION_CURRENT": 1.0,
-    "CURRENT_MODE": 0.5, "POSITION_TARGET_LOCAL_NED": 10.0,
+    "CURRENT_MODE": 0.5, "POSITION_TARGET_LOCAL_NED": 10.0, "FAILSAFE_STATUS": 1.0,
 }
 """Streamed by default; SECTOR_STABILITY_STATUS runs at the SEC_RATE_HZ parameter."""
 
@@ -87,10 +101,12 @@ def _i32(value: float) -> int:
 class VehicleTelemetry:
     """Builders for every message the vehicle sends on its own."""
 
-    def __init__(self, vehicle: Vehicle, autopilot_type: int, latest_sensor: Callable[[type], object]):
+    def __init__(self, vehicle: Vehicle, autopilot_type: int, latest_sensor: Callable[[type], object],
+                 logging: bool = False):
         self.vehicle = vehicle
         self.autopilot_type = autopilot_type
         self.latest_sensor = latest_sensor          # latest HIL_GPS / HIL_SENSOR from the simulator
+        self.logging = logging                      # a .tlog is written (SYS_STATUS LOGGING)
 
     @property
     def time_boot_ms(self) -> int:
@@ -109,26 +125,53 @@ class VehicleTelemetry:
             "BATTERY_STATUS": self.battery_status, "MISSION_CURRENT": self.mission_current,
             "CURRENT_MODE": self.current_mode, "AUTOPILOT_VERSION": self.autopilot_version,
             "POSITION_TARGET_LOCAL_NED": self.position_target_local_ned,
-            "SECTOR_STABILITY_STATUS": self.sector,
+            "SECTOR_STABILITY_STATUS": self.sector, "FAILSAFE_STATUS": self.failsafe_status,
         }
 
     # -- identity and health ------------------------------------------------------------------
     def heartbeat(self) -> list:
+        """PX4's system_status: ACTIVE armed, CRITICAL armed in a failsafe, FLIGHT_TERMINATION
+        in termination, STANDBY disarmed (CRITICAL/UNINIT without simulator data)."""
         v = self.vehicle
         base = mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | (mav.MAV_MODE_FLAG_SAFETY_ARMED if v.armed else 0)
-        status = mav.MAV_STATE_ACTIVE if v.armed else mav.MAV_STATE_STANDBY
-        if not v.sensors_healthy:
-            status = mav.MAV_STATE_CRITICAL if v.armed else mav.MAV_STATE_UNINIT
+        if v.armed:
+            status = mav.MAV_STATE_CRITICAL if v.in_failsafe or not v.sensors_healthy else mav.MAV_STATE_ACTIVE
+        else:
+            status = mav.MAV_STATE_STANDBY if v.sensors_healthy else mav.MAV_STATE_UNINIT
+        if v.commander.terminated:
+            status = mav.MAV_STATE_FLIGHT_TERMINATION
         return [mav.MAVLink_heartbeat_message(mav.MAV_TYPE_QUADROTOR, self.autopilot_type, base,
                                               v.custom_mode, status, 3)]
 
     def sys_status(self) -> list:
-        v = self.vehicle
-        health = (SENSORS | (PREARM if v.armable else 0)) if v.sensors_healthy else 0
-        b = v.battery.reading()
-        return [mav.MAVLink_sys_status_message(SENSORS | PREARM, SENSORS | PREARM, health, 0,
-                                               int(b.voltage_V * 1000), int(b.current_A * 100),
-                                               b.remaining_pct, 0, 0, 0, 0, 0, 0)]
+        """Sensor health from what the state source can still trust and the failures injected
+        OFF; the battery (present once the simulator reports one, unhealthy when it stops);
+        pre-arm checks; the geofence (present while GF_ACTION is set); logging (the .tlog)."""
+        v, c = self.vehicle, self.vehicle.commander
+        present = SENSORS | PREARM
+        health = 0
+        if v.sensors_healthy:
+            valid = v.valid
+            ok = {GYRO: valid.attitude, ACCEL: valid.attitude, MAG: True, BARO: valid.vertical,
+                  GPS: valid.horizontal_position}
+            for bit, unit in SENSOR_UNITS:
+                if ok[bit] and c.failures.active(unit) != TYPE_OFF:
+                    health |= bit
+            if v.prearm_ok:
+                health |= PREARM
+        battery = c.battery
+        if battery.present:
+            present |= BATTERY
+            health |= 0 if battery.unhealthy else BATTERY
+        if c.config.gf_action != A.GF_NONE:
+            present |= GEOFENCE
+            health |= 0 if c.flags.geofence_breached else GEOFENCE
+        if self.logging:
+            present |= LOGGING
+            health |= LOGGING
+        voltage, current, remaining = _battery_fields(battery.reading)
+        return [mav.MAVLink_sys_status_message(present, present, health, 0, voltage, current,
+                                               remaining, 0, 0, 0, 0, 0, 0)]
 
     def extended_sys_state(self) -> list:
         return [mav.MAVLink_extended_sys_state_message(mav.MAV_VTOL_STATE_UNDEFINED,
@@ -217,12 +260,38 @@ class VehicleTelemetry:
                                                   (self.vehicle.time_us or 0))]
 
     def battery_status(self) -> list:
-        b = self.vehicle.battery.reading()
+        """The simulator's battery as the vehicle classifies it (charge_state from BAT_*_THR);
+        unknown values (no report yet) as MAVLink's unknowns."""
+        battery = self.vehicle.commander.battery
+        b = battery.reading
+        voltage, current, remaining = _battery_fields(b)
         cells = [65535] * 10
-        cells[0] = min(int(b.voltage_V * 1000), 65534)
+        cells[0] = min(voltage, 65534) if voltage != 65535 else 65535
+        consumed = int(round(b.consumed_mAh)) if b is not None and b.consumed_mAh is not None else -1
+        if b is None:
+            state = mav.MAV_BATTERY_CHARGE_STATE_UNDEFINED
+        elif battery.unhealthy:
+            state = mav.MAV_BATTERY_CHARGE_STATE_UNHEALTHY
+        else:
+            state = CHARGE_STATE.get(battery.warning, mav.MAV_BATTERY_CHARGE_STATE_UNDEFINED)
         return [mav.MAVLink_battery_status_message(
             0, mav.MAV_BATTERY_FUNCTION_ALL, mav.MAV_BATTERY_TYPE_LIPO, 32767, cells,
-            int(b.current_A * 100), int(b.consumed_mAh), -1, b.remaining_pct)]
+            current, consumed, -1, remaining, 0, state)]
+
+    def failsafe_status(self) -> list:
+        """FAILSAFE_STATUS (dialect, 62001): the failsafe state and the injected failures."""
+        v = self.vehicle
+        c = v.commander
+        fs = c.failsafe
+        failures = c.failures.all()
+        shown = failures[:FAILURES_SENT]
+        pad = [0] * (FAILURES_SENT - len(shown))
+        delay = fs.delay_s if fs.delayed_action is not A.Action.NONE else math.nan
+        return [mav.MAVLink_failsafe_status_message(
+            self.time_boot_ms, int(fs.selected), int(fs.delayed_action), delay, int(fs.cause),
+            c.conditions, v.intended_custom_mode, int(fs.user_takeover_active), len(failures),
+            [f.unit for f in shown] + pad, [f.type for f in shown] + pad,
+            [f.instance for f in shown] + pad)]
 
     # -- modes and missions -------------------------------------------------------------------
     def mission_current(self) -> list:
@@ -253,6 +322,16 @@ class VehicleTelemetry:
             for name, value in sector_mirror(report):
                 messages.append(mav.MAVLink_named_value_float_message(t, name.encode(), value))
         return messages
+
+
+def _battery_fields(b) -> tuple[int, int, int]:
+    """(voltage mV, current cA, remaining %) of SYS_STATUS/BATTERY_STATUS; unknowns as MAVLink's."""
+    if b is None:
+        return 65535, -1, -1
+    voltage = 65535 if b.voltage_V is None else max(0, min(int(round(b.voltage_V * 1000)), 65534))
+    current = -1 if b.current_A is None else int(round(b.current_A * 100))
+    remaining = -1 if b.remaining is None else max(0, min(int(round(b.remaining * 100)), 100))
+    return voltage, current, remaining
 
 
 def statustext(severity: int, text: str, chunk_id: int) -> list:

@@ -3,7 +3,8 @@
 No sockets, no clock: every function maps numbers to numbers, so each is
 unit-tested on its own. Conventions: quaternions are [w, x, y, z] (body FRD
 with respect to NED), Euler angles 3-2-1, positions NED from the local origin
-(the home position), flat-earth conversion for geodetic coordinates.
+(the home position), flat-earth conversion for geodetic coordinates. The state
+messages of the simulator become the vehicle state in ``autopilot.state_source``.
 """
 
 from __future__ import annotations
@@ -14,15 +15,9 @@ import numpy as np
 
 from mavkit.geo import geodetic_to_ned, ned_to_geodetic  # noqa: F401 (ned_to_geodetic re-exported)
 
-from ..core import SectorReport, VehicleState
-
-def quaternion_to_euler(w: float, x: float, y: float, z: float) -> tuple[float, float, float]:
-    """[w, x, y, z] -> (roll, pitch, yaw), 3-2-1."""
-    roll = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
-    pitch = math.asin(max(-1.0, min(1.0, 2.0 * (w * y - z * x))))
-    yaw = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
-    return roll, pitch, yaw
-
+from ..commander import BatteryReading
+from ..core import SectorReport
+from ..state_source import quaternion_to_euler  # noqa: F401 (re-exported)
 
 def euler_to_quaternion(roll: float, pitch: float, yaw: float) -> tuple[float, float, float, float]:
     cr, sr = math.cos(roll / 2), math.sin(roll / 2)
@@ -30,40 +25,6 @@ def euler_to_quaternion(roll: float, pitch: float, yaw: float) -> tuple[float, f
     cy, sy = math.cos(yaw / 2), math.sin(yaw / 2)
     return (cr * cp * cy + sr * sp * sy, sr * cp * cy - cr * sp * sy,
             cr * sp * cy + sr * cp * sy, cr * cp * sy - sr * sp * cy)
-
-
-def _finite(values) -> bool:
-    return all(math.isfinite(v) for v in values)
-
-
-def state_from_odometry(msg) -> VehicleState | None:
-    """ODOMETRY (frame LOCAL_NED, velocity NED) -> VehicleState; None if not usable."""
-    q = msg.q
-    values = (msg.x, msg.y, msg.z, msg.vx, msg.vy, msg.vz, *q,
-              msg.rollspeed, msg.pitchspeed, msg.yawspeed)
-    if not _finite(values) or abs(q[0] ** 2 + q[1] ** 2 + q[2] ** 2 + q[3] ** 2 - 1.0) > 1e-3:
-        return None
-    return VehicleState(
-        zeta_ned_m=np.array([msg.x, msg.y, msg.z]),
-        v_I_ned_m_s=np.array([msg.vx, msg.vy, msg.vz]),
-        eta_rad=np.array(quaternion_to_euler(*q)),
-        w_frd_rad_s=np.array([msg.rollspeed, msg.pitchspeed, msg.yawspeed]),
-    )
-
-
-def state_from_hil_state_quaternion(msg, home: tuple[float, float, float]) -> VehicleState | None:
-    """HIL_STATE_QUATERNION (degE7, mm, cm/s) -> VehicleState; None if not usable."""
-    q = msg.attitude_quaternion
-    values = (*q, msg.rollspeed, msg.pitchspeed, msg.yawspeed)
-    if not _finite(values) or abs(sum(c * c for c in q) - 1.0) > 1e-3:
-        return None
-    north, east, down = geodetic_to_ned(msg.lat * 1e-7, msg.lon * 1e-7, msg.alt * 1e-3, home)
-    return VehicleState(
-        zeta_ned_m=np.array([north, east, down]),
-        v_I_ned_m_s=np.array([msg.vx, msg.vy, msg.vz]) * 0.01,
-        eta_rad=np.array(quaternion_to_euler(*q)),
-        w_frd_rad_s=np.array([msg.rollspeed, msg.pitchspeed, msg.yawspeed]),
-    )
 
 
 def actuator_controls(thrust_cmd_N: np.ndarray | None, Tmax_N: float) -> list[float]:
@@ -96,3 +57,13 @@ def sector_mirror(report: SectorReport) -> list[tuple[str, float]]:
     suffix = MIRROR_SUFFIX[int(report.loop)]
     return [(f"SEC_A_{suffix}", _nan(report.a)), (f"SEC_M_{suffix}", _nan(report.margin)),
             (f"SEC_S_{suffix}", float(int(report.status)))]
+
+
+def battery_reading(msg) -> BatteryReading:
+    """The simulator's BATTERY_STATUS -> :class:`BatteryReading` (MAVLink's unknowns -> None):
+    voltages[0] the pack in mV, current cA, consumed mAh, remaining %."""
+    mv, ca, mah, pct = msg.voltages[0], msg.current_battery, msg.current_consumed, msg.battery_remaining
+    return BatteryReading(voltage_V=None if mv == 65535 else mv * 1e-3,
+                          current_A=None if ca == -1 else ca * 1e-2,
+                          consumed_mAh=None if mah == -1 else float(mah),
+                          remaining=None if pct == -1 else pct * 1e-2)

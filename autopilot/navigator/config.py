@@ -28,6 +28,7 @@ class NavigatorConfig:
     offboard_loss_s: float = 1.0            # COM_OF_LOSS_T
     land_trigger_s: float = 1.0             # LNDMC_TRIG_TIME
     ground_down_m: float = 0.0              # the ground under the home position (flat)
+    velocity_tau_s: float = 1.0             # m / k_vI: a velocity error e accelerates by e / tau (Descend)
 
 
 PARAM_FIELDS = ("takeoff_alt_m", "rtl_return_alt_m", "acceptance_radius_m", "land_speed_m_s",

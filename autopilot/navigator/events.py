@@ -16,7 +16,7 @@ from dataclasses import dataclass
 from .modes import FlightMode
 
 # MAV_SEVERITY values
-SEVERITY_CRITICAL, SEVERITY_WARNING, SEVERITY_NOTICE, SEVERITY_INFO = 2, 4, 5, 6
+SEVERITY_EMERGENCY, SEVERITY_CRITICAL, SEVERITY_WARNING, SEVERITY_NOTICE, SEVERITY_INFO = 0, 2, 4, 5, 6
 
 
 class LandedState(enum.IntEnum):

@@ -38,15 +38,16 @@ class LandDetector:
         """Height above the ground (positive up)."""
         return self.ground_down_m - float(state.zeta_ned_m[2])
 
-    def update(self, t_s: float, state: VehicleState) -> bool:
-        """The verdict after this sample: True on the ground."""
+    def update(self, t_s: float, state: VehicleState, horizontal_valid: bool = True) -> bool:
+        """The verdict after this sample: True on the ground. Without a valid horizontal
+        velocity (a lost GPS), the vertical state alone decides."""
         height = self.height_m(state)
         if self.on_ground:
             if height > AIRBORNE_HEIGHT_M:
                 self.on_ground = False
                 self._still_since_s = None
             return self.on_ground
-        if not self._resting(height, state):
+        if not self._resting(height, state, horizontal_valid):
             self._still_since_s = None
         elif self._still_since_s is None:
             self._still_since_s = t_s
@@ -55,7 +56,7 @@ class LandDetector:
         return self.on_ground
 
     @staticmethod
-    def _resting(height_m: float, state: VehicleState) -> bool:
+    def _resting(height_m: float, state: VehicleState, horizontal_valid: bool = True) -> bool:
         v = state.v_I_ned_m_s
         return (height_m <= GROUND_TOLERANCE_M and abs(float(v[2])) <= V_DOWN_MAX_M_S
-                and math.hypot(float(v[0]), float(v[1])) <= V_XY_MAX_M_S)
+                and (not horizontal_valid or math.hypot(float(v[0]), float(v[1])) <= V_XY_MAX_M_S))

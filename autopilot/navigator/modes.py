@@ -16,7 +16,7 @@ import enum
 from dataclasses import dataclass
 
 # PX4 main modes (px4_custom_mode.h)
-PX4_MAIN_POSCTL, PX4_MAIN_AUTO, PX4_MAIN_OFFBOARD = 3, 4, 6
+PX4_MAIN_MANUAL, PX4_MAIN_POSCTL, PX4_MAIN_AUTO, PX4_MAIN_OFFBOARD = 1, 3, 4, 6
 # PX4 AUTO sub modes
 PX4_SUB_TAKEOFF, PX4_SUB_LOITER, PX4_SUB_MISSION, PX4_SUB_RTL, PX4_SUB_LAND = 2, 3, 4, 5, 6
 
@@ -30,7 +30,7 @@ PROPERTY_ADVANCED, PROPERTY_NOT_USER_SELECTABLE = 1, 2
 
 
 class FlightMode(enum.Enum):
-    """The modes the navigator implements."""
+    """The modes the navigator implements (DESCEND and TERMINATION only as failsafes)."""
 
     POSITION = "Position"
     HOLD = "Hold"
@@ -39,6 +39,11 @@ class FlightMode(enum.Enum):
     RETURN = "Return"
     MISSION = "Mission"
     OFFBOARD = "Offboard"
+    DESCEND = "Descend"             # PX4's NAVIGATION_STATE_DESCEND: land without a position
+    TERMINATION = "Termination"     # PX4's NAVIGATION_STATE_TERMINATION: motors off
+
+    __hash__ = object.__hash__      # members are singletons; Enum's hash (of the name, in
+    # Python) costs ~0.5 µs, and the commander looks modes up every control step
 
 
 @dataclass(frozen=True, slots=True)
@@ -82,7 +87,17 @@ HOLD is custom-only: MAV_STANDARD_MODE has no "hold/loiter" entry
 non-standard. Takeoff and Land are not user-selectable (gcs-expectations 2.2).
 """
 
-_BY_MODE = {info.mode: info for info in MODES}
+FAILSAFE_MODES: tuple[ModeInfo, ...] = (
+    ModeInfo(FlightMode.DESCEND, PX4_MAIN_AUTO, PX4_SUB_LAND, STANDARD_NON_STANDARD,
+             PROPERTY_NOT_USER_SELECTABLE),
+    ModeInfo(FlightMode.TERMINATION, PX4_MAIN_MANUAL, 0, STANDARD_NON_STANDARD,
+             PROPERTY_NOT_USER_SELECTABLE),
+)
+"""Modes only a failsafe enters, reported as PX4 reports them (get_px4_custom_mode): Descend
+as AUTO/LAND, Termination as MANUAL. Not in AVAILABLE_MODES (their custom modes belong to
+Land and Manual) and not selectable."""
+
+_BY_MODE = {info.mode: info for info in MODES + FAILSAFE_MODES}
 _BY_PX4 = {(info.px4_main, info.px4_sub): info.mode for info in MODES}
 _BY_STANDARD = {info.standard_mode: info.mode for info in MODES if info.is_standard}
 

@@ -11,9 +11,12 @@ same) holds where the vehicle is, pressed onto the ground when landed;
 TAKEOFF climbs vertically at MPC_TKO_SPEED, then HOLDs at the takeoff point;
 LAND descends on PX4's landing profile until the land detector says on the
 ground; RETURN climbs to RTL_RETURN_ALT if lower, flies home and lands;
-MISSION flies the mission; OFFBOARD follows offboard setpoints. After a
-touchdown the vehicle is disarmed after COM_DISARM_LAND, and if it never
-took off after COM_DISARM_PRFLT (``NavOutput.disarm``).
+MISSION flies the mission; OFFBOARD follows offboard setpoints (their loss is
+the commander's: :meth:`Navigator.offboard_fresh`). Two modes only a failsafe
+enters (:meth:`Navigator.impose`): DESCEND lands without a horizontal position
+(level, at MPC_LAND_SPEED), TERMINATION flies nothing. After a touchdown the
+vehicle is disarmed after COM_DISARM_LAND, and if it never took off after
+COM_DISARM_PRFLT (``NavOutput.disarm``).
 """
 
 from __future__ import annotations
@@ -26,9 +29,10 @@ import numpy as np
 from mavkit.geo import PX4_SITL_HOME
 
 from ..core import PositionSetpoint, VehicleState, VelocitySetpoint
+from ..state_source import ALL_VALID, Validity
 from . import offboard as offboard_frames
 from .config import NavigatorConfig
-from .events import (SEVERITY_INFO, SEVERITY_WARNING, LandedState, LandedStateChanged, MissionState,
+from .events import (SEVERITY_INFO, LandedState, LandedStateChanged, MissionState,
                      ModeChanged, NavEvent, StatusText)
 from .land_detector import LandDetector
 from .mission_items import MissionItem
@@ -38,7 +42,7 @@ from .home import Home
 from .offboard import OffboardInput, OffboardSetpoint
 from .plan import Plan
 from .plans import Planner
-from .tasks import Climb, Land
+from .tasks import Climb, Descend, Land
 
 SPEED_NO_CHANGE, SPEED_DEFAULT = -1.0, -2.0
 """DO_CHANGE_SPEED param2 values that do not set a speed."""
@@ -91,6 +95,8 @@ class Navigator:
         self._taken_off = False
         self._touchdown_s: float | None = None
         self._landed_state = LandedState.ON_GROUND
+        self._valid = ALL_VALID
+        self._descend: Descend | None = None
 
     def configure(self, config: NavigatorConfig) -> None:
         """New constants (a parameter changed), in force for the next command and step."""
@@ -120,12 +126,13 @@ class Navigator:
         return self._speed_m_s if self._speed_m_s is not None else self.config.cruise_speed_m_s
 
     # -- the control step ------------------------------------------------------------------
-    def step(self, t_s: float, state: VehicleState, armed: bool) -> NavOutput:
-        self._t_s, self._state = t_s, state
-        on_ground = self.detector.update(t_s, state)
+    def step(self, t_s: float, state: VehicleState, armed: bool, valid: Validity = ALL_VALID) -> NavOutput:
+        """One control step; ``valid`` says which parts of ``state`` can be trusted (the rest
+        holds its last valid value)."""
+        self._t_s, self._state, self._valid = t_s, state, valid
+        on_ground = self.detector.update(t_s, state, valid.horizontal_velocity)
         if armed != self._armed:
             self._arming_changed(armed, state)
-        self._check_offboard(t_s)
         if armed:
             setpoint = self._control(t_s, state, on_ground)
             self._taken_off |= not on_ground
@@ -141,6 +148,10 @@ class Navigator:
             setpoint = self.offboard.control(t_s, self._psi_s_rad)
             self._psi_s_rad = setpoint.psi_s_rad
             return setpoint
+        if self.mode is FlightMode.DESCEND:
+            return self._descend_step(state, on_ground)
+        if self.mode is FlightMode.TERMINATION:
+            return PositionSetpoint(np.array(state.zeta_ned_m, dtype=float), self._psi_s_rad)
         for _ in range(self.mission.total + 4):         # each pass flies, or moves to the next plan
             if self._plan is None:
                 self._plan = Plan(self._build(state, on_ground))
@@ -182,6 +193,13 @@ class Navigator:
             return self._build(state, on_ground)
         return plan.tasks
 
+    def _descend_step(self, state: VehicleState, on_ground: bool) -> VelocitySetpoint:
+        if self._descend is None:
+            self._descend = Descend(self.config.land_speed_m_s, self.config.velocity_tau_s)
+        if on_ground and self._landed_state is not LandedState.ON_GROUND:
+            self._say(SEVERITY_INFO, "Landing complete" if self._taken_off else "Landed")
+        return VelocitySetpoint(self._descend.velocity(state, self._valid.vertical), self._psi_s_rad)
+
     def _plan_finished(self, state: VehicleState, on_ground: bool) -> None:
         """The last task of the plan completed (once per plan)."""
         if self.mode is FlightMode.TAKEOFF:
@@ -220,11 +238,6 @@ class Navigator:
             self._target_ned_m = np.array(state.zeta_ned_m, dtype=float)
         self._sync_mission()
 
-    def _check_offboard(self, t_s: float) -> None:
-        if self.mode is FlightMode.OFFBOARD and not self.offboard.fresh(t_s, self.config.offboard_loss_s):
-            self._say(SEVERITY_WARNING, "Offboard setpoints lost: holding")
-            self._enter(FlightMode.HOLD)
-
     def _auto_disarm(self, t_s: float, on_ground: bool) -> bool:
         """COM_DISARM_LAND after a touchdown, COM_DISARM_PRFLT after arming without a takeoff."""
         if not on_ground:
@@ -247,7 +260,7 @@ class Navigator:
             landed = LandedState.ON_GROUND
         elif isinstance(task, Climb):
             landed = LandedState.TAKEOFF
-        elif isinstance(task, Land):
+        elif isinstance(task, Land) or (armed and self.mode is FlightMode.DESCEND):
             landed = LandedState.LANDING
         else:
             landed = LandedState.IN_AIR
@@ -261,7 +274,7 @@ class Navigator:
         if mode is self.mode:
             return
         self.mode = mode
-        self._plan, self._reposition = None, None
+        self._plan, self._reposition, self._descend = None, None, None
         if mode is FlightMode.OFFBOARD:
             self.offboard.restart()
         self._events.append(ModeChanged(mode))
@@ -283,6 +296,14 @@ class Navigator:
     def _now_s(self) -> float:
         received = self.offboard.received_s
         return self._t_s if received is None else max(self._t_s, received)
+
+    def impose(self, mode: FlightMode) -> None:
+        """Fly ``mode`` because the commander says so (a failsafe begins or ends): no checks."""
+        self._enter(mode)
+
+    def offboard_fresh(self, t_s: float) -> bool:
+        """An offboard setpoint arrived within COM_OF_LOSS_T of ``t_s``."""
+        return self.offboard.fresh(t_s, self.config.offboard_loss_s)
 
     # -- commands --------------------------------------------------------------------------
     def set_mode(self, mode: FlightMode) -> str | None:

@@ -119,3 +119,22 @@ def landing_speed(height_m: float, land_speed_m_s: float, descent_speed_m_s: flo
         return land_speed_m_s
     f = (height_m - alt2_m) / (alt1_m - alt2_m)
     return land_speed_m_s + f * (descent_speed_m_s - land_speed_m_s)
+
+
+class Descend:
+    """PX4's Descend (FlightTaskDescend): land without a horizontal position. Level (the
+    velocity demand's horizontal part is the velocity flown, so the velocity loop asks for
+    no horizontal force), keep the heading, and go down at MPC_LAND_SPEED; without a valid
+    vertical velocity, with PX4's constant 0.3 m/s² instead (a crash landing). The velocity
+    loop turns a velocity error e into an acceleration e / ``velocity_tau_s`` (m / k_vI)."""
+
+    yaw_rad = None
+    CRASH_ACCEL_M_S2 = 0.3
+
+    def __init__(self, land_speed_m_s: float, velocity_tau_s: float):
+        self.land_speed_m_s, self.velocity_tau_s = land_speed_m_s, velocity_tau_s
+
+    def velocity(self, state: VehicleState, vertical_valid: bool) -> tuple[float, float, float]:
+        vn, ve, vd = (float(v) for v in state.v_I_ned_m_s)
+        down = self.land_speed_m_s if vertical_valid else vd + self.CRASH_ACCEL_M_S2 * self.velocity_tau_s
+        return vn, ve, down

@@ -67,7 +67,7 @@ def param_definitions(airframe: Airframe) -> tuple[ParamDef, ...]:
         ParamDef("SEC_GAIN_GUARD", int, 1, 0, 1, "", "1: a gain change that the measured sector "
                  "coefficient says would violate Corollary 1 is refused; 0: gains are set unchecked",
                  "Monitor", "gain_guard"),
-    ) + _px4_compatibility()
+    ) + _px4_compatibility() + _failsafes() + _simulator()
 
 
 def _px4_compatibility() -> tuple[ParamDef, ...]:
@@ -107,6 +107,82 @@ def _px4_compatibility() -> tuple[ParamDef, ...]:
                  f"calibrated; {_NO_EFFECT}", g, GCS_ONLY),
         ParamDef("CAL_ACC0_ID", int, 1, 0, 2**31 - 1, "", "Accelerometer device id, non-zero: "
                  f"calibrated; {_NO_EFFECT}", g, GCS_ONLY),
-        ParamDef("COM_RC_IN_MODE", int, 1, 0, 4, "", "1: no RC needed (QGC's Radio page is then "
-                 f"complete); {_NO_EFFECT}", g, GCS_ONLY),
+        ParamDef("COM_RC_IN_MODE", int, 1, 0, 4, "", "Manual control input: 1 MAVLink (QGC's Radio "
+                 "page is then complete; the RC-loss failsafe watches MANUAL_CONTROL), 4 none (no "
+                 "RC-loss failsafe); 0, 2, 3 as 1", g, "rc_in_mode"),
+    )
+
+
+def _failsafes() -> tuple[ParamDef, ...]:
+    """PX4's failsafe parameters (commander_params.yaml, battery_params.c), PX4's defaults,
+    and the sector-stability failsafe. The commander reads them (autopilot/commander)."""
+    g = "Failsafes"
+    link = "0 disabled, 1 Hold, 2 Return, 3 Land, 5 Terminate, 6 Disarm"
+    return (
+        ParamDef("COM_DL_LOSS_T", int, 10, 5, 300, "s", "GCS connection loss: no HEARTBEAT from a "
+                 "MAV_TYPE_GCS sender for this long (simulation time), counted once one was seen",
+                 g, "dl_loss_t_s"),
+        ParamDef("NAV_DLL_ACT", int, 0, 0, 6, "", f"GCS connection loss action: {link} (in the "
+                 "air too: PX4's lockdown)", g, "dll_act", (0, 1, 2, 3, 5, 6)),
+        ParamDef("COM_DLL_EXCEPT", int, 0, 0, 31, "", "Modes where GCS connection loss is ignored "
+                 "(bits): 0 Mission, 1 auto modes (Hold, Takeoff, Land, Return, Descend), 2 Offboard",
+                 g, "dll_except"),
+        ParamDef("COM_OBL_RC_ACT", int, 0, 0, 7, "", "Offboard loss action: 0 Position, 1 Altitude, "
+                 "2 Stabilized, 3 Return, 4 Land, 5 Hold, 6 Terminate, 7 Disarm; without manual "
+                 "control 0-2 become NAV_RCL_ACT (PX4), and Altitude/Stabilized are not flown here",
+                 g, "obl_rc_act"),
+        ParamDef("COM_RC_LOSS_T", float, 0.5, 0.0, 35.0, "s", "Manual control loss: no manual "
+                 "control input for this long", g, "rc_loss_t_s"),
+        ParamDef("NAV_RCL_ACT", int, 2, 1, 7, "", "Manual control loss action: 1 Hold, 2 Return, "
+                 "3 Land, 5 Terminate, 6 Disarm, 7 Hold without failsafe; not if lost at arming "
+                 "until regained (PX4)", g, "rcl_act", (1, 2, 3, 5, 6, 7)),
+        ParamDef("COM_RCL_EXCEPT", int, 0, 0, 31, "", "Modes where manual control loss is ignored "
+                 "(bits as COM_DLL_EXCEPT)", g, "rcl_except"),
+        ParamDef("BAT_LOW_THR", float, 0.15, 0.12, 0.5, "norm", "Battery low below this state of "
+                 "charge: warning", g, "bat_low_thr"),
+        ParamDef("BAT_CRIT_THR", float, 0.07, 0.05, 0.5, "norm", "Battery critical below this: "
+                 "COM_LOW_BAT_ACT; arming refused", g, "bat_crit_thr"),
+        ParamDef("BAT_EMERGEN_THR", float, 0.05, 0.03, 0.5, "norm", "Battery emergency below this: "
+                 "COM_LOW_BAT_ACT", g, "bat_emergen_thr"),
+        ParamDef("COM_LOW_BAT_ACT", int, 0, 0, 3, "", "Battery failsafe: 0 warning, 2 Land at "
+                 "critical, 3 Return at critical and Land at emergency (1, deprecated: Return)", g,
+                 "low_bat_act"),
+        ParamDef("COM_FAIL_ACT_T", float, 5.0, 0.0, 25.0, "s", "Hold this long before a failsafe's "
+                 "Return/Land/Descend (a mode change takes over meanwhile); 0: act at once", g,
+                 "fail_act_t_s"),
+        ParamDef("COM_SPOOLUP_TIME", float, 1.0, 0.0, 30.0, "s", "Battery unhealthy this soon after "
+                 "arming disarms (later it warns); the navigator does not wait for it", g,
+                 "spoolup_time_s"),
+        ParamDef("GF_ACTION", int, 2, 0, 5, "", "Geofence breach action: 0 none, 1 warning, 2 Hold, "
+                 "3 Return, 4 Terminate, 5 Land", g, "gf_action"),
+        ParamDef("COM_POS_FS_DELAY", int, 1, 1, 100, "s", "Position (or altitude) invalid this long "
+                 "before the modes that need it stop: Hold/Mission/Return fall back to Land, then "
+                 "Descend (PX4's GPS loss)", g, "pos_fs_delay_s"),
+        ParamDef("SEC_FS_ACT", int, 0, 0, 3, "", "Sector-stability failsafe: a loop violating "
+                 "Corollary 1 on its windowed coefficient for SEC_FS_T: 0 off, 1 warning, 2 Hold, "
+                 "3 Land", g, "sec_fs_act"),
+        ParamDef("SEC_FS_T", float, 1.0, 0.0, 60.0, "s", "How long a loop must be violated "
+                 "(windowed coefficient) before SEC_FS_ACT", g, "sec_fs_t_s"),
+        ParamDef("SYS_FAILURE_EN", int, 0, 0, 1, "", "1: MAV_CMD_INJECT_FAILURE is accepted "
+                 "(forwarded to the simulator); 0: refused (DENIED)", g, "failure_injection"),
+    )
+
+
+SIM_PREFIX = "SIM_"
+"""The simulator's parameters: pushed to it on the HIL link (docs/hil-link.md)."""
+
+
+def _simulator() -> tuple[ParamDef, ...]:
+    """PX4 SITL's simulator parameters, applied by the simulator: the autopilot pushes them at
+    the first sensor sample and at each change."""
+    g = "Simulator"
+    return (
+        ParamDef("SIM_BAT_DRAIN", float, 60.0, 1.0, 86400.0, "s", "Simulated battery: time for a "
+                 "full drain (at hover thrust; it drains with the thrust produced)", g,
+                 "sim_bat_drain_s"),
+        ParamDef("SIM_BAT_MIN_PCT", float, 50.0, 0.0, 100.0, "%", "Simulated battery: it drains no "
+                 "lower than this (PX4 SITL's 50 %: no battery failsafe by default)", g,
+                 "sim_bat_min_pct"),
+        ParamDef("SIM_GPS_USED", int, 10, 0, 50, "", "Simulated GPS: satellites used", g,
+                 "sim_gps_used"),
     )

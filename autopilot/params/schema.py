@@ -23,6 +23,7 @@ class ParamDef:
     description: str
     group: str
     target: str             # the ControllerConfig or monitor field it sets
+    values: tuple[int, ...] | None = None      # INT32 enums with gaps: the values allowed
 
     def __post_init__(self):
         if not 0 < len(self.name) <= PARAM_ID_MAX:
@@ -31,6 +32,8 @@ class ParamDef:
             raise ValueError(f"{self.name}: type must be float or int")
         if not self.min <= self.default <= self.max:
             raise ValueError(f"{self.name}: default {self.default} outside [{self.min}, {self.max}]")
+        if self.values is not None and self.default not in self.values:
+            raise ValueError(f"{self.name}: default {self.default} not one of {self.values}")
 
     def check(self, value: object) -> float | int:
         """The value converted to this parameter's type, or ParamError saying why not."""
@@ -46,4 +49,6 @@ class ParamDef:
             value = float(value)
         if not self.min <= value <= self.max:
             raise ParamError(f"{self.name}: {value:g} is outside [{self.min:g}, {self.max:g}] {self.unit}".rstrip())
+        if self.values is not None and value not in self.values:
+            raise ParamError(f"{self.name}: {value} is not one of {', '.join(map(str, self.values))}")
         return value

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import fields
+
 from airframes import Airframe
 
 from ..core.config import ControllerConfig
@@ -56,6 +58,13 @@ class ParamStore:
         fields = {d.target: values[d.name] for d in self.definitions if d.target in config_fields}
         fields["lead_enabled"] = bool(fields["lead_enabled"])
         return ControllerConfig.from_airframe(self.airframe, **fields)
+
+    def build(self, config_class, **extra):
+        """A config dataclass whose fields are parameter targets, from the current values
+        (fields without a parameter keep their default unless given in ``extra``)."""
+        names = {f.name for f in fields(config_class)}
+        values = {d.target: self._values[d.name] for d in self.definitions if d.target in names}
+        return config_class(**values, **extra)
 
     def by_target(self, target: str) -> float | int:
         """The value of the parameter that sets ``target`` (a config or monitor field)."""

@@ -9,8 +9,7 @@ from autopilot.core import Loop, SectorReport, Status
 from autopilot.mavlink.dialect import mavlink as mav
 from autopilot.mavlink.translate import (actuator_controls, euler_to_quaternion, geodetic_to_ned,
                                          ned_to_geodetic, quaternion_to_euler, sector_mirror,
-                                         sector_status_fields, state_from_hil_state_quaternion,
-                                         state_from_odometry)
+                                         sector_status_fields)
 from mavkit.geo import PX4_SITL_HOME
 
 HOME = PX4_SITL_HOME
@@ -28,39 +27,6 @@ def test_geodetic_round_trip_and_scale():
     assert alt == pytest.approx(508.0)
     assert (lat - HOME[0]) * 111_319.5 == pytest.approx(100.0, rel=1e-3)
     np.testing.assert_allclose(geodetic_to_ned(lat, lon, alt, HOME), (100.0, -50.0, -20.0), atol=1e-6)
-
-
-def odometry(**overrides):
-    q = euler_to_quaternion(0.1, -0.2, 0.3)
-    fields = dict(time_usec=20000, frame_id=mav.MAV_FRAME_LOCAL_NED, child_frame_id=mav.MAV_FRAME_LOCAL_NED,
-                  x=1.0, y=2.0, z=-3.0, q=list(q), vx=0.5, vy=-0.5, vz=0.1, rollspeed=0.01,
-                  pitchspeed=0.02, yawspeed=0.03, pose_covariance=[math.nan] * 21,
-                  velocity_covariance=[math.nan] * 21)
-    fields.update(overrides)
-    return mav.MAVLink_odometry_message(**fields)
-
-
-def test_odometry_becomes_the_vehicle_state():
-    s = state_from_odometry(odometry())
-    np.testing.assert_allclose(s.zeta_ned_m, [1, 2, -3])
-    np.testing.assert_allclose(s.v_I_ned_m_s, [0.5, -0.5, 0.1])
-    np.testing.assert_allclose(s.eta_rad, [0.1, -0.2, 0.3], atol=1e-12)
-    np.testing.assert_allclose(s.w_frd_rad_s, [0.01, 0.02, 0.03])
-
-
-@pytest.mark.parametrize("bad", [dict(x=math.nan), dict(vz=math.inf), dict(q=[2.0, 0.0, 0.0, 0.0])])
-def test_unusable_odometry_is_refused(bad):
-    assert state_from_odometry(odometry(**bad)) is None
-
-
-def test_hil_state_quaternion_becomes_the_vehicle_state_within_its_quantisation():
-    lat, lon, alt = ned_to_geodetic(3.0, -4.0, -10.0, HOME)
-    q = euler_to_quaternion(0.0, 0.1, -1.0)
-    msg = mav.MAVLink_hil_state_quaternion_message(0, list(q), 0.0, 0.0, 0.0, round(lat * 1e7), round(lon * 1e7),
-                                                   round(alt * 1000), 120, -30, 5, 0, 0, 0, 0, 0)
-    s = state_from_hil_state_quaternion(msg, HOME)
-    np.testing.assert_allclose(s.zeta_ned_m, [3.0, -4.0, -10.0], atol=0.011)   # degE7 ~ 1.1 cm
-    np.testing.assert_allclose(s.v_I_ned_m_s, [1.2, -0.3, 0.05])
 
 
 def test_actuator_controls_are_normalised_and_clamped():

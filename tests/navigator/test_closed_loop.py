@@ -138,13 +138,15 @@ def test_offboard_velocity_ned_and_body_from_the_ground():
     assert math.atan2(v[1], v[0]) == pytest.approx(float(f.state().eta_rad[2]), abs=0.1)
 
 
-def test_offboard_setpoints_stopping_switch_to_hold():
+def test_offboard_setpoints_stopping_keep_the_last_one_until_the_commander_acts():
+    """Offboard loss is the commander's (COM_OBL_RC_ACT): the navigator reports the setpoints
+    stale after COM_OF_LOSS_T and meanwhile flies the last one."""
     f = offboard_from_the_ground(OffboardSetpoint((0.0, 0.0, 0.0)))
     stream(f, 10.0, OffboardSetpoint((0.0, 0.0, -4.0)))
     lost_s = f.t_s
-    assert f.run(3.0, until=lambda f: f.nav.mode is FlightMode.HOLD)
+    assert f.run(3.0, until=lambda f: not f.nav.offboard_fresh(f.t_s))
     assert f.t_s - lost_s == pytest.approx(1.0, abs=0.05)
-    height = -f.position[2]
-    f.run(10.0)
-    assert f.armed and -f.position[2] == pytest.approx(height, abs=1.0)
+    f.run(5.0)
+    assert f.nav.mode is FlightMode.OFFBOARD and f.armed
+    assert -f.position[2] == pytest.approx(4.0, abs=0.3)
     assert f.nav.landed_state is LandedState.IN_AIR

@@ -17,13 +17,21 @@ PX4 = {  # mavsdk-contract 7.1 / gcs-expectations 2.1
 }
 
 
-@pytest.mark.parametrize("mode", list(FlightMode))
+@pytest.mark.parametrize("mode", list(PX4))
 def test_px4_custom_mode_round_trip(mode):
     main, sub, packed = PX4[mode]
     assert px4_custom_mode(mode) == packed
     assert packed & 0xFFFF == 0
     assert mode_from_px4(main, sub) is mode
     assert mode_from_custom_mode(packed) is mode
+
+
+def test_failsafe_only_modes_are_reported_as_px4_does_and_cannot_be_selected():
+    assert px4_custom_mode(FlightMode.DESCEND) == 0x06040000          # AUTO.LAND (get_px4_custom_mode)
+    assert px4_custom_mode(FlightMode.TERMINATION) == 0x00010000      # MANUAL
+    assert mode_from_custom_mode(0x06040000) is FlightMode.LAND
+    assert mode_from_custom_mode(0x00010000) is None
+    assert FlightMode.DESCEND not in {info.mode for info in MODES}
 
 
 def test_modes_we_do_not_fly_are_unknown():

@@ -100,7 +100,9 @@ def test_offboard_velocity_ned():
     np.testing.assert_allclose(f.vehicle.v, [1.0, 2.0, 0.0], atol=1e-9)
 
 
-def test_setpoints_stopping_switch_to_hold_with_a_warning():
+def test_setpoints_stopping_go_stale_after_com_of_loss_t_and_the_last_one_is_flown():
+    """The mode change on offboard loss is the commander's (tests/commander); the navigator
+    says when the setpoints went stale and holds the last position setpoint meanwhile."""
     f = KinematicFlight()
     f.arm()
     f.nav.offboard_setpoint(f.t_s, OffboardSetpoint((0.0, 0.0, -3.0)))
@@ -108,10 +110,9 @@ def test_setpoints_stopping_switch_to_hold_with_a_warning():
     stream(f, 5.0, OffboardSetpoint((0.0, 0.0, -3.0)))
     f.take_events()
     lost_s = f.t_s
-    assert f.run(3.0, until=lambda f: f.nav.mode is FlightMode.HOLD)
+    assert f.run(3.0, until=lambda f: not f.nav.offboard_fresh(f.t_s))
     assert f.t_s - lost_s == pytest.approx(1.0, abs=0.1)                        # COM_OF_LOSS_T
-    assert [e.mode for e in f.of_type(ModeChanged)] == [FlightMode.HOLD]
-    assert any(e.severity == 4 and "Offboard" in e.text for e in f.of_type(StatusText))
+    assert f.of_type(ModeChanged) == [] and f.nav.mode is FlightMode.OFFBOARD
     f.run(3.0)
     assert isinstance(f.out.setpoint, PositionSetpoint)
     assert f.position[2] == pytest.approx(-3.0, abs=0.1)

@@ -390,6 +390,94 @@ enums["SECTOR_STATUS"][3] = EnumEntry("SECTOR_STATUS_IDLE", """The loop is not r
 SECTOR_STATUS_ENUM_END = 4
 enums["SECTOR_STATUS"][4] = EnumEntry("SECTOR_STATUS_ENUM_END", """""")
 
+# FAILSAFE_ACTION
+enums["FAILSAFE_ACTION"] = Enum()
+enums["FAILSAFE_ACTION"].bitmask = False
+FAILSAFE_ACTION_NONE = 0
+enums["FAILSAFE_ACTION"][0] = EnumEntry("FAILSAFE_ACTION_NONE", """No failsafe.""")
+FAILSAFE_ACTION_WARN = 1
+enums["FAILSAFE_ACTION"][1] = EnumEntry("FAILSAFE_ACTION_WARN", """A warning only; the user's mode is flown.""")
+FAILSAFE_ACTION_FALLBACK_POSCTRL = 2
+enums["FAILSAFE_ACTION"][2] = EnumEntry("FAILSAFE_ACTION_FALLBACK_POSCTRL", """Fall back to Position mode.""")
+FAILSAFE_ACTION_FALLBACK_ALTCTRL = 3
+enums["FAILSAFE_ACTION"][3] = EnumEntry("FAILSAFE_ACTION_FALLBACK_ALTCTRL", """Fall back to Altitude mode (not flown by this vehicle: never selected).""")
+FAILSAFE_ACTION_FALLBACK_STABILIZED = 4
+enums["FAILSAFE_ACTION"][4] = EnumEntry("FAILSAFE_ACTION_FALLBACK_STABILIZED", """Fall back to Stabilized mode (not flown by this vehicle: never selected).""")
+FAILSAFE_ACTION_HOLD = 5
+enums["FAILSAFE_ACTION"][5] = EnumEntry("FAILSAFE_ACTION_HOLD", """Hold (also the COM_FAIL_ACT_T wait before a later action, see delayed_action).""")
+FAILSAFE_ACTION_RTL = 6
+enums["FAILSAFE_ACTION"][6] = EnumEntry("FAILSAFE_ACTION_RTL", """Return to launch.""")
+FAILSAFE_ACTION_LAND = 7
+enums["FAILSAFE_ACTION"][7] = EnumEntry("FAILSAFE_ACTION_LAND", """Land where the vehicle is.""")
+FAILSAFE_ACTION_DESCEND = 8
+enums["FAILSAFE_ACTION"][8] = EnumEntry("FAILSAFE_ACTION_DESCEND", """Descend without a horizontal position (level, at MPC_LAND_SPEED).""")
+FAILSAFE_ACTION_DISARM = 9
+enums["FAILSAFE_ACTION"][9] = EnumEntry("FAILSAFE_ACTION_DISARM", """Disarm.""")
+FAILSAFE_ACTION_TERMINATE = 10
+enums["FAILSAFE_ACTION"][10] = EnumEntry("FAILSAFE_ACTION_TERMINATE", """Flight termination: motors off, until the simulation restarts.""")
+FAILSAFE_ACTION_ENUM_END = 11
+enums["FAILSAFE_ACTION"][11] = EnumEntry("FAILSAFE_ACTION_ENUM_END", """""")
+
+# FAILSAFE_CAUSE
+enums["FAILSAFE_CAUSE"] = Enum()
+enums["FAILSAFE_CAUSE"].bitmask = False
+FAILSAFE_CAUSE_GENERIC = 0
+enums["FAILSAFE_CAUSE"][0] = EnumEntry("FAILSAFE_CAUSE_GENERIC", """No specific cause (e.g. a mode that cannot run any more).""")
+FAILSAFE_CAUSE_MANUAL_CONTROL_LOSS = 1
+enums["FAILSAFE_CAUSE"][1] = EnumEntry("FAILSAFE_CAUSE_MANUAL_CONTROL_LOSS", """Manual control (RC) lost: NAV_RCL_ACT.""")
+FAILSAFE_CAUSE_GCS_CONNECTION_LOSS = 2
+enums["FAILSAFE_CAUSE"][2] = EnumEntry("FAILSAFE_CAUSE_GCS_CONNECTION_LOSS", """Ground-station connection lost: NAV_DLL_ACT.""")
+FAILSAFE_CAUSE_BATTERY_LOW = 3
+enums["FAILSAFE_CAUSE"][3] = EnumEntry("FAILSAFE_CAUSE_BATTERY_LOW", """Battery below BAT_LOW_THR.""")
+FAILSAFE_CAUSE_BATTERY_CRITICAL = 4
+enums["FAILSAFE_CAUSE"][4] = EnumEntry("FAILSAFE_CAUSE_BATTERY_CRITICAL", """Battery below BAT_CRIT_THR: COM_LOW_BAT_ACT.""")
+FAILSAFE_CAUSE_BATTERY_EMERGENCY = 5
+enums["FAILSAFE_CAUSE"][5] = EnumEntry("FAILSAFE_CAUSE_BATTERY_EMERGENCY", """Battery below BAT_EMERGEN_THR: COM_LOW_BAT_ACT.""")
+FAILSAFE_CAUSE_REMAINING_FLIGHT_TIME_LOW = 6
+enums["FAILSAFE_CAUSE"][6] = EnumEntry("FAILSAFE_CAUSE_REMAINING_FLIGHT_TIME_LOW", """Remaining flight time low (not raised by this vehicle).""")
+FAILSAFE_CAUSE_OFFBOARD_LOSS = 7
+enums["FAILSAFE_CAUSE"][7] = EnumEntry("FAILSAFE_CAUSE_OFFBOARD_LOSS", """Offboard setpoints lost: COM_OBL_RC_ACT.""")
+FAILSAFE_CAUSE_GEOFENCE_BREACH = 8
+enums["FAILSAFE_CAUSE"][8] = EnumEntry("FAILSAFE_CAUSE_GEOFENCE_BREACH", """Geofence breached: GF_ACTION.""")
+FAILSAFE_CAUSE_POSITION_LOSS = 9
+enums["FAILSAFE_CAUSE"][9] = EnumEntry("FAILSAFE_CAUSE_POSITION_LOSS", """Position lost (COM_POS_FS_DELAY).""")
+FAILSAFE_CAUSE_BATTERY_UNHEALTHY = 10
+enums["FAILSAFE_CAUSE"][10] = EnumEntry("FAILSAFE_CAUSE_BATTERY_UNHEALTHY", """Battery not reported for 5 s.""")
+FAILSAFE_CAUSE_SECTOR_STABILITY = 11
+enums["FAILSAFE_CAUSE"][11] = EnumEntry("FAILSAFE_CAUSE_SECTOR_STABILITY", """A loop violated Corollary 1 on its windowed coefficient for SEC_FS_T: SEC_FS_ACT.""")
+FAILSAFE_CAUSE_ENUM_END = 12
+enums["FAILSAFE_CAUSE"][12] = EnumEntry("FAILSAFE_CAUSE_ENUM_END", """""")
+
+# FAILSAFE_CONDITION
+enums["FAILSAFE_CONDITION"] = Enum()
+enums["FAILSAFE_CONDITION"].bitmask = True
+FAILSAFE_CONDITION_GCS_LOST = 1
+enums["FAILSAFE_CONDITION"][1] = EnumEntry("FAILSAFE_CONDITION_GCS_LOST", """No GCS heartbeat for COM_DL_LOSS_T (after one was seen).""")
+FAILSAFE_CONDITION_OFFBOARD_LOST = 2
+enums["FAILSAFE_CONDITION"][2] = EnumEntry("FAILSAFE_CONDITION_OFFBOARD_LOST", """In Offboard (the user's mode) without a setpoint for COM_OF_LOSS_T.""")
+FAILSAFE_CONDITION_MANUAL_CONTROL_LOST = 4
+enums["FAILSAFE_CONDITION"][4] = EnumEntry("FAILSAFE_CONDITION_MANUAL_CONTROL_LOST", """Manual control input lost for COM_RC_LOSS_T (after it was seen).""")
+FAILSAFE_CONDITION_BATTERY_LOW = 8
+enums["FAILSAFE_CONDITION"][8] = EnumEntry("FAILSAFE_CONDITION_BATTERY_LOW", """Battery warning low.""")
+FAILSAFE_CONDITION_BATTERY_CRITICAL = 16
+enums["FAILSAFE_CONDITION"][16] = EnumEntry("FAILSAFE_CONDITION_BATTERY_CRITICAL", """Battery warning critical.""")
+FAILSAFE_CONDITION_BATTERY_EMERGENCY = 32
+enums["FAILSAFE_CONDITION"][32] = EnumEntry("FAILSAFE_CONDITION_BATTERY_EMERGENCY", """Battery warning emergency.""")
+FAILSAFE_CONDITION_BATTERY_UNHEALTHY = 64
+enums["FAILSAFE_CONDITION"][64] = EnumEntry("FAILSAFE_CONDITION_BATTERY_UNHEALTHY", """Battery not reported for 5 s.""")
+FAILSAFE_CONDITION_GEOFENCE_BREACHED = 128
+enums["FAILSAFE_CONDITION"][128] = EnumEntry("FAILSAFE_CONDITION_GEOFENCE_BREACHED", """Outside the geofence.""")
+FAILSAFE_CONDITION_POSITION_INVALID = 256
+enums["FAILSAFE_CONDITION"][256] = EnumEntry("FAILSAFE_CONDITION_POSITION_INVALID", """Horizontal position or velocity invalid for COM_POS_FS_DELAY.""")
+FAILSAFE_CONDITION_ALTITUDE_INVALID = 512
+enums["FAILSAFE_CONDITION"][512] = EnumEntry("FAILSAFE_CONDITION_ALTITUDE_INVALID", """Altitude invalid for COM_POS_FS_DELAY.""")
+FAILSAFE_CONDITION_ATTITUDE_INVALID = 1024
+enums["FAILSAFE_CONDITION"][1024] = EnumEntry("FAILSAFE_CONDITION_ATTITUDE_INVALID", """Attitude or body rates invalid.""")
+FAILSAFE_CONDITION_SECTOR_VIOLATED = 2048
+enums["FAILSAFE_CONDITION"][2048] = EnumEntry("FAILSAFE_CONDITION_SECTOR_VIOLATED", """A loop violated Corollary 1 on its windowed coefficient for SEC_FS_T.""")
+FAILSAFE_CONDITION_ENUM_END = 2049
+enums["FAILSAFE_CONDITION"][2049] = EnumEntry("FAILSAFE_CONDITION_ENUM_END", """""")
+
 # RADIO_RC_CHANNELS_FLAGS
 enums["RADIO_RC_CHANNELS_FLAGS"] = Enum()
 enums["RADIO_RC_CHANNELS_FLAGS"].bitmask = True
@@ -6569,6 +6657,7 @@ enums["MAV_COMPONENT"][251] = EnumEntry("MAV_COMPONENT_ENUM_END", """""")
 MAVLINK_MSG_ID_BAD_DATA = -1
 MAVLINK_MSG_ID_UNKNOWN = -2
 MAVLINK_MSG_ID_SECTOR_STABILITY_STATUS = 62000
+MAVLINK_MSG_ID_FAILSAFE_STATUS = 62001
 MAVLINK_MSG_ID_MISSION_CHECKSUM = 53
 MAVLINK_MSG_ID_RADIO_RC_CHANNELS = 420
 MAVLINK_MSG_ID_AVAILABLE_MODES = 435
@@ -6839,6 +6928,59 @@ class MAVLink_sector_stability_status_message(MAVLink_message):
 # Define name on the class for backwards compatibility (it is now msgname).
 # Done with setattr to hide the class variable from mypy.
 setattr(MAVLink_sector_stability_status_message, "name", mavlink_msg_deprecated_name_property())
+
+
+class MAVLink_failsafe_status_message(MAVLink_message):
+    """
+    The failsafe state machine and the injected failures
+    (MAV_CMD_INJECT_FAILURE) in force. Sent at 1 Hz and at once on
+    every change. The mode flown is HEARTBEAT.custom_mode; the user's
+    mode (which a failsafe overrides) is
+    CURRENT_MODE.intended_custom_mode and user_custom_mode here.
+    """
+
+    id = MAVLINK_MSG_ID_FAILSAFE_STATUS
+    msgname = "FAILSAFE_STATUS"
+    fieldnames = ["time_boot_ms", "action", "delayed_action", "delay", "cause", "conditions", "user_custom_mode", "user_takeover", "failure_count", "failure_unit", "failure_type", "failure_instance"]
+    ordered_fieldnames = ["time_boot_ms", "delay", "conditions", "user_custom_mode", "action", "delayed_action", "cause", "user_takeover", "failure_count", "failure_unit", "failure_type", "failure_instance"]
+    fieldtypes = ["uint32_t", "uint8_t", "uint8_t", "float", "uint8_t", "uint32_t", "uint32_t", "uint8_t", "uint8_t", "uint8_t", "uint8_t", "uint8_t"]
+    fielddisplays_by_name: Dict[str, str] = {"conditions": "bitmask"}
+    fieldenums_by_name: Dict[str, str] = {"action": "FAILSAFE_ACTION", "delayed_action": "FAILSAFE_ACTION", "cause": "FAILSAFE_CAUSE", "conditions": "FAILSAFE_CONDITION", "failure_unit": "FAILURE_UNIT", "failure_type": "FAILURE_TYPE"}
+    fieldunits_by_name: Dict[str, str] = {"time_boot_ms": "ms", "delay": "s"}
+    native_format = bytearray(b"<IfIIBBBBBBBB")
+    orders = [0, 4, 5, 1, 6, 2, 3, 7, 8, 9, 10, 11]
+    lengths = [1, 1, 1, 1, 1, 1, 1, 1, 1, 8, 8, 8]
+    array_lengths = [0, 0, 0, 0, 0, 0, 0, 0, 0, 8, 8, 8]
+    crc_extra = 199
+    unpacker = struct.Struct("<IfIIBBBBB8B8B8B")
+    instance_field = None
+    instance_offset = -1
+
+    def __init__(self, time_boot_ms: int, action: int, delayed_action: int, delay: float, cause: int, conditions: int, user_custom_mode: int, user_takeover: int, failure_count: int, failure_unit: Sequence[int], failure_type: Sequence[int], failure_instance: Sequence[int]):
+        MAVLink_message.__init__(self, MAVLink_failsafe_status_message.id, MAVLink_failsafe_status_message.msgname)
+        self._fieldnames = MAVLink_failsafe_status_message.fieldnames
+        self._instance_field = MAVLink_failsafe_status_message.instance_field
+        self._instance_offset = MAVLink_failsafe_status_message.instance_offset
+        self.time_boot_ms = time_boot_ms
+        self.action = action
+        self.delayed_action = delayed_action
+        self.delay = delay
+        self.cause = cause
+        self.conditions = conditions
+        self.user_custom_mode = user_custom_mode
+        self.user_takeover = user_takeover
+        self.failure_count = failure_count
+        self.failure_unit = failure_unit
+        self.failure_type = failure_type
+        self.failure_instance = failure_instance
+
+    def pack(self, mav: "MAVLink", force_mavlink1: bool = False) -> bytes:
+        return self._pack(mav, self.crc_extra, self.unpacker.pack(self.time_boot_ms, self.delay, self.conditions, self.user_custom_mode, self.action, self.delayed_action, self.cause, self.user_takeover, self.failure_count, self.failure_unit[0], self.failure_unit[1], self.failure_unit[2], self.failure_unit[3], self.failure_unit[4], self.failure_unit[5], self.failure_unit[6], self.failure_unit[7], self.failure_type[0], self.failure_type[1], self.failure_type[2], self.failure_type[3], self.failure_type[4], self.failure_type[5], self.failure_type[6], self.failure_type[7], self.failure_instance[0], self.failure_instance[1], self.failure_instance[2], self.failure_instance[3], self.failure_instance[4], self.failure_instance[5], self.failure_instance[6], self.failure_instance[7]), force_mavlink1=force_mavlink1)
+
+
+# Define name on the class for backwards compatibility (it is now msgname).
+# Done with setattr to hide the class variable from mypy.
+setattr(MAVLink_failsafe_status_message, "name", mavlink_msg_deprecated_name_property())
 
 
 class MAVLink_mission_checksum_message(MAVLink_message):
@@ -17287,6 +17429,7 @@ setattr(MAVLink_heartbeat_message, "name", mavlink_msg_deprecated_name_property(
 
 mavlink_map: Dict[int, Type[MAVLink_message]] = {
     MAVLINK_MSG_ID_SECTOR_STABILITY_STATUS: MAVLink_sector_stability_status_message,
+    MAVLINK_MSG_ID_FAILSAFE_STATUS: MAVLink_failsafe_status_message,
     MAVLINK_MSG_ID_MISSION_CHECKSUM: MAVLink_mission_checksum_message,
     MAVLINK_MSG_ID_RADIO_RC_CHANNELS: MAVLink_radio_rc_channels_message,
     MAVLINK_MSG_ID_AVAILABLE_MODES: MAVLink_available_modes_message,
@@ -17947,6 +18090,54 @@ class MAVLink(object):
 
         """
         self.send(self.sector_stability_status_encode(time_boot_ms, loop, k, a, bound, margin, input_energy, a_windowed, status), force_mavlink1=force_mavlink1)
+
+    def failsafe_status_encode(self, time_boot_ms: int, action: int, delayed_action: int, delay: float, cause: int, conditions: int, user_custom_mode: int, user_takeover: int, failure_count: int, failure_unit: Sequence[int], failure_type: Sequence[int], failure_instance: Sequence[int]) -> MAVLink_failsafe_status_message:
+        """
+        The failsafe state machine and the injected failures
+        (MAV_CMD_INJECT_FAILURE) in force. Sent at 1 Hz and at once on
+        every change. The mode flown is HEARTBEAT.custom_mode; the
+        user's mode (which a failsafe overrides) is
+        CURRENT_MODE.intended_custom_mode and user_custom_mode here.
+
+        time_boot_ms              : Timestamp (time since system boot, simulation time). [ms] (type:uint32_t)
+        action                    : The action in force (NONE: no failsafe; during the COM_FAIL_ACT_T wait HOLD, with the coming action in delayed_action). (type:uint8_t, values:FAILSAFE_ACTION)
+        delayed_action            : The action that follows the COM_FAIL_ACT_T Hold (NONE when there is no wait). (type:uint8_t, values:FAILSAFE_ACTION)
+        delay                     : Time left of the COM_FAIL_ACT_T Hold. NaN when there is no wait. [s] (type:float)
+        cause                     : Why the action is active. (type:uint8_t, values:FAILSAFE_CAUSE)
+        conditions                : The conditions that hold now. (type:uint32_t, values:FAILSAFE_CONDITION)
+        user_custom_mode          : The user's mode (PX4 custom_mode layout), which a failsafe overrides. (type:uint32_t)
+        user_takeover             : 1 if the user took over from a failsafe by a mode change (the failsafe's conditions still hold). (type:uint8_t)
+        failure_count             : Number of injected failures in force (the arrays hold the first 8). (type:uint8_t)
+        failure_unit              : Injected failures: the unit (entries after failure_count are 0). (type:uint8_t, values:FAILURE_UNIT)
+        failure_type              : Injected failures: the failure type. (type:uint8_t, values:FAILURE_TYPE)
+        failure_instance          : Injected failures: the instance (0 = all, else 1-based). (type:uint8_t)
+
+        """
+        return MAVLink_failsafe_status_message(time_boot_ms, action, delayed_action, delay, cause, conditions, user_custom_mode, user_takeover, failure_count, failure_unit, failure_type, failure_instance)
+
+    def failsafe_status_send(self, time_boot_ms: int, action: int, delayed_action: int, delay: float, cause: int, conditions: int, user_custom_mode: int, user_takeover: int, failure_count: int, failure_unit: Sequence[int], failure_type: Sequence[int], failure_instance: Sequence[int], force_mavlink1: bool = False) -> None:
+        """
+        The failsafe state machine and the injected failures
+        (MAV_CMD_INJECT_FAILURE) in force. Sent at 1 Hz and at once on
+        every change. The mode flown is HEARTBEAT.custom_mode; the
+        user's mode (which a failsafe overrides) is
+        CURRENT_MODE.intended_custom_mode and user_custom_mode here.
+
+        time_boot_ms              : Timestamp (time since system boot, simulation time). [ms] (type:uint32_t)
+        action                    : The action in force (NONE: no failsafe; during the COM_FAIL_ACT_T wait HOLD, with the coming action in delayed_action). (type:uint8_t, values:FAILSAFE_ACTION)
+        delayed_action            : The action that follows the COM_FAIL_ACT_T Hold (NONE when there is no wait). (type:uint8_t, values:FAILSAFE_ACTION)
+        delay                     : Time left of the COM_FAIL_ACT_T Hold. NaN when there is no wait. [s] (type:float)
+        cause                     : Why the action is active. (type:uint8_t, values:FAILSAFE_CAUSE)
+        conditions                : The conditions that hold now. (type:uint32_t, values:FAILSAFE_CONDITION)
+        user_custom_mode          : The user's mode (PX4 custom_mode layout), which a failsafe overrides. (type:uint32_t)
+        user_takeover             : 1 if the user took over from a failsafe by a mode change (the failsafe's conditions still hold). (type:uint8_t)
+        failure_count             : Number of injected failures in force (the arrays hold the first 8). (type:uint8_t)
+        failure_unit              : Injected failures: the unit (entries after failure_count are 0). (type:uint8_t, values:FAILURE_UNIT)
+        failure_type              : Injected failures: the failure type. (type:uint8_t, values:FAILURE_TYPE)
+        failure_instance          : Injected failures: the instance (0 = all, else 1-based). (type:uint8_t)
+
+        """
+        self.send(self.failsafe_status_encode(time_boot_ms, action, delayed_action, delay, cause, conditions, user_custom_mode, user_takeover, failure_count, failure_unit, failure_type, failure_instance), force_mavlink1=force_mavlink1)
 
     def mission_checksum_encode(self, mission_type: int, checksum: int) -> MAVLink_mission_checksum_message:
         """

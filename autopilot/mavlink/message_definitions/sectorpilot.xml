@@ -1,6 +1,7 @@
 <?xml version="1.0"?>
 <!--
-  sectorpilot private MAVLink dialect: the online sector-stability monitor.
+  sectorpilot private MAVLink dialect: the online sector-stability monitor, and the
+  failsafe state with the injected failures.
 
   Source of truth for the generated module autopilot/mavlink/dialect/sectorpilot.py;
   regenerate it with `python tools/gen_dialect.py` after any change here.
@@ -49,6 +50,50 @@
         <description>The loop is not running: the vehicle is disarmed, or the flight mode does not close this loop. The estimate takes no new samples; a, bound, margin and input_energy are those of the last run (NaN if there was none). Sent so that a ground station connected on the ground sees the dialect.</description>
       </entry>
     </enum>
+    <enum name="FAILSAFE_ACTION">
+      <description>What the failsafe state machine does (PX4's FailsafeBase::Action, the same order: a larger value takes precedence).</description>
+      <entry value="0" name="FAILSAFE_ACTION_NONE"><description>No failsafe.</description></entry>
+      <entry value="1" name="FAILSAFE_ACTION_WARN"><description>A warning only; the user's mode is flown.</description></entry>
+      <entry value="2" name="FAILSAFE_ACTION_FALLBACK_POSCTRL"><description>Fall back to Position mode.</description></entry>
+      <entry value="3" name="FAILSAFE_ACTION_FALLBACK_ALTCTRL"><description>Fall back to Altitude mode (not flown by this vehicle: never selected).</description></entry>
+      <entry value="4" name="FAILSAFE_ACTION_FALLBACK_STABILIZED"><description>Fall back to Stabilized mode (not flown by this vehicle: never selected).</description></entry>
+      <entry value="5" name="FAILSAFE_ACTION_HOLD"><description>Hold (also the COM_FAIL_ACT_T wait before a later action, see delayed_action).</description></entry>
+      <entry value="6" name="FAILSAFE_ACTION_RTL"><description>Return to launch.</description></entry>
+      <entry value="7" name="FAILSAFE_ACTION_LAND"><description>Land where the vehicle is.</description></entry>
+      <entry value="8" name="FAILSAFE_ACTION_DESCEND"><description>Descend without a horizontal position (level, at MPC_LAND_SPEED).</description></entry>
+      <entry value="9" name="FAILSAFE_ACTION_DISARM"><description>Disarm.</description></entry>
+      <entry value="10" name="FAILSAFE_ACTION_TERMINATE"><description>Flight termination: motors off, until the simulation restarts.</description></entry>
+    </enum>
+    <enum name="FAILSAFE_CAUSE">
+      <description>Why the selected failsafe action is active: PX4's causes (0-6) and this vehicle's own.</description>
+      <entry value="0" name="FAILSAFE_CAUSE_GENERIC"><description>No specific cause (e.g. a mode that cannot run any more).</description></entry>
+      <entry value="1" name="FAILSAFE_CAUSE_MANUAL_CONTROL_LOSS"><description>Manual control (RC) lost: NAV_RCL_ACT.</description></entry>
+      <entry value="2" name="FAILSAFE_CAUSE_GCS_CONNECTION_LOSS"><description>Ground-station connection lost: NAV_DLL_ACT.</description></entry>
+      <entry value="3" name="FAILSAFE_CAUSE_BATTERY_LOW"><description>Battery below BAT_LOW_THR.</description></entry>
+      <entry value="4" name="FAILSAFE_CAUSE_BATTERY_CRITICAL"><description>Battery below BAT_CRIT_THR: COM_LOW_BAT_ACT.</description></entry>
+      <entry value="5" name="FAILSAFE_CAUSE_BATTERY_EMERGENCY"><description>Battery below BAT_EMERGEN_THR: COM_LOW_BAT_ACT.</description></entry>
+      <entry value="6" name="FAILSAFE_CAUSE_REMAINING_FLIGHT_TIME_LOW"><description>Remaining flight time low (not raised by this vehicle).</description></entry>
+      <entry value="7" name="FAILSAFE_CAUSE_OFFBOARD_LOSS"><description>Offboard setpoints lost: COM_OBL_RC_ACT.</description></entry>
+      <entry value="8" name="FAILSAFE_CAUSE_GEOFENCE_BREACH"><description>Geofence breached: GF_ACTION.</description></entry>
+      <entry value="9" name="FAILSAFE_CAUSE_POSITION_LOSS"><description>Position lost (COM_POS_FS_DELAY).</description></entry>
+      <entry value="10" name="FAILSAFE_CAUSE_BATTERY_UNHEALTHY"><description>Battery not reported for 5 s.</description></entry>
+      <entry value="11" name="FAILSAFE_CAUSE_SECTOR_STABILITY"><description>A loop violated Corollary 1 on its windowed coefficient for SEC_FS_T: SEC_FS_ACT.</description></entry>
+    </enum>
+    <enum name="FAILSAFE_CONDITION" bitmask="true">
+      <description>Failsafe conditions that hold now (whether or not their action is enabled).</description>
+      <entry value="1" name="FAILSAFE_CONDITION_GCS_LOST"><description>No GCS heartbeat for COM_DL_LOSS_T (after one was seen).</description></entry>
+      <entry value="2" name="FAILSAFE_CONDITION_OFFBOARD_LOST"><description>In Offboard (the user's mode) without a setpoint for COM_OF_LOSS_T.</description></entry>
+      <entry value="4" name="FAILSAFE_CONDITION_MANUAL_CONTROL_LOST"><description>Manual control input lost for COM_RC_LOSS_T (after it was seen).</description></entry>
+      <entry value="8" name="FAILSAFE_CONDITION_BATTERY_LOW"><description>Battery warning low.</description></entry>
+      <entry value="16" name="FAILSAFE_CONDITION_BATTERY_CRITICAL"><description>Battery warning critical.</description></entry>
+      <entry value="32" name="FAILSAFE_CONDITION_BATTERY_EMERGENCY"><description>Battery warning emergency.</description></entry>
+      <entry value="64" name="FAILSAFE_CONDITION_BATTERY_UNHEALTHY"><description>Battery not reported for 5 s.</description></entry>
+      <entry value="128" name="FAILSAFE_CONDITION_GEOFENCE_BREACHED"><description>Outside the geofence.</description></entry>
+      <entry value="256" name="FAILSAFE_CONDITION_POSITION_INVALID"><description>Horizontal position or velocity invalid for COM_POS_FS_DELAY.</description></entry>
+      <entry value="512" name="FAILSAFE_CONDITION_ALTITUDE_INVALID"><description>Altitude invalid for COM_POS_FS_DELAY.</description></entry>
+      <entry value="1024" name="FAILSAFE_CONDITION_ATTITUDE_INVALID"><description>Attitude or body rates invalid.</description></entry>
+      <entry value="2048" name="FAILSAFE_CONDITION_SECTOR_VIOLATED"><description>A loop violated Corollary 1 on its windowed coefficient for SEC_FS_T.</description></entry>
+    </enum>
   </enums>
   <messages>
     <message id="62000" name="SECTOR_STABILITY_STATUS">
@@ -62,6 +107,21 @@
       <field type="float" name="input_energy">Cumulative input energy ||x_T||^2 = sum_i x(i)^T x(i) since the monitor started [square of the units of x, e.g. (N.m)^2 for SECTOR_LOOP_ANGULAR_MOMENTUM]. a is computed once this exceeds eps_min.</field>
       <field type="float" name="a_windowed">Exponentially forgetting estimate of a (both sums decayed with the monitor's window time constant), for watching recent behaviour [same units as a]. NaN while its own windowed input energy is below eps_min. Informational only: status is always decided from the cumulative a.</field>
       <field type="uint8_t" name="status" enum="SECTOR_STATUS">Verdict of Corollary 1 for k and the cumulative a.</field>
+    </message>
+    <message id="62001" name="FAILSAFE_STATUS">
+      <description>The failsafe state machine and the injected failures (MAV_CMD_INJECT_FAILURE) in force. Sent at 1 Hz and at once on every change. The mode flown is HEARTBEAT.custom_mode; the user's mode (which a failsafe overrides) is CURRENT_MODE.intended_custom_mode and user_custom_mode here.</description>
+      <field type="uint32_t" name="time_boot_ms" units="ms">Timestamp (time since system boot, simulation time).</field>
+      <field type="uint8_t" name="action" enum="FAILSAFE_ACTION">The action in force (NONE: no failsafe; during the COM_FAIL_ACT_T wait HOLD, with the coming action in delayed_action).</field>
+      <field type="uint8_t" name="delayed_action" enum="FAILSAFE_ACTION">The action that follows the COM_FAIL_ACT_T Hold (NONE when there is no wait).</field>
+      <field type="float" name="delay" units="s">Time left of the COM_FAIL_ACT_T Hold. NaN when there is no wait.</field>
+      <field type="uint8_t" name="cause" enum="FAILSAFE_CAUSE">Why the action is active.</field>
+      <field type="uint32_t" name="conditions" enum="FAILSAFE_CONDITION" display="bitmask">The conditions that hold now.</field>
+      <field type="uint32_t" name="user_custom_mode">The user's mode (PX4 custom_mode layout), which a failsafe overrides.</field>
+      <field type="uint8_t" name="user_takeover">1 if the user took over from a failsafe by a mode change (the failsafe's conditions still hold).</field>
+      <field type="uint8_t" name="failure_count">Number of injected failures in force (the arrays hold the first 8).</field>
+      <field type="uint8_t[8]" name="failure_unit" enum="FAILURE_UNIT">Injected failures: the unit (entries after failure_count are 0).</field>
+      <field type="uint8_t[8]" name="failure_type" enum="FAILURE_TYPE">Injected failures: the failure type.</field>
+      <field type="uint8_t[8]" name="failure_instance">Injected failures: the instance (0 = all, else 1-based).</field>
     </message>
   </messages>
 </mavlink>
