@@ -7,15 +7,20 @@ vehicle has done it (at the altitude or the point within ``--tolerance`` and
 settled; landed and disarmed; in the mode), or prints one line and returns 1
 after ``--max-wait`` seconds. goto is flown as DO_REPOSITION (MAVSDK
 ``goto_location``): the vehicle flies there in Hold and stays, so nothing has
-to keep streaming after the command exits.
+to keep streaming after the command exits. Progress lines (stderr) also say the
+failsafe in force and the injected failures (the vehicle's FAILSAFE_STATUS) as
+soon as they change.
 """
 
 from __future__ import annotations
 
 import argparse
+import asyncio
+import json
 import math
 
 from .modes import mavsdk_mode_name
+from .status_cmd import failsafe_line, failsafe_summary
 from .vehicle_link import VehicleError, add_link_args, connect, run_flow, say, wait_until, yaw_error_deg
 
 SETTLED_SPEED_M_S = 0.3
@@ -57,6 +62,40 @@ def add_parser(sub) -> None:
     action("rtl", "return to launch, land; wait until landed and disarmed")
     action("arm", "arm the motors (the vehicle disarms by itself after COM_DISARM_PRFLT on the ground)")
     action("disarm", "disarm the motors (refused in the air)")
+
+
+class FailsafeWatch:
+    """The vehicle's FAILSAFE_STATUS as it comes (MavlinkDirect, in the background); says a
+    change of the failsafe or of the injected failures at once."""
+
+    def __init__(self, vehicle):
+        self.vehicle = vehicle
+        self.latest: dict | None = None
+        self._task = None
+
+    async def start(self) -> None:
+        direct = await self.vehicle.mavlink_direct()
+        self._task = asyncio.ensure_future(self._watch(direct))
+
+    async def _watch(self, direct) -> None:
+        async for msg in direct.subscribe_message("FAILSAFE_STATUS"):
+            if msg.system_id != self.vehicle.system_id:
+                continue
+            fs = failsafe_summary(json.loads(msg.fields_json))
+            before = self.latest
+            self.latest = fs
+            if before is None or _said(before) != _said(fs):
+                if before is not None or fs["action"] != "none" or fs["failures"]:
+                    say(f"  failsafe: {failsafe_line(fs)}"
+                        + (f"; failures: {', '.join(fs['failures'])}" if fs["failures"] else ""))
+
+    def stop(self) -> None:
+        if self._task is not None:
+            self._task.cancel()
+
+
+def _said(fs: dict) -> tuple:
+    return fs["action"], fs["delayed_action"], fs["cause"], fs["user_takeover"], tuple(fs["failures"])
 
 
 class State:
@@ -231,8 +270,13 @@ def run(args: argparse.Namespace) -> int:
     async def flow():
         async with connect(args.connect, args.timeout) as vehicle:
             s = State(vehicle)
-            await first_telemetry(vehicle, args.timeout)
-            await ACTIONS[args.action](vehicle, args, s)
+            watch = FailsafeWatch(vehicle)
+            await watch.start()
+            try:
+                await first_telemetry(vehicle, args.timeout)
+                await ACTIONS[args.action](vehicle, args, s)
+            finally:
+                watch.stop()
         return 0
     return run_flow(flow(), f"fly {args.action}")
 

@@ -1,13 +1,13 @@
 """``sectorpilot status``: one look at the vehicle over MAVLink (MAVSDK).
 
 Identity, flight mode, armed, landed state, position (NED from home and
-lat/lon/alt), attitude, battery, and the sector-stability status of the four
-loops. The sector status comes from the project's SECTOR_STABILITY_STATUS
-message (id 62000), read on the same MAVSDK connection through MavlinkDirect
-with the dialect's XML loaded (``load_custom_xml(xml_text())``): one port, no
-second listener, and the message carries k, a, bound, margin and status
-exactly (the NAMED_VALUE_FLOAT mirror has no k and no bound). The vehicle
-sends it only while armed; disarmed, ``sector`` is empty.
+lat/lon/alt), attitude, battery, the failsafe in force with the injected
+failures, and the sector-stability status of the four loops. The sector status
+comes from the project's SECTOR_STABILITY_STATUS message (id 62000), the failsafe
+from FAILSAFE_STATUS (62001), read on the same MAVSDK connection through
+MavlinkDirect with the dialect's XML loaded (``load_custom_xml(xml_text())``):
+one port, no second listener, and the messages carry the values exactly (the
+NAMED_VALUE_FLOAT mirror has no k and no bound).
 """
 
 from __future__ import annotations
@@ -17,13 +17,16 @@ import asyncio
 import json
 import math
 
+from autopilot.commander.failures import Failure
 from autopilot.core.stability import Status
+from autopilot.mavlink.dialect import mavlink as mav
 from verification.schema import LOOP_NAMES as LOOPS
 
-from .modes import mavsdk_mode_name
+from .modes import mavsdk_mode_name, mode_name
 from .vehicle_link import add_link_args, connect, first, run_flow
 
 SECTOR_WAIT_S = 2.0
+FAILSAFE_WAIT_S = 2.5           # FAILSAFE_STATUS comes at 1 Hz (and at once on a change)
 
 
 def add_parser(sub) -> None:
@@ -31,8 +34,9 @@ def add_parser(sub) -> None:
         "status", help="show the vehicle's identity, mode, position, battery and sector status",
         description="Connect to the vehicle, take one look and print it: system id, autopilot, "
                     "flight mode, armed, landed state, position (NED from home, lat/lon/alt), "
-                    "attitude, battery and the four loops' sector-stability status "
-                    "(SECTOR_STABILITY_STATUS, sent while armed).")
+                    "attitude, battery, the active failsafe and the injected failures "
+                    "(FAILSAFE_STATUS) and the four loops' sector-stability status "
+                    "(SECTOR_STABILITY_STATUS).")
     add_link_args(p)
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     p.set_defaults(run=run)
@@ -43,8 +47,83 @@ def _num(value) -> float | None:
     return value if math.isfinite(value) else None
 
 
-async def read_sector(vehicle, wait_s: float) -> dict:
-    direct = await vehicle.mavlink_direct()
+UNKNOWN_VOLTAGE_V = 65.535
+"""MAVLink's unknown cell voltage (UINT16_MAX mV), which MAVSDK passes on as a number."""
+
+
+def _known(value, ok) -> float | None:
+    """A battery value, None for MAVLink's unknown (the vehicle has no battery report yet)."""
+    value = _num(value)
+    return value if value is not None and ok(value) else None
+
+
+def _enum_key(enum: str, value) -> str:
+    """A dialect enum value as a lower-case key without the enum's prefix (its number if unknown)."""
+    entry = mav.enums[enum].get(int(value))
+    return entry.name[len(enum) + 1:].lower() if entry is not None else str(int(value))
+
+
+def failsafe_summary(f: dict) -> dict:
+    """FAILSAFE_STATUS fields -> the tools' JSON: names instead of numbers."""
+    conditions = int(f["conditions"])
+    delayed = int(f["delayed_action"])
+    count = int(f["failure_count"])
+    shown = min(count, len(f["failure_unit"]))
+    return {
+        "action": _enum_key("FAILSAFE_ACTION", f["action"]),
+        "delayed_action": _enum_key("FAILSAFE_ACTION", delayed) if delayed else None,
+        "delay_s": _num(f["delay"]) if delayed else None,
+        "cause": _enum_key("FAILSAFE_CAUSE", f["cause"]),
+        "conditions": [_enum_key("FAILSAFE_CONDITION", bit) for bit in sorted(mav.enums["FAILSAFE_CONDITION"])
+                       if bit & conditions and bit & (bit - 1) == 0],     # the bits (not ENUM_END)
+        "user_mode": mode_name(int(f["user_custom_mode"])),
+        "user_takeover": bool(f["user_takeover"]),
+        "failures": [Failure(int(f["failure_unit"][i]), int(f["failure_type"][i]),
+                             int(f["failure_instance"][i])).label for i in range(shown)]
+                    + ([f"... {count - shown} more"] if count > shown else []),
+    }
+
+
+def _failures_text(failures: list | None) -> str:
+    if failures is None:
+        return "not reported"
+    return ", ".join(failures) if failures else "none injected"
+
+
+def failsafe_line(fs: dict | None) -> str:
+    """One line for people: the action in force and why (or none)."""
+    if fs is None:
+        return "not reported (no FAILSAFE_STATUS from the vehicle)"
+    why = fs["cause"].replace("_", " ")
+    if fs["delayed_action"]:
+        what = f"hold, then {fs['delayed_action']} in {fs['delay_s']:.0f} s ({why})"
+    elif fs["action"] in ("none", "warn"):
+        what = "none" if fs["action"] == "none" else f"warning ({why})"
+    else:
+        what = f"{fs['action']} ({why})"
+    if fs["user_takeover"]:
+        what += ", taken over by the user"
+    if fs["conditions"]:
+        what += f"; conditions: {', '.join(fs['conditions'])}"
+    if fs["action"] not in ("none", "warn"):
+        what += f"; user mode {fs['user_mode']}"
+    return what
+
+
+async def read_failsafe(direct, system_id: int, wait_s: float) -> dict | None:
+    """The next FAILSAFE_STATUS of ``system_id`` (summarised), or None within ``wait_s``."""
+    async def get():
+        async for msg in direct.subscribe_message("FAILSAFE_STATUS"):
+            if msg.system_id == system_id:
+                return failsafe_summary(json.loads(msg.fields_json))
+    try:
+        return await asyncio.wait_for(get(), wait_s)
+    except asyncio.TimeoutError:
+        return None
+
+
+async def read_sector(vehicle, wait_s: float, direct=None) -> dict:
+    direct = direct or await vehicle.mavlink_direct()
     loops: dict[str, dict] = {}
 
     async def collect():
@@ -81,7 +160,9 @@ async def snapshot(vehicle, timeout_s: float) -> dict:
         first(t.subscribe_attitude_euler(), timeout_s, "attitude (ATTITUDE)"),
         first(t.subscribe_battery(), timeout_s, "battery (BATTERY_STATUS)"))
     autopilot = await vehicle.system.autopilot_type()
-    sector = await read_sector(vehicle, SECTOR_WAIT_S)
+    direct = await vehicle.mavlink_direct()
+    sector, failsafe = await asyncio.gather(read_sector(vehicle, SECTOR_WAIT_S, direct),
+                                            read_failsafe(direct, vehicle.system_id, FAILSAFE_WAIT_S))
     p, v = pv.position, pv.velocity
     return {
         "connect": vehicle.url,
@@ -99,8 +180,10 @@ async def snapshot(vehicle, timeout_s: float) -> dict:
         "home": {"lat_deg": _num(home.latitude_deg), "lon_deg": _num(home.longitude_deg),
                  "alt_amsl_m": _num(home.absolute_altitude_m)},
         "attitude_deg": {"roll": _num(att.roll_deg), "pitch": _num(att.pitch_deg), "yaw": _num(att.yaw_deg)},
-        "battery": {"voltage_v": _num(battery.voltage_v),
-                    "remaining_percent": _num(battery.remaining_percent)},
+        "battery": {"voltage_v": _known(battery.voltage_v, lambda v: v < UNKNOWN_VOLTAGE_V),
+                    "remaining_percent": _known(battery.remaining_percent, lambda v: v >= 0.0)},
+        "failsafe": failsafe,
+        "failures": failsafe["failures"] if failsafe is not None else None,
         "sector": sector,
     }
 
@@ -120,6 +203,8 @@ def human(s: dict) -> str:
         f"{_f(g['alt_amsl_m'], '.2f')} m AMSL ({_f(g['alt_rel_m'], '.2f')} m above home)",
         f"attitude     roll {_f(a['roll'], '.1f')}  pitch {_f(a['pitch'], '.1f')}  yaw {_f(a['yaw'], '.1f')} deg",
         f"battery      {_f(b['voltage_v'], '.2f')} V, {_f(b['remaining_percent'], '.0f')} %",
+        f"failsafe     {failsafe_line(s['failsafe'])}",
+        f"failures     {_failures_text(s['failures'])}",
     ]
     if not s["sector"]:
         lines.append("sector       not reported (no SECTOR_STABILITY_STATUS from the vehicle)")

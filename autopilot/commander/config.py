@@ -29,7 +29,7 @@ class CommanderConfig:
     gf_action: int = 2                  # GF_ACTION: 0 none, 1 warning, 2 hold, 3 return, 4 terminate, 5 land
     pos_fs_delay_s: float = 1.0         # COM_POS_FS_DELAY: position invalid this long -> failsafe
     sec_fs_act: int = 0                 # SEC_FS_ACT: 0 off, 1 warning, 2 hold, 3 land
-    sec_fs_t_s: float = 1.0             # SEC_FS_T: a loop violated (windowed) this long -> SEC_FS_ACT
+    sec_fs_t_s: float = 5.0             # SEC_FS_T: a loop violated (windowed) this long -> SEC_FS_ACT
     failure_injection: int = 0          # SYS_FAILURE_EN
 
     @classmethod

@@ -119,7 +119,7 @@ class Failsafe(Framework):
         if f.battery_unhealthy:
             in_spoolup = self._armed_s is not None and t_s < self._armed_s + c.spoolup_time_s
             self.fail(ID_BATTERY_UNHEALTHY, self._unhealthy_spoolup if in_spoolup else self._unhealthy)
-        if f.sector_violated:
+        if f.sector_violated and c.sec_fs_act != A.SEC_OFF:
             self.fail(ID_SECTOR, self._sec)
         level = f.battery_warning
         if level in _BATTERY_IDS:
@@ -131,7 +131,8 @@ class Failsafe(Framework):
 
     def might_fail(self, armed: bool, user_mode, invalid: int) -> bool:
         f = self.flags
-        return bool(f.gcs_connection_lost or f.geofence_breached or f.battery_unhealthy or f.sector_violated
+        return bool(f.gcs_connection_lost or f.geofence_breached or f.battery_unhealthy
+                    or (f.sector_violated and self.config.sec_fs_act != A.SEC_OFF)
                     or f.battery_warning or armed != self._was_armed
                     or f.manual_control_lost != self._manual_control_lost_at_arming
                     or REQUIREMENTS[user_mode] & invalid)

@@ -147,7 +147,9 @@ class Framework:
         o.state_failure = o.activated = True
         if o.takeover is Takeover.AUTO:
             if self.fail_act_t_s > 0.1:
-                if o.action is not Action.WARN and self.delay_s == 0.0:
+                # PX4 starts the delay for any action but Warn, None included (a disabled
+                # condition would then shorten a later failsafe's wait): here only for actions
+                if o.action > Action.WARN and self.delay_s == 0.0:
                     self.delay_s = self.start_delay_s
                 o.takeover = Takeover.ALWAYS
             else:

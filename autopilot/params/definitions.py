@@ -161,8 +161,9 @@ def _failsafes() -> tuple[ParamDef, ...]:
         ParamDef("SEC_FS_ACT", int, 0, 0, 3, "", "Sector-stability failsafe: a loop violating "
                  "Corollary 1 on its windowed coefficient for SEC_FS_T: 0 off, 1 warning, 2 Hold, "
                  "3 Land", g, "sec_fs_act"),
-        ParamDef("SEC_FS_T", float, 1.0, 0.0, 60.0, "s", "How long a loop must be violated "
-                 "(windowed coefficient) before SEC_FS_ACT", g, "sec_fs_t_s"),
+        ParamDef("SEC_FS_T", float, 5.0, 0.0, 60.0, "s", "How long a loop must be violated "
+                 "(windowed coefficient) before SEC_FS_ACT (STARMAC's position loop stays violated "
+                 "up to ~2 s after a takeoff while flying well)", g, "sec_fs_t_s"),
         ParamDef("SYS_FAILURE_EN", int, 0, 0, 1, "", "1: MAV_CMD_INJECT_FAILURE is accepted "
                  "(forwarded to the simulator); 0: refused (DENIED)", g, "failure_injection"),
     )

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import threading
 import time
 
 from pymavlink import mavutil
@@ -49,3 +50,22 @@ def wait_until(conn, kind: str, condition, timeout_s: float, what: str):
 
 def angle_error(a: float, b: float) -> float:
     return abs((a - b + math.pi) % (2 * math.pi) - math.pi)
+
+
+class Heartbeats:
+    """MAV_TYPE_GCS heartbeats from ``conn`` at ``rate_hz`` of wall time, until :meth:`stop`."""
+
+    def __init__(self, conn, rate_hz: float = 20.0):
+        self.conn, self.period_s = conn, 1.0 / rate_hz
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, daemon=True)
+        self._thread.start()
+
+    def _run(self) -> None:
+        while not self._stop.is_set():
+            self.conn.mav.heartbeat_send(mavutil.mavlink.MAV_TYPE_GCS, mavutil.mavlink.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+            self._stop.wait(self.period_s)
+
+    def stop(self) -> None:
+        self._stop.set()
+        self._thread.join(2.0)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import time
 
 import pytest
 
@@ -46,9 +47,13 @@ def test_status_json_matches_the_telemetry(vehicle):  # noqa: F811
     assert s["global"]["alt_amsl_m"] == pytest.approx(g.alt / 1e3, abs=0.1)
     assert s["global"]["alt_rel_m"] == pytest.approx(g.relative_alt / 1e3, abs=0.1)
     assert s["attitude_deg"]["yaw"] == pytest.approx(math.degrees(L.get("ATTITUDE").yaw), abs=1.0)
-    bat = L.get("BATTERY_STATUS")
-    assert s["battery"]["remaining_percent"] == pytest.approx(bat.battery_remaining, abs=1.5)
-    assert s["battery"]["voltage_v"] == pytest.approx(L.get("SYS_STATUS").voltage_battery / 1000, abs=0.05)
+    bat = L.get("BATTERY_STATUS")           # the simulator's battery; MAVLink's unknowns without one
+    if bat.battery_remaining == -1:
+        assert s["battery"] == {"voltage_v": None, "remaining_percent": None}
+    else:
+        assert s["battery"]["remaining_percent"] == pytest.approx(bat.battery_remaining, abs=1.5)
+        assert s["battery"]["voltage_v"] == pytest.approx(L.get("SYS_STATUS").voltage_battery / 1000, abs=0.05)
+    assert s["failsafe"]["action"] == "none" and s["failures"] == []
 
     assert list(s["sector"]) == list(LOOPS)
     for i, name in enumerate(LOOPS):
@@ -59,6 +64,7 @@ def test_status_json_matches_the_telemetry(vehicle):  # noqa: F811
 
     human = sectorpilot("status", *c)
     assert human.returncode == 0 and "Hold, armed, IN_AIR" in human.stdout
+    assert "failsafe     none" in human.stdout and "failures     none injected" in human.stdout
     for name in LOOPS:
         assert name in human.stdout
 
@@ -72,3 +78,44 @@ def test_status_unreachable_vehicle_one_line_exit_2():
 def test_status_help():
     p = sectorpilot("status", "--help")
     assert p.returncode == 0 and "--connect" in p.stdout and "--json" in p.stdout
+
+
+def test_status_and_fly_show_an_active_failsafe_and_the_injected_failures(vehicle):  # noqa: F811
+    """A ground station (pymavlink, GCS heartbeats) goes quiet: the Return failsafe (NAV_DLL_ACT 2)
+    stays in force, cleared only by a mode change, which the user's Hold is (a takeover while
+    the link stays lost); an injected failure is listed. Both tools say so. (The tools' MAVSDK
+    sends its first heartbeat after a wall second: at --speed 10 they are done before.)"""
+    from autopilot.mavlink.dialect import mavlink as sp
+    from autopilot.mavlink.param_protocol import int32_to_float
+    from tests.clients.common import Heartbeats
+
+    c = ("--connect", vehicle.connect)
+    L = vehicle.listener
+    beats = Heartbeats(L.conn)
+    for name, value in (("NAV_DLL_ACT", 2), ("COM_DL_LOSS_T", 5), ("SYS_FAILURE_EN", 1)):
+        L.conn.mav.param_set_send(1, 1, name.encode(), int32_to_float(value), sp.MAV_PARAM_TYPE_INT32)
+    L.conn.mav.param_set_send(1, 1, b"RTL_RETURN_ALT", 100.0, sp.MAV_PARAM_TYPE_REAL32)   # a long Return
+    L.conn.mav.command_long_send(1, 1, sp.MAV_CMD_INJECT_FAILURE, 0, sp.FAILURE_UNIT_SYSTEM_MOTOR,
+                                 sp.FAILURE_TYPE_WRONG, 2, 0, 0, 0, 0)
+    p = sectorpilot("fly", "takeoff", "--alt", "3", *c)
+    assert p.returncode == 0, p.stderr
+    assert "failures: motor 2 wrong" in p.stderr
+    beats.stop()
+    deadline = time.monotonic() + 30                 # COM_DL_LOSS_T 5 s + COM_FAIL_ACT_T 5 s
+    while not L.seen("FAILSAFE_STATUS", lambda m: m.action == sp.FAILSAFE_ACTION_RTL):
+        assert time.monotonic() < deadline, f"no Return failsafe: {L.get('FAILSAFE_STATUS')}"
+        time.sleep(0.2)
+    p = sectorpilot("status", "--json", *c)
+    assert p.returncode == 0, p.stderr
+    s = json.loads(p.stdout)
+    assert s["flight_mode"] == "Return" and s["failures"] == ["motor 2 wrong"]
+    assert s["failsafe"]["action"] == "rtl" and s["failsafe"]["cause"] == "gcs_connection_loss"
+    assert s["failsafe"]["user_mode"] == "Hold"      # (the tools' own heartbeats may bring the link back)
+    human = sectorpilot("status", *c)
+    assert "failsafe     rtl (gcs connection loss)" in human.stdout and "user mode Hold" in human.stdout
+    assert "failures     motor 2 wrong" in human.stdout
+    p = sectorpilot("fly", "hold", *c)               # a mode change ends it, or takes over if still lost
+    assert p.returncode == 0, p.stderr
+    assert ("failsafe: warning (gcs connection loss), taken over by the user" in p.stderr
+            or "failsafe: none" in p.stderr), p.stderr
+    assert L.get("HEARTBEAT").custom_mode == 0x03040000
