@@ -20,6 +20,7 @@ from mavkit.geo import PX4_SITL_HOME
 
 from .commander import Action, BatteryReading, Commander, CommanderConfig, Failure, Verdict
 from .commander.failures import TYPE_OFF, UNIT_MAVLINK_SIGNAL, LOCAL_UNITS
+from .commander.requirements import PREVENTS_ARMING
 from .core import (ControlOutput, FlightController, Loop, PositionSetpoint, SectorReport, Status,
                    VehicleState, corollary1)
 from .flights import Flight, start_at_hover
@@ -38,6 +39,8 @@ LOOP_NAMES = ("angular momentum (k_yw)", "attitude (k_eta)", "velocity (k_vI)", 
 GAIN_LOOPS = {"ATT_K_YW": Loop.ANGULAR_MOMENTUM, "ATT_K_ETA": Loop.ATTITUDE,
               "POS_K_VI": Loop.VELOCITY, "POS_K_ZETA": Loop.POSITION}
 FLYING = (LandedState.IN_AIR, LandedState.TAKEOFF, LandedState.LANDING)
+_NOT_AFTER_DISARM = PREVENTS_ARMING | {FlightMode.TAKEOFF}
+"""User modes not kept after a disarm (PX4: modes that prevent arming, and takeoff)."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -87,6 +90,7 @@ class Vehicle:
         self._statuses: tuple[Status, ...] | None = None
         self._unfinished_dt_s: float | None = None
         self._user_mode_updated = False
+        self._mode_after_disarm = FlightMode.HOLD
         self._controlled = False
 
     def _navigator_config(self) -> NavigatorConfig:
@@ -179,6 +183,8 @@ class Vehicle:
     def _user_mode_changed(self) -> None:
         self.user_mode = self.navigator.mode
         self._user_mode_updated = True
+        if self.user_mode not in _NOT_AFTER_DISARM:
+            self._mode_after_disarm = self.user_mode
 
     def _speed_limit(self, speed_m_s: float | None) -> float | None:
         """The rate limiter's speed this step: the navigator's (MPC_XY_CRUISE, DO_CHANGE_SPEED),
@@ -309,10 +315,14 @@ class Vehicle:
         return None
 
     def _disarm(self, text: str) -> None:
+        """Disarm; the user's mode falls back from Land, Return, Descend or Takeoff to the last
+        one before them (PX4's UserModeIntention::onDisarm), so re-arming does not take off."""
         if self.armed:
             self.armed = False
             self._thrust_cmd_N = None
             self.events.append(Event(SEVERITY_INFO, text))
+            if self.user_mode in _NOT_AFTER_DISARM:
+                self.user_mode, self._user_mode_updated = self._mode_after_disarm, True
 
     def _user_command(self, mode: FlightMode, command, *args) -> str | None:
         """A command that changes the user's mode: refused while flight termination is active,

@@ -73,9 +73,15 @@ class FailsafeWatch:
         self.latest: dict | None = None
         self._task = None
 
-    async def start(self) -> None:
+    async def start(self, wait_s: float = 2.0) -> None:
+        """Subscribe, and wait up to ``wait_s`` for the first status (said if not quiet)."""
         direct = await self.vehicle.mavlink_direct()
+        self._first = asyncio.Event()
         self._task = asyncio.ensure_future(self._watch(direct))
+        try:
+            await asyncio.wait_for(self._first.wait(), wait_s)
+        except asyncio.TimeoutError:
+            pass                # a vehicle without the dialect's message: no failsafe lines
 
     async def _watch(self, direct) -> None:
         async for msg in direct.subscribe_message("FAILSAFE_STATUS"):
@@ -84,6 +90,7 @@ class FailsafeWatch:
             fs = failsafe_summary(json.loads(msg.fields_json))
             before = self.latest
             self.latest = fs
+            self._first.set()
             if before is None or _said(before) != _said(fs):
                 if before is not None or fs["action"] != "none" or fs["failures"]:
                     say(f"  failsafe: {failsafe_line(fs)}"

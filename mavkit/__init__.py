@@ -9,4 +9,5 @@ CRC_EXTRA map) come in as arguments.
                    encoder, datagram splitter and decoder (docs/hil-link.md).
 ``mavkit.geo``     the flat-earth NED <-> geodetic conversion and PX4 SITL's
                    default home.
+``mavkit.failures`` the (FAILURE_UNIT, FAILURE_TYPE) pairs the simulator models.
 """

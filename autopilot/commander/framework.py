@@ -22,7 +22,7 @@ failing condition (the action templates are built once per configuration).
 
 from __future__ import annotations
 
-from ..navigator.events import SEVERITY_CRITICAL, SEVERITY_EMERGENCY, SEVERITY_INFO, SEVERITY_WARNING
+from ..navigator.events import SEVERITY_CRITICAL, SEVERITY_EMERGENCY, SEVERITY_WARNING
 from ..navigator.modes import FlightMode
 from .actions import ALTCTL, STAB, Action, Cause, Clear, Options, Takeover
 from .requirements import can_run

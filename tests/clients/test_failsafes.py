@@ -49,6 +49,21 @@ def gcs(port: int):
     return conn
 
 
+def start_with(start_sitl, speed: str = SPEED, record=None, **params):
+    """A SITL, a pymavlink ground station on it, and ``params`` set: (sitl, endpoints, conn)."""
+    sitl, ep = start_sitl(speed=speed, record=record)
+    conn = gcs(ep.gcs_remote[1])
+    for name, value in params.items():
+        set_param(conn, name, value)
+    return sitl, ep, conn
+
+
+async def grpc_healthy(drone) -> None:
+    async for health in drone.telemetry.health():
+        if health.is_global_position_ok and health.is_home_position_ok:
+            return
+
+
 def set_param(conn, name: str, value) -> None:
     """PARAM_SET as PX4 expects it (INT32 byte-wise), waiting for the echo."""
     if isinstance(value, int):
@@ -127,17 +142,11 @@ def test_failure_plugin_grpc_is_refused_while_disabled_then_injects_a_motor_and_
     """MAVSDK's Failure plugin reads SYS_FAILURE_EN when it starts (this MAVSDK does not follow
     later changes), so the parameter is set between two sessions, as a PX4 user does."""
     from mavsdk_grpc.failure import FailureError, FailureResult, FailureType, FailureUnit
-    sitl, ep = start_sitl(speed=SPEED)
-    listener = gcs(ep.gcs_remote[1])
-
-    async def healthy(drone):
-        async for health in drone.telemetry.health():
-            if health.is_global_position_ok and health.is_home_position_ok:
-                return
+    sitl, ep, listener = start_with(start_sitl)
 
     async def refused():
         async with grpc_drone(ep.api_url) as drone:
-            await healthy(drone)
+            await grpc_healthy(drone)
             with pytest.raises(FailureError) as error:
                 await drone.failure.inject(FailureUnit.SYSTEM_MOTOR, FailureType.OFF, 1)
             # DISABLED when MAVSDK had read SYS_FAILURE_EN 0, else the vehicle's DENIED (PX4's)
@@ -146,7 +155,7 @@ def test_failure_plugin_grpc_is_refused_while_disabled_then_injects_a_motor_and_
 
     async def accepted():
         async with grpc_drone(ep.api_url) as drone:
-            await healthy(drone)
+            await grpc_healthy(drone)
             await drone.failure.inject(FailureUnit.SYSTEM_MOTOR, FailureType.OFF, 1)
             await drone.failure.inject(FailureUnit.SENSOR_GPS, FailureType.OFF, 0)
             with pytest.raises(FailureError) as unsupported:
@@ -167,8 +176,7 @@ def test_failure_plugin_grpc_is_refused_while_disabled_then_injects_a_motor_and_
 def test_failure_plugin_native_is_refused_while_disabled_then_injects_a_motor_and_a_gps_failure(start_sitl):
     from mavsdk.asyncio.plugins.failure import FailureAsync, FailureError, FailureResult, FailureType, FailureUnit
     from mavsdk.asyncio.plugins.param import ParamAsync
-    sitl, ep = start_sitl(speed=SPEED)
-    listener = gcs(ep.gcs_remote[1])
+    sitl, ep, listener = start_with(start_sitl)
 
     async def flow():
         async with native_system(ep.api_url) as system:
@@ -194,17 +202,11 @@ def test_failure_plugin_native_is_refused_while_disabled_then_injects_a_motor_an
 def test_mavlink_signal_off_silences_the_vehicle_and_the_datalink_failsafe_brings_it_home(start_sitl, tmp_path):
     from mavsdk_grpc.failure import FailureType, FailureUnit
     record = tmp_path / "truth.csv"
-    sitl, ep = start_sitl(speed=SPEED, record=record)
-    listener = gcs(ep.gcs_remote[1])
-    set_param(listener, "NAV_DLL_ACT", 2)
-    set_param(listener, "COM_DL_LOSS_T", 5)
-    set_param(listener, "SYS_FAILURE_EN", 1)
+    sitl, ep, listener = start_with(start_sitl, record=record, NAV_DLL_ACT=2, COM_DL_LOSS_T=5, SYS_FAILURE_EN=1)
 
     async def flow():
         async with grpc_drone(ep.api_url) as drone:
-            async for health in drone.telemetry.health():
-                if health.is_global_position_ok and health.is_home_position_ok:
-                    break
+            await grpc_healthy(drone)
             await drone.action.arm()
             await drone.action.takeoff()
             await eventually(lambda: first_alt(drone), 30.0, "at the takeoff altitude")
@@ -228,8 +230,7 @@ def test_mavlink_signal_off_silences_the_vehicle_and_the_datalink_failsafe_bring
 # =========================================================================== pymavlink: datalink loss
 
 def test_datalink_loss_lands_after_com_dl_loss_t_and_com_fail_act_t_and_disarms(start_sitl):
-    sitl, ep = start_sitl(speed="5")
-    conn = gcs(ep.gcs_remote[1])
+    sitl, ep, conn = start_with(start_sitl, "5")
     beats = Heartbeats(conn)
     set_param(conn, "NAV_DLL_ACT", 3)
     set_param(conn, "COM_DL_LOSS_T", 5)
@@ -246,8 +247,7 @@ def test_datalink_loss_lands_after_com_dl_loss_t_and_com_fail_act_t_and_disarms(
 
 
 def test_arming_is_refused_while_the_gcs_is_lost_and_allowed_again_when_it_is_back(start_sitl):
-    sitl, ep = start_sitl(speed="5")
-    conn = gcs(ep.gcs_remote[1])
+    sitl, ep, conn = start_with(start_sitl, "5")
     beats = Heartbeats(conn)
     set_param(conn, "NAV_DLL_ACT", 1)
     set_param(conn, "COM_DL_LOSS_T", 5)
@@ -268,9 +268,7 @@ def test_arming_is_refused_while_the_gcs_is_lost_and_allowed_again_when_it_is_ba
 
 def test_world_gps_failure_makes_the_vehicle_descend_and_land(start_sitl):
     """Needs the simulator to apply GPS OFF (ODOMETRY x, y, vx, vy NaN)."""
-    sitl, ep = start_sitl(speed="5")
-    conn = gcs(ep.gcs_remote[1])
-    set_param(conn, "SYS_FAILURE_EN", 1)
+    sitl, ep, conn = start_with(start_sitl, "5", SYS_FAILURE_EN=1)
     take_off(conn, 4.0)
     ack = command(conn, M.MAV_CMD_INJECT_FAILURE, M.FAILURE_UNIT_SENSOR_GPS, M.FAILURE_TYPE_OFF, 0)
     assert ack.result == M.MAV_RESULT_ACCEPTED
@@ -284,9 +282,7 @@ def test_world_gps_failure_makes_the_vehicle_descend_and_land(start_sitl):
 def test_world_motor_failure_takes_the_vehicle_down(start_sitl, tmp_path):
     """Needs the simulator to apply MOTOR OFF (that rotor gives no thrust)."""
     record = tmp_path / "truth.csv"
-    sitl, ep = start_sitl(speed="5", record=record)
-    conn = gcs(ep.gcs_remote[1])
-    set_param(conn, "SYS_FAILURE_EN", 1)
+    sitl, ep, conn = start_with(start_sitl, "5", record, SYS_FAILURE_EN=1)
     take_off(conn, 5.0)
     ack = command(conn, M.MAV_CMD_INJECT_FAILURE, M.FAILURE_UNIT_SYSTEM_MOTOR, M.FAILURE_TYPE_OFF, 1)
     assert ack.result == M.MAV_RESULT_ACCEPTED
@@ -298,11 +294,7 @@ def test_world_motor_failure_takes_the_vehicle_down(start_sitl, tmp_path):
 
 def test_world_low_battery_lands_at_critical_and_refuses_to_arm(start_sitl):
     """Needs the simulated battery (BATTERY_STATUS from the simulator, SIM_BAT_*)."""
-    sitl, ep = start_sitl(speed="5")
-    conn = gcs(ep.gcs_remote[1])
-    set_param(conn, "COM_LOW_BAT_ACT", 2)
-    set_param(conn, "SIM_BAT_DRAIN", 40.0)
-    set_param(conn, "SIM_BAT_MIN_PCT", 4.0)
+    sitl, ep, conn = start_with(start_sitl, "5", COM_LOW_BAT_ACT=2, SIM_BAT_DRAIN=40.0, SIM_BAT_MIN_PCT=4.0)
     take_off(conn)
     critical, texts = texts_until(conn, "BATTERY_STATUS",
                                   lambda m: m.charge_state >= M.MAV_BATTERY_CHARGE_STATE_CRITICAL, 60,
@@ -323,11 +315,8 @@ def test_world_a_mission_with_a_draining_battery_returns_home_when_critical(star
 
     from .mavsdk_support import offset_latlon
     record = tmp_path / "truth.csv"
-    sitl, ep = start_sitl(speed=SPEED, record=record)
-    conn = gcs(ep.gcs_remote[1])
-    set_param(conn, "COM_LOW_BAT_ACT", 3)
-    set_param(conn, "SIM_BAT_DRAIN", 40.0)
-    set_param(conn, "SIM_BAT_MIN_PCT", 6.0)
+    sitl, ep, conn = start_with(start_sitl, SPEED, record, COM_LOW_BAT_ACT=3, SIM_BAT_DRAIN=40.0,
+                                SIM_BAT_MIN_PCT=6.0)
     far = [offset_latlon(40.0 * k, 0.0) for k in range(1, 6)]
 
     def item(lat, lon):
@@ -337,9 +326,7 @@ def test_world_a_mission_with_a_draining_battery_returns_home_when_critical(star
 
     async def flow():
         async with grpc_drone(ep.api_url) as drone:
-            async for health in drone.telemetry.health():
-                if health.is_global_position_ok and health.is_home_position_ok:
-                    break
+            await grpc_healthy(drone)
             await drone.mission.upload_mission(MissionPlan([item(*p) for p in far]))
             await drone.action.arm()
             await drone.mission.start_mission()

@@ -177,3 +177,17 @@ def test_a_mode_change_takes_over_during_the_com_fail_act_t_hold():
     assert s.vehicle.return_to_launch() is None           # and the user may still choose Return
     s.step()
     assert s.vehicle.mode is RETURN
+
+
+def test_after_a_landing_the_users_mode_falls_back_so_that_rearming_does_not_take_off():
+    """PX4's UserModeIntention::onDisarm: Land, Return, Descend and Takeoff are not kept."""
+    s = SimVehicle()
+    s.take_off()
+    assert s.vehicle.land() is None
+    assert s.run(30.0, until=landed_and_disarmed)
+    s.step()
+    assert s.vehicle.user_mode is HOLD and s.vehicle.mode is HOLD
+    s.max_height_m = 0.0
+    assert s.vehicle.arm() is None
+    s.run(2.0)
+    assert s.max_height_m < 0.5 and s.vehicle.armed      # armed on the ground: no climb to MIS_TAKEOFF_ALT

@@ -95,6 +95,10 @@ def test_status_and_fly_show_an_active_failsafe_and_the_injected_failures(vehicl
     for name, value in (("NAV_DLL_ACT", 2), ("COM_DL_LOSS_T", 5), ("SYS_FAILURE_EN", 1)):
         L.conn.mav.param_set_send(1, 1, name.encode(), int32_to_float(value), sp.MAV_PARAM_TYPE_INT32)
     L.conn.mav.param_set_send(1, 1, b"RTL_RETURN_ALT", 100.0, sp.MAV_PARAM_TYPE_REAL32)   # a long Return
+    deadline = time.monotonic() + 10
+    while not L.seen("PARAM_VALUE", lambda m: m.param_id == "SYS_FAILURE_EN"):
+        assert time.monotonic() < deadline, "no SYS_FAILURE_EN echo"
+        time.sleep(0.05)
     L.conn.mav.command_long_send(1, 1, sp.MAV_CMD_INJECT_FAILURE, 0, sp.FAILURE_UNIT_SYSTEM_MOTOR,
                                  sp.FAILURE_TYPE_WRONG, 2, 0, 0, 0, 0)
     p = sectorpilot("fly", "takeoff", "--alt", "3", *c)

@@ -7,9 +7,9 @@ import pytest
 
 from autopilot.core import Loop, SectorReport, Status
 from autopilot.mavlink.dialect import mavlink as mav
-from autopilot.mavlink.translate import (actuator_controls, euler_to_quaternion, geodetic_to_ned,
-                                         ned_to_geodetic, quaternion_to_euler, sector_mirror,
-                                         sector_status_fields)
+from autopilot.mavlink.translate import (actuator_controls, battery_reading, euler_to_quaternion,
+                                         geodetic_to_ned, ned_to_geodetic, quaternion_to_euler,
+                                         sector_mirror, sector_status_fields)
 from mavkit.geo import PX4_SITL_HOME
 
 HOME = PX4_SITL_HOME
@@ -27,6 +27,14 @@ def test_geodetic_round_trip_and_scale():
     assert alt == pytest.approx(508.0)
     assert (lat - HOME[0]) * 111_319.5 == pytest.approx(100.0, rel=1e-3)
     np.testing.assert_allclose(geodetic_to_ned(lat, lon, alt, HOME), (100.0, -50.0, -20.0), atol=1e-6)
+
+
+def test_the_simulators_battery_status_becomes_a_reading_with_unknowns_as_none():
+    cells = [15_200] + [65535] * 9
+    r = battery_reading(mav.MAVLink_battery_status_message(0, 0, 1, 32767, cells, 850, 120, -1, 42, 0, 0))
+    assert (r.voltage_V, r.current_A, r.consumed_mAh, r.remaining) == pytest.approx((15.2, 8.5, 120.0, 0.42))
+    r = battery_reading(mav.MAVLink_battery_status_message(0, 0, 1, 32767, [65535] * 10, -1, -1, -1, -1, 0, 0))
+    assert r == (None, None, None, None)
 
 
 def test_actuator_controls_are_normalised_and_clamped():

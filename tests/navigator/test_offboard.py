@@ -1,4 +1,4 @@
-"""Offboard: frames, the setpoint stream, yaw rate, loss -> HOLD, from the ground."""
+"""Offboard: frames, the setpoint stream, yaw rate, stale setpoints (the commander acts), from the ground."""
 
 import math
 
@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from autopilot.core import PositionSetpoint, VehicleState, VelocitySetpoint
-from autopilot.navigator import FlightMode, ModeChanged, OffboardSetpoint, StatusText
+from autopilot.navigator import FlightMode, ModeChanged, OffboardSetpoint
 from autopilot.navigator import offboard as ob
 
 from .kinematic import KinematicFlight
