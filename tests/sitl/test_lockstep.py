@@ -86,6 +86,7 @@ def test_hover_and_step_in_lockstep_with_sector_status_for_every_loop(start_sitl
     seen = {}
     deadline = time.monotonic() + 3.0
     while time.monotonic() < deadline:
+        goto(stock, 1.0, 0.0, -1.0)                     # keep offboard alive (its loss returns home)
         m = custom.recv_match(type="SECTOR_STABILITY_STATUS", blocking=True, timeout=0.5)
         if m is not None:
             seen[m.loop] = m
