@@ -48,6 +48,16 @@ def microseconds(text: str) -> int:
     return value
 
 
+def assignment(text: str) -> tuple[str, float]:
+    name, eq, raw = text.partition("=")
+    try:
+        if eq:
+            return name.strip().upper(), float(raw)
+    except ValueError:
+        pass
+    raise argparse.ArgumentTypeError(f"expected NAME=VALUE with a number, got {text!r}")
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="python -m autopilot", description=__doc__.split("\n\n")[0])
     p.add_argument("--airframe", default="starmac", help="starmac, hummingbird or a TOML file")
@@ -69,6 +79,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="poll the simulator this long before blocking; for --speed max with the "
                         "simulator on another core (default 0)")
     p.add_argument("--flight", help="fly a scripted flight from the first sample: paper, hifreq or a CSV")
+    p.add_argument("--param", type=assignment, action="append", default=[], metavar="NAME=VALUE",
+                   help="a parameter's value from the start (repeatable), e.g. SIM_BAT_DRAIN=120: "
+                        "the simulator's SIM_* go to the simulator at its first sample")
     return p
 
 
@@ -76,7 +89,7 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     from .flights import FlightError, load_flight
     from .mavlink.node import AutopilotNode, NodeConfig
-    from .params import ParamStore
+    from .params import ParamError, ParamStore
     from .vehicle import Vehicle
 
     i = args.instance
@@ -85,6 +98,13 @@ def main(argv: list[str] | None = None) -> int:
         flight = load_flight(args.flight) if args.flight else None
     except (AirframeError, FlightError) as exc:
         print(f"autopilot: error: {exc}", file=sys.stderr)
+        return 2
+    params = ParamStore(airframe)
+    try:
+        for name, value in args.param:
+            params.set(name, value)
+    except ParamError as exc:
+        print(f"autopilot: error: --param: {exc}", file=sys.stderr)
         return 2
     sysid = args.sysid if args.sysid is not None else 1 + i
     if not 1 <= sysid <= 255 or not 1 <= args.compid <= 255:
@@ -99,7 +119,7 @@ def main(argv: list[str] | None = None) -> int:
                         compid=args.compid, home=args.home, log_dir=args.log_dir, instance=i,
                         identity=args.autopilot, busy_poll_s=args.busy_poll_us * 1e-6)
     try:
-        node = AutopilotNode(Vehicle(ParamStore(airframe), flight, sysid, args.home), config)
+        node = AutopilotNode(Vehicle(params, flight, sysid, args.home), config)
     except OSError as exc:
         print(f"autopilot: error: cannot open links: {exc}", file=sys.stderr)
         return 2

@@ -12,24 +12,27 @@ events, state, and what to tell the simulator (:meth:`Vehicle.take_world_message
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from mavkit.geo import PX4_SITL_HOME
 
 from .commander import Action, BatteryReading, Commander, CommanderConfig, Failure, Verdict
-from .commander.failures import TYPE_OFF, UNIT_MAVLINK_SIGNAL, LOCAL_UNITS
+from .commander.failures import LOCAL_UNITS, TYPE_OFF, UNIT_MAVLINK_SIGNAL, UNIT_RC_SIGNAL
 from .commander.requirements import PREVENTS_ARMING
-from .core import (ControlOutput, FlightController, Loop, PositionSetpoint, SectorReport, Status,
-                   VehicleState, corollary1)
+from .core import (ControlOutput, FlightController, Loop, PositionRateSetpoint, PositionSetpoint,
+                   SectorReport, Status, VehicleState, corollary1)
 from .flights import Flight, start_at_hover
+from .geofence import Geofence, GeofenceConfig
 from .navigator.config import NavigatorConfig
 from .navigator.events import LandedState, MissionState, NavEvent, StatusText
+from .navigator.manual import RC_IN_MODES_WITH_MAVLINK, ManualConfig, sticks_from_manual_control
 from .navigator.mission_items import MissionItem
 from .navigator.modes import MODES, FlightMode, mode_info
 from .navigator.navigator import Navigator
 from .navigator.offboard import OffboardSetpoint
+from .navigator.speed import navigator_speed_m_s
 from .params import ParamStore
 from .params.definitions import SIM_PREFIX
 from .state_source import ALL_VALID, Validity
@@ -37,7 +40,8 @@ from .state_source import ALL_VALID, Validity
 SEVERITY_CRITICAL, SEVERITY_WARNING, SEVERITY_INFO = 2, 4, 6
 LOOP_NAMES = ("angular momentum (k_yw)", "attitude (k_eta)", "velocity (k_vI)", "position (k_zeta)")
 GAIN_LOOPS = {"ATT_K_YW": Loop.ANGULAR_MOMENTUM, "ATT_K_ETA": Loop.ATTITUDE,
-              "POS_K_VI": Loop.VELOCITY, "POS_K_ZETA": Loop.POSITION}
+              "POS_K_VI": Loop.VELOCITY, "POS_K_ZETA": Loop.POSITION,
+              "MPC_XY_P": Loop.POSITION}          # PX4's name for POS_K_ZETA
 FLYING = (LandedState.IN_AIR, LandedState.TAKEOFF, LandedState.LANDING)
 _NOT_AFTER_DISARM = PREVENTS_ARMING | {FlightMode.TAKEOFF}
 """User modes not kept after a disarm (PX4: modes that prevent arming, and takeoff)."""
@@ -71,12 +75,13 @@ class Vehicle:
         self.controller = FlightController(self.config)
         self.monitor = params.stability_monitor()
         self.navigator = Navigator(self._navigator_config(), origin=home)
+        self.geofence = Geofence(self.params.build(GeofenceConfig), origin=home)
+        self.navigator.configure_manual(self._manual_config())
         self.commander = Commander(params.build(CommanderConfig),
                                    [self.monitor.loops[loop] for loop in Loop],
                                    [self.controller.gains[loop] for loop in Loop])
         self.user_mode = FlightMode.HOLD        # PX4's user intended mode
         self.valid: Validity = ALL_VALID
-        self.manual_control_s: float | None = None     # time of the last manual-control input
         self.world_messages: list = []          # for the simulator: Failure, (SIM_* name, value)
         self.mission_items: list[MissionItem] = []
         self.armed = False
@@ -91,10 +96,14 @@ class Vehicle:
         self._unfinished_dt_s: float | None = None
         self._user_mode_updated = False
         self._mode_after_disarm = FlightMode.HOLD
+        self._failsafe_action = Action.NONE     # the commander's action in the last step
         self._controlled = False
 
     def _navigator_config(self) -> NavigatorConfig:
-        return self.params.build(NavigatorConfig, velocity_tau_s=self.config.m_kg / self.config.k_vI)
+        return replace(self.params.build(NavigatorConfig), velocity_tau_s=self.config.m_kg / self.config.k_vI)
+
+    def _manual_config(self) -> ManualConfig:
+        return replace(self.params.build(ManualConfig), collective_max_N=4.0 * self.config.Tmax_N)
 
     # -- lockstep ---------------------------------------------------------------------------
     def on_sensors(self, time_us: int, state: VehicleState, valid: Validity = ALL_VALID) -> np.ndarray | None:
@@ -133,7 +142,7 @@ class Vehicle:
         if dt is None:
             return
         if self._controlled:                # the control law ran: self.output is this step's
-            self.monitor.update(self.output.signals)
+            self.monitor.update(self.output.signals, self.output.closed_loops)
 
     def _control(self, t_s: float, state: VehicleState) -> np.ndarray | None:
         self._controlled = False
@@ -157,7 +166,7 @@ class Vehicle:
             return None
         if self.commander.terminated:
             return np.zeros(4)                  # flight termination: the motors stop
-        self.output = self.controller.step(state, nav.setpoint, self._speed_limit(nav.speed_limit_m_s))
+        self.output = self.controller.step(state, nav.setpoint, self._speed_limit(nav))
         self._controlled = True
         return self.output.thrust_cmd_N
 
@@ -165,17 +174,22 @@ class Vehicle:
         """The commander's verdict this step: the mode to fly, imposed on the navigator."""
         nav = self.navigator
         c = self.commander
-        mc = self.manual_control_s
         nav_mode = c.update(t_s, self.armed, self.user_mode, self._user_mode_updated, self.valid,
-                            nav.offboard_fresh(t_s), None if mc is None else t_s - mc,
+                            nav.offboard_fresh(t_s), nav.manual.age_s(t_s),
                             self.geofence_breach(), nav.mission.total > 0,
                             nav.mission_state is MissionState.COMPLETE)
         self._user_mode_updated = False
         self.user_mode = c.user_mode
         if c.notices:
             self.events += [Event(severity, text) for severity, text in c.take_notices()]
-        if c.action is Action.DISARM and self.armed:
+        action = c.action
+        if action is Action.DISARM and self.armed:
             self._disarm("Disarmed by failsafe")
+        if action is not self._failsafe_action:
+            self._failsafe_action = action
+            if action > Action.WARN:                # a failsafe begins: its mode starts afresh
+                nav.impose(nav_mode, restart=True)
+                return nav_mode
         if nav_mode is not nav.mode:
             nav.impose(nav_mode)
         return nav_mode
@@ -186,10 +200,17 @@ class Vehicle:
         if self.user_mode not in _NOT_AFTER_DISARM:
             self._mode_after_disarm = self.user_mode
 
-    def _speed_limit(self, speed_m_s: float | None) -> float | None:
-        """The rate limiter's speed this step: the navigator's (MPC_XY_CRUISE, DO_CHANGE_SPEED),
-        never above the paper's SP_V_MAX (None: SP_V_MAX)."""
-        return None if speed_m_s is None else min(speed_m_s, self.config.v_max_m_s)
+    def _speed_limit(self, nav) -> float | None:
+        """The rate limiter's speed this step: the navigator's speeds (MPC_XY_CRUISE or
+        DO_CHANGE_SPEED up to MPC_XY_VEL_MAX, MPC_Z_VEL_MAX_UP/DN) along the line from the
+        limiter's point to the setpoint (:mod:`.navigator.speed`); None (SP_V_MAX, the
+        paper's v_max) where no navigator speed applies (offboard)."""
+        if isinstance(nav.setpoint, PositionRateSetpoint):
+            return self.navigator.config.xy_vel_max_m_s    # the sticks' own limits apply (manual.py)
+        if not isinstance(nav.setpoint, PositionSetpoint):
+            return None
+        delta = np.subtract(nav.setpoint.zeta_s_ned_m, self.controller.conditioner.rate_limiter.value)
+        return navigator_speed_m_s(self.navigator.config, nav.speed_limit_m_s, delta)
 
     def _start_flight(self, state: VehicleState) -> None:
         """A scripted flight starts airborne and armed, exactly as `sectorpilot verify` does."""
@@ -201,10 +222,14 @@ class Vehicle:
         self.armed = False
         self.output = None
         self.time_us = None
+        rally = self.navigator.rally_points
         self.navigator = Navigator(self.navigator.config, self.origin)
+        self.navigator.configure_manual(self._manual_config())
         if self.mission_items:
             self.navigator.set_mission(self.mission_items)
+        self.navigator.set_rally_points(rally)
         self.commander.reset()
+        self._failsafe_action = Action.NONE
         self.user_mode, self._user_mode_updated = FlightMode.HOLD, False
         self.events.append(Event(SEVERITY_WARNING, "Simulator restarted (time went backwards): disarmed"))
         self.push_sim_params()
@@ -272,6 +297,11 @@ class Vehicle:
         return float(self.state.eta_rad[2]) if self.state is not None else 0.0
 
     @property
+    def thrust_cmd_N(self) -> np.ndarray | None:
+        """The rotor thrust commands of the last step (None while disarmed)."""
+        return self._thrust_cmd_N
+
+    @property
     def throttle_fraction(self) -> float:
         if self._thrust_cmd_N is None:
             return 0.0
@@ -286,6 +316,15 @@ class Vehicle:
     def available_modes():
         return MODES
 
+    def manual_control_age(self, t_s: float) -> float | None:
+        """Seconds of simulation time since the last stick input (None: none yet)."""
+        return self.navigator.manual.age_s(t_s)
+
+    @property
+    def manual_control_s(self) -> float | None:
+        """Simulation time of the last stick input (None: none yet)."""
+        return self.navigator.manual.received_s
+
     # -- commands (None: accepted, else the reason it was refused) --------------------------------
     def refuse(self, reason: str) -> None:
         self.events.append(Event(SEVERITY_WARNING, reason))
@@ -296,14 +335,16 @@ class Vehicle:
         if not force and not self.armable:
             return "Arming denied: sensors unhealthy (no simulator data)"
         if not force:
-            refused = self.commander.prearm_failure(self.user_mode)
-            if refused is not None:
+            refused = (self.commander.prearm_failure(self.user_mode)
+                       or self.navigator.arming_refusal((self.time_us or 0) * 1e-6))
+            if refused:
                 return refused
         if self.state is not None:
             on_ground = self.navigator.landed_state not in FLYING
             self.controller.reset(self.state, rotor_thrust_N=0.0 if on_ground else self.config.hover_thrust_N / 4)
         self.monitor.reset()
         self._statuses = None
+        self.output = None                  # no loop closed until the first step
         self.armed = True
         self.events.append(Event(SEVERITY_INFO, "Armed"))
         return None
@@ -380,6 +421,35 @@ class Vehicle:
                 self._user_mode_changed()
         return refused
 
+    def set_fence(self, items: list[MissionItem]) -> str | None:
+        """A complete fence upload ([] clears it), or why it is refused (nothing changes)."""
+        flying = self.state is not None and self.navigator.landed_state in FLYING
+        return self.geofence.set_items(items, self.navigator.home.ned_m,
+                                       self.state.zeta_ned_m if flying else None)
+
+    def set_rally_points(self, items: list[MissionItem]) -> str | None:
+        return self.navigator.set_rally_points(items)
+
+    def geofence_breach(self) -> str | None:
+        """Why the vehicle breaches its geofence now (GF_MAX_HOR_DIST, GF_MAX_VER_DIST, the
+        uploaded areas; judged on the current position), or None; always None with GF_ACTION
+        0 or before the first sensor sample. A breach that starts or ends queues a STATUSTEXT
+        (CRITICAL "Geofence breached: <reason>", INFO "Geofence: inside again")."""
+        if self.state is None:
+            return None
+        reason, news = self.geofence.check(self.state.zeta_ned_m, self.navigator.home.ned_m)
+        if news is not None:
+            self.events.append(Event(news.severity, news.text))
+        return reason
+
+    def manual_control(self, x: int, y: int, z: int, r: int) -> None:
+        """MANUAL_CONTROL's axes (PX4's ranges, z 0..1000), now; ignored unless
+        COM_RC_IN_MODE takes stick input from MAVLink (1, 2, 3), and while an RC_SIGNAL OFF
+        failure is injected (the sticks age into the RC-loss failsafe)."""
+        if (int(self.params.get("COM_RC_IN_MODE")) in RC_IN_MODES_WITH_MAVLINK
+                and self.commander.failures.active(UNIT_RC_SIGNAL) != TYPE_OFF):
+            self.navigator.manual_input((self.time_us or 0) * 1e-6, sticks_from_manual_control(x, y, z, r))
+
     def offboard_setpoint(self, sp: OffboardSetpoint) -> None:
         t_s = (self.time_us or 0) * 1e-6
         refused = self.navigator.offboard_setpoint(t_s, sp)
@@ -407,6 +477,8 @@ class Vehicle:
         self.controller.configure(self.config)
         self.monitor.configure(*self.params.monitor_settings())
         self.navigator.configure(self._navigator_config())
+        self.geofence.configure(self.params.build(GeofenceConfig))
+        self.navigator.configure_manual(self._manual_config())
         self.commander.configure(self.params.build(CommanderConfig))
         self.commander.set_gains([self.controller.gains[loop] for loop in Loop])
         if name.startswith(SIM_PREFIX):
@@ -446,15 +518,15 @@ class Vehicle:
         """The simulator's BATTERY_STATUS, in the datagram of the step at ``time_us``."""
         self.commander.battery_status(time_us * 1e-6, reading)
 
-    def geofence_breach(self) -> str | None:
-        """Why the vehicle is outside its geofence now, or None (the geofence work fills it in)."""
-        return None
 
     # -- monitor ----------------------------------------------------------------------------
     @property
     def running_loops(self) -> frozenset[Loop]:
-        """The loops the control law closes now (all four while armed, none disarmed)."""
-        return frozenset(Loop) if self.armed else frozenset()
+        """The loops the control law closed in the last step (none disarmed): all four on a
+        position setpoint, fewer in the manual and attitude modes (docs/control-law.md)."""
+        if not self.armed or self.output is None:
+            return frozenset()
+        return self.output.closed_loops
 
     def sector_reports(self) -> tuple[SectorReport, ...]:
         """The four loops' reports (IDLE for a loop that is not running); queues a STATUSTEXT

@@ -209,9 +209,21 @@ def _verdict_lines(report: Report) -> list[str]:
     return lines
 
 
+def md_row(cells) -> str:
+    """One Markdown table row."""
+    return "| " + " | ".join(cells) + " |"
+
+
+def figure_html(path: Path) -> str:
+    """A PNG embedded in the page (base64), with its file name as the caption."""
+    data = base64.b64encode(Path(path).read_bytes()).decode("ascii")
+    e = html.escape
+    return (f'<figure><img alt="{e(Path(path).stem)}" src="data:image/png;base64,{data}">'
+            f"<figcaption>{e(Path(path).name)}</figcaption></figure>")
+
+
 def to_markdown(report: Report, figure_dir: Path | None = None) -> str:
-    def row(cells):
-        return "| " + " | ".join(cells) + " |"
+    row = md_row
     out = [f"# {report.title}", ""]
     out += [f"- {k}: {v}" for k, v in report.facts] + [""]
     source = ("each loop's final SECTOR_STABILITY_STATUS" if report.kind == "tlog" else "the verify JSON")
@@ -271,18 +283,19 @@ def to_html(report: Report) -> str:
                      "was unstable.</p>")
     if report.figures:
         parts.append("<h2>Figures</h2>")
-        for path in report.figures:
-            data = base64.b64encode(Path(path).read_bytes()).decode("ascii")
-            parts.append(f'<figure><img alt="{e(Path(path).stem)}" src="data:image/png;base64,{data}">'
-                         f"<figcaption>{e(Path(path).name)}</figcaption></figure>")
+        parts += [figure_html(path) for path in report.figures]
     parts.append("</body></html>")
     return "\n".join(parts) + "\n"
 
 
+def write_pages(out_dir: Path, markdown: str, page: str) -> list[Path]:
+    """report.md and report.html in ``out_dir`` (next to the figures)."""
+    paths = [Path(out_dir) / "report.md", Path(out_dir) / "report.html"]
+    paths[0].write_text(markdown + "\n", encoding="utf-8")
+    paths[1].write_text(page, encoding="utf-8")
+    return paths
+
+
 def write_report(report: Report, out_dir: Path) -> list[Path]:
     """report.md and report.html in ``out_dir`` (next to the figures)."""
-    out_dir = Path(out_dir)
-    md, page = out_dir / "report.md", out_dir / "report.html"
-    md.write_text(to_markdown(report, out_dir) + "\n", encoding="utf-8")
-    page.write_text(to_html(report), encoding="utf-8")
-    return [md, page]
+    return write_pages(out_dir, to_markdown(report, Path(out_dir)), to_html(report))

@@ -183,13 +183,12 @@ def from_battery_warning(value: int, warning: int) -> Options:
     return Options(Action.NONE)
 
 
-def from_offboard_loss_act(value: int) -> tuple[Action, FlightMode | str | None]:
+def from_offboard_loss_act(value: int) -> tuple[Action, FlightMode | None]:
     """Failsafe::fromOffboardLossActParam (COM_OBL_RC_ACT): the action and the mode the
-    fallback checks continue with (None for Disarm). Altitude and Stabilized are manual
-    modes this vehicle does not fly: they are named by string and never can run."""
+    fallback checks continue with (None for Disarm)."""
     return {
-        OBL_ALTITUDE: (Action.FALLBACK_ALTCTRL, ALTCTL),
-        OBL_STABILIZED: (Action.FALLBACK_STAB, STAB),
+        OBL_ALTITUDE: (Action.FALLBACK_ALTCTRL, FlightMode.ALTITUDE),
+        OBL_STABILIZED: (Action.FALLBACK_STAB, FlightMode.STABILIZED),
         OBL_RETURN: (Action.RTL, FlightMode.RETURN),
         OBL_LAND: (Action.LAND, FlightMode.LAND),
         OBL_HOLD: (Action.HOLD, FlightMode.HOLD),
@@ -210,18 +209,14 @@ def from_sec_fs_act(value: int) -> Options:
     return Options(Action.NONE, cause=cause)
 
 
-ALTCTL, STAB = "Altitude", "Stabilized"
-"""PX4's manual modes the fallbacks name; this vehicle has neither (they never can run)."""
-
-
 def mode_from_action(action: Action, user_mode):
     """FailsafeBase::modeFromAction: the mode an action flies (the user's for the others)."""
     return _MODE_OF_ACTION.get(action, user_mode)
 
 
 _MODE_OF_ACTION = {
-    Action.FALLBACK_POSCTRL: FlightMode.POSITION, Action.FALLBACK_ALTCTRL: ALTCTL,
-    Action.FALLBACK_STAB: STAB, Action.HOLD: FlightMode.HOLD, Action.RTL: FlightMode.RETURN,
+    Action.FALLBACK_POSCTRL: FlightMode.POSITION, Action.FALLBACK_ALTCTRL: FlightMode.ALTITUDE,
+    Action.FALLBACK_STAB: FlightMode.STABILIZED, Action.HOLD: FlightMode.HOLD, Action.RTL: FlightMode.RETURN,
     Action.LAND: FlightMode.LAND, Action.DESCEND: FlightMode.DESCEND,
     Action.TERMINATE: FlightMode.TERMINATION,
 }

@@ -95,7 +95,7 @@ class Commander:
         battery = self.battery
         battery.update(t_s, armed, c.bat_low_thr, c.bat_crit_thr, c.bat_emergen_thr, notices)
         bits = 0
-        invalid = R.NOT_AVAILABLE               # the manual modes this vehicle does not fly
+        invalid = 0
         if valid is not ALL_VALID:
             if not valid.attitude:
                 invalid |= _ATTITUDE
@@ -164,8 +164,7 @@ class Commander:
         return lost
 
     def _geofence(self, reason: str | None) -> None:
-        if reason is not None and reason != self.geofence_reason:
-            self.notices.append((SEVERITY_CRITICAL, f"Geofence: {reason}"))
+        """(The geofence reports a breach that starts or ends itself.)"""
         self.geofence_reason = reason
         self.flags.geofence_breached = reason is not None
 
@@ -207,7 +206,7 @@ class Commander:
 
     def mode_refused(self, mode: FlightMode) -> str | None:
         """PX4's refusal of a mode switch the state cannot support, or None."""
-        if R.can_run(mode, self.flags.invalid & ~(R.MISSION_MISSING | R.OFFBOARD_SIGNAL_LOST | R.NOT_AVAILABLE)):
+        if R.can_run(mode, self.flags.invalid & ~(R.MISSION_MISSING | R.OFFBOARD_SIGNAL_LOST)):
             return None
         return f"Switching to {mode.value} is currently not possible"
 
@@ -226,7 +225,7 @@ class Commander:
             return "Preflight Fail: Vehicle outside geofence"
         if f.sector_violated and c.sec_fs_act != A.SEC_OFF:
             return "Preflight Fail: sector stability violated"
-        why = R.why_not(user_mode, f.invalid & ~(R.MISSION_MISSING | R.OFFBOARD_SIGNAL_LOST | R.NOT_AVAILABLE))
+        why = R.why_not(user_mode, f.invalid & ~(R.MISSION_MISSING | R.OFFBOARD_SIGNAL_LOST))
         return None if why is None else f"Preflight Fail: {why}"
 
     def take_notices(self) -> list[tuple[int, str]]:

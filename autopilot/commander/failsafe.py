@@ -157,9 +157,9 @@ class Failsafe(Framework):
             if action is Action.DISARM:
                 return action
         if user_mode is FlightMode.POSITION and not can_run(user_mode, invalid):
-            action, user_mode = Action.FALLBACK_ALTCTRL, A.ALTCTL
-        if user_mode is A.ALTCTL and not can_run(user_mode, invalid):
-            action, user_mode = Action.FALLBACK_STAB, A.STAB
+            action, user_mode = Action.FALLBACK_ALTCTRL, FlightMode.ALTITUDE
+        if user_mode is FlightMode.ALTITUDE and not can_run(user_mode, invalid):
+            action, user_mode = Action.FALLBACK_STAB, FlightMode.STABILIZED
         if f.manual_control_lost and action in _MANUAL_FALLBACKS:
             action = self._rc.action
         if not can_run(user_mode, invalid):

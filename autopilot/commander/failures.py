@@ -15,23 +15,16 @@ from typing import NamedTuple
 
 from mavkit import failures as world
 
-UNIT_RC_SIGNAL, UNIT_MAVLINK_SIGNAL = 104, 105
+UNIT_RC_SIGNAL, UNIT_MAVLINK_SIGNAL = 104, 105     # FAILURE_UNIT_SYSTEM_RC_SIGNAL, _MAVLINK_SIGNAL
 TYPE_OK, TYPE_OFF = world.OK, world.OFF
 LOCAL_UNITS = frozenset({UNIT_RC_SIGNAL, UNIT_MAVLINK_SIGNAL})
-LOCAL_SUPPORTED = frozenset((unit, kind) for unit in LOCAL_UNITS for kind in (TYPE_OK, TYPE_OFF))
-
-UNIT_NAMES = {0: "gyro", 1: "accel", 2: "mag", 3: "baro", 4: "gps", 5: "optical_flow", 6: "vio",
-              7: "distance_sensor", 8: "airspeed", 100: "battery", 101: "motor", 102: "servo",
-              103: "avoidance", 104: "rc_signal", 105: "mavlink_signal"}
-TYPE_NAMES = {0: "ok", 1: "off", 2: "stuck", 3: "garbage", 4: "wrong", 5: "slow", 6: "delayed",
-              7: "intermittent"}
-"""PX4's names (the shell's ``failure <component> <type>``)."""
+"""The autopilot's own units (its links): OK and OFF, instance 0 or 1."""
 
 
 class Verdict(enum.Enum):
     ACCEPTED = "accepted"
-    DENIED = "denied"               # SYS_FAILURE_EN is 0 (PX4's answer), or a bad instance
-    UNSUPPORTED = "unsupported"     # not a combination anyone models
+    DENIED = "denied"               # SYS_FAILURE_EN is 0 (PX4's answer)
+    UNSUPPORTED = "unsupported"     # not a failure anyone models (unit, type or instance)
 
 
 class Failure(NamedTuple):
@@ -41,8 +34,8 @@ class Failure(NamedTuple):
 
     @property
     def label(self) -> str:
-        unit = UNIT_NAMES.get(self.unit, str(self.unit))
-        kind = TYPE_NAMES.get(self.type, str(self.type))
+        unit = world.UNIT_NAMES.get(self.unit, str(self.unit))
+        kind = world.TYPE_NAMES.get(self.type, str(self.type))
         return f"{unit}{'' if self.instance == 0 else f' {self.instance}'} {kind}"
 
 
@@ -63,10 +56,12 @@ class InjectedFailures:
     def verdict(self, failure: Failure, enabled: bool) -> Verdict:
         if not enabled:
             return Verdict.DENIED
-        key = (failure.unit, failure.type)
-        if key in LOCAL_SUPPORTED or world.is_supported(*key):
-            return Verdict.ACCEPTED
-        return Verdict.UNSUPPORTED
+        unit, kind, instance = failure
+        if unit in LOCAL_UNITS:
+            supported = kind in (TYPE_OK, TYPE_OFF) and instance <= 1
+        else:
+            supported = world.simulated(unit, kind, instance)
+        return Verdict.ACCEPTED if supported else Verdict.UNSUPPORTED
 
     def apply(self, failure: Failure) -> None:
         unit, instance = failure.unit, failure.instance

@@ -24,7 +24,7 @@ from __future__ import annotations
 
 from ..navigator.events import SEVERITY_CRITICAL, SEVERITY_EMERGENCY, SEVERITY_WARNING
 from ..navigator.modes import FlightMode
-from .actions import ALTCTL, STAB, Action, Cause, Clear, Options, Takeover
+from .actions import Action, Cause, Clear, Options, Takeover
 from .requirements import can_run
 
 
@@ -34,8 +34,8 @@ _DELAYABLE = frozenset({Action.FALLBACK_POSCTRL, Action.FALLBACK_ALTCTRL, Action
 
 _TAKEOVER_ACTIONS = frozenset({Action.HOLD, Action.RTL, Action.LAND, Action.DESCEND})
 
-_FALLBACK_CHAIN = ((Action.FALLBACK_POSCTRL, FlightMode.POSITION), (Action.FALLBACK_ALTCTRL, ALTCTL),
-                   (Action.FALLBACK_STAB, STAB), (Action.HOLD, FlightMode.HOLD),
+_FALLBACK_CHAIN = ((Action.FALLBACK_POSCTRL, FlightMode.POSITION), (Action.FALLBACK_ALTCTRL, FlightMode.ALTITUDE),
+                   (Action.FALLBACK_STAB, FlightMode.STABILIZED), (Action.HOLD, FlightMode.HOLD),
                    (Action.RTL, FlightMode.RETURN), (Action.LAND, FlightMode.LAND),
                    (Action.DESCEND, FlightMode.DESCEND))
 _CHAIN_START = {action: i for i, (action, _) in enumerate(_FALLBACK_CHAIN)}

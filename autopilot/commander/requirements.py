@@ -9,7 +9,6 @@ RC-loss failsafe, as in PX4 (``modeCanRun`` ignores it too).
 from __future__ import annotations
 
 from ..navigator.modes import FlightMode
-from .actions import ALTCTL, STAB
 
 INVALID_ANGULAR_VELOCITY = 1 << 0
 INVALID_ATTITUDE = 1 << 1
@@ -20,13 +19,14 @@ INVALID_LOCAL_ALTITUDE = 1 << 5
 MISSION_MISSING = 1 << 6
 OFFBOARD_SIGNAL_LOST = 1 << 7
 HOME_POSITION_INVALID = 1 << 8
-NOT_AVAILABLE = 1 << 9          # mode_req_other: a mode this vehicle does not fly
 
 _ATT = INVALID_ANGULAR_VELOCITY | INVALID_ATTITUDE
 _POSITION = INVALID_LOCAL_POSITION | INVALID_GLOBAL_POSITION
 
 REQUIREMENTS: dict = {
     FlightMode.POSITION: _ATT | INVALID_LOCAL_ALTITUDE | INVALID_LOCAL_POSITION_RELAXED,
+    FlightMode.ALTITUDE: _ATT | INVALID_LOCAL_ALTITUDE,
+    FlightMode.STABILIZED: _ATT,
     FlightMode.HOLD: _ATT | _POSITION | INVALID_LOCAL_ALTITUDE,
     FlightMode.MISSION: _ATT | _POSITION | INVALID_LOCAL_ALTITUDE | MISSION_MISSING,
     FlightMode.RETURN: _ATT | _POSITION | INVALID_LOCAL_ALTITUDE | HOME_POSITION_INVALID,
@@ -35,8 +35,6 @@ REQUIREMENTS: dict = {
     FlightMode.DESCEND: _ATT,
     FlightMode.OFFBOARD: _ATT | OFFBOARD_SIGNAL_LOST,
     FlightMode.TERMINATION: 0,
-    ALTCTL: NOT_AVAILABLE,
-    STAB: NOT_AVAILABLE,
 }
 """Per mode, the invalid flags that stop it (the mode_req_* bits of PX4)."""
 

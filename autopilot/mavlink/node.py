@@ -24,6 +24,7 @@ from time import perf_counter
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from mavkit import sim_params
 from mavkit.frames import FrameDecoder, FrameEncoder
 from mavkit.geo import PX4_SITL_HOME
 
@@ -36,9 +37,9 @@ from ..vehicle import Vehicle
 from .dialect import mavlink as mav
 from .handlers import GcsHandlers
 from .links import Address, TlogWriter, UdpLink
-from .mission_protocol import MissionProtocol
+from .mission_protocol import MissionProtocol, MissionStore
 from .param_protocol import ParamProtocol
-from .telemetry import DEFAULT_RATES_HZ, Scheduler, VehicleTelemetry, statustext
+from .telemetry import DEFAULT_RATES_HZ, ON_REQUEST, Scheduler, VehicleTelemetry, statustext
 from .translate import actuator_controls, battery_reading
 
 LOCKSTEP_FLAG = 1
@@ -99,10 +100,11 @@ class HilLink:
                                                    0, 0, 0, 0))
 
     def send_param(self, name: str, value: float | int) -> None:
-        """PARAM_SET of a simulator parameter, target 0/0; the value C-cast to float (the
-        simulator announces no byte-wise encoding), typed INT32 or REAL32."""
-        kind = mav.MAV_PARAM_TYPE_INT32 if isinstance(value, int) else mav.MAV_PARAM_TYPE_REAL32
-        self.send(mav.MAVLink_param_set_message(0, 0, name.encode(), float(value), kind))
+        """PARAM_SET of a simulator parameter, target 0/0, its value as the simulator reads
+        it (``mavkit.sim_params.encode``: INT32 byte-wise, as PX4)."""
+        param = sim_params.BY_NAME[name]
+        self.send(mav.MAVLink_param_set_message(0, 0, name.encode(), sim_params.encode(param, value),
+                                                param.param_type))
         self.params_sent[name] = value
 
     def send_controls(self, time_us: int, controls: list[float], mode: int) -> None:
@@ -158,7 +160,11 @@ class AutopilotNode:
                                guard=vehicle.gain_guard, on_change=self._param_changed)
         missions = MissionProtocol(config.sysid, config.compid, vehicle.set_mission,
                                    lambda: vehicle.mission_items, vehicle.set_mission_current,
-                                   mission_state=lambda: vehicle.mission_progress()[2])
+                                   mission_state=lambda: vehicle.mission_progress()[2],
+                                   current=lambda: vehicle.mission_progress()[0],
+                                   fence=MissionStore(vehicle.set_fence, lambda: vehicle.geofence.items),
+                                   rally=MissionStore(vehicle.set_rally_points,
+                                                      lambda: vehicle.navigator.rally_points))
         self.handlers = GcsHandlers(vehicle, config.sysid, config.compid, self.telemetry,
                                     self.scheduler, params, missions, time.monotonic)
         self.tlog = self._open_tlog()
@@ -179,6 +185,8 @@ class AutopilotNode:
             s.add(name, rate_hz, builders[name])
         s.add("SECTOR_STABILITY_STATUS", self.vehicle.params.by_target("sector_rate_hz"), builders[
             "SECTOR_STABILITY_STATUS"])
+        for name in ON_REQUEST:                                 # off until asked for
+            s.add(name, 0.0, builders[name])
         return s
 
     def _param_changed(self, name: str, value) -> None:

@@ -6,17 +6,20 @@ armed. Commands return None when accepted, else a short reason (COMMAND_ACK
 DENIED plus STATUSTEXT on the MAVLink side). Events (mode changes, mission
 progress, landed state, texts) come out of the next ``step``.
 
-Modes, as PX4 flies them: HOLD (and POSITION, which without sticks is the
-same) holds where the vehicle is, pressed onto the ground when landed;
+Modes, as PX4 flies them: HOLD holds where the vehicle is, pressed onto the
+ground when landed; POSITION, ALTITUDE and STABILIZED fly the sticks
+(MANUAL_CONTROL, :mod:`.manual`), entered only with recent sticks;
 TAKEOFF climbs vertically at MPC_TKO_SPEED, then HOLDs at the takeoff point;
 LAND descends on PX4's landing profile until the land detector says on the
-ground; RETURN climbs to RTL_RETURN_ALT if lower, flies home and lands;
-MISSION flies the mission; OFFBOARD follows offboard setpoints (their loss is
-the commander's: :meth:`Navigator.offboard_fresh`). Two modes only a failsafe
-enters (:meth:`Navigator.impose`): DESCEND lands without a horizontal position
-(level, at MPC_LAND_SPEED), TERMINATION flies nothing. After a touchdown the
-vehicle is disarmed after COM_DISARM_LAND, and if it never took off after
-COM_DISARM_PRFLT (``NavOutput.disarm``).
+ground; RETURN flies to the destination RTL_TYPE chooses (home, a rally point, the
+mission landing; :mod:`.rtl`) and lands there (:meth:`.plans.Planner.return_to`);
+MISSION flies the mission; OFFBOARD follows offboard setpoints (position,
+velocity, attitude or body rates; their loss is the commander's:
+:meth:`Navigator.offboard_fresh`). Two modes only a failsafe enters
+(:meth:`Navigator.impose`): DESCEND lands without a horizontal position (level,
+at MPC_LAND_SPEED), TERMINATION flies nothing. After a touchdown the vehicle is
+disarmed after COM_DISARM_LAND, and if it never took off after COM_DISARM_PRFLT
+(``NavOutput.disarm``).
 """
 
 from __future__ import annotations
@@ -28,20 +31,25 @@ import numpy as np
 
 from mavkit.geo import PX4_SITL_HOME
 
-from ..core import PositionSetpoint, VehicleState, VelocitySetpoint
+from ..core import (AltitudeSetpoint, AttitudeSetpoint, PositionRateSetpoint, PositionSetpoint,
+                    RateSetpoint, VehicleState, VelocitySetpoint)
 from ..state_source import ALL_VALID, Validity
+from . import manual as sticks_map
 from . import offboard as offboard_frames
 from .config import NavigatorConfig
 from .events import (SEVERITY_INFO, LandedState, LandedStateChanged, MissionState,
                      ModeChanged, NavEvent, StatusText)
 from .land_detector import LandDetector
 from .mission_items import MissionItem
-from .mission_runner import ItemPlanner, MissionRunner
-from .modes import FlightMode
+from .mission_runner import SET_HOME_HERE, ItemPlanner, MissionRunner
+from .manual import ManualConfig, ManualInput, Sticks
+from .modes import MANUAL_MODES, FlightMode
 from .home import Home
 from .offboard import OffboardInput, OffboardSetpoint
 from .plan import Plan
 from .plans import Planner
+from .rally import rally_error
+from .rtl import HERE, plan_return
 from .tasks import Climb, Descend, Land
 
 SPEED_NO_CHANGE, SPEED_DEFAULT = -1.0, -2.0
@@ -52,12 +60,14 @@ SPEED_NO_CHANGE, SPEED_DEFAULT = -1.0, -2.0
 class NavOutput:
     """One step's result.
 
-    ``speed_limit_m_s`` is the speed the setpoint rate limiter should use now:
-    MPC_XY_CRUISE or the last DO_CHANGE_SPEED in the auto modes, None in
-    OFFBOARD (the controller's own v_max). Apply ``min(speed_limit_m_s, v_max)``.
+    ``speed_limit_m_s`` is the horizontal speed the setpoint rate limiter should fly now:
+    MPC_XY_CRUISE or the last DO_CHANGE_SPEED in the auto modes, None in OFFBOARD (the
+    controller's own v_max, SP_V_MAX). :func:`.speed.navigator_speed_m_s` turns it into
+    the limiter's speed along the line (MPC_XY_VEL_MAX, MPC_Z_VEL_MAX_UP/DN).
     """
 
-    setpoint: PositionSetpoint | VelocitySetpoint
+    setpoint: (PositionSetpoint | PositionRateSetpoint | VelocitySetpoint | AltitudeSetpoint
+               | AttitudeSetpoint | RateSetpoint)
     disarm: bool
     speed_limit_m_s: float | None
     events: list[NavEvent]
@@ -78,7 +88,10 @@ class Navigator:
         self.home = Home(origin, config.ground_down_m)
         self.planner = Planner(config, self.home)
         self.mission = MissionRunner()
+        self.rally_points: list[MissionItem] = []
         self.offboard = OffboardInput()
+        self.manual = ManualInput()
+        self.manual_config = ManualConfig()
         self.detector = LandDetector(config.ground_down_m, config.land_trigger_s)
         self._items = ItemPlanner(self.planner, self.home)
         self._events: list[NavEvent] = []
@@ -97,6 +110,7 @@ class Navigator:
         self._landed_state = LandedState.ON_GROUND
         self._valid = ALL_VALID
         self._descend: Descend | None = None
+        self._manual_step_s: float | None = None
 
     def configure(self, config: NavigatorConfig) -> None:
         """New constants (a parameter changed), in force for the next command and step."""
@@ -104,6 +118,10 @@ class Navigator:
         self.planner.config = config
         self.detector.trigger_time_s = config.land_trigger_s
         self.detector.ground_down_m = config.ground_down_m
+
+    def configure_manual(self, config: ManualConfig) -> None:
+        """The manual modes' constants (a parameter changed), in force from the next step."""
+        self.manual_config = config
 
     # -- state -----------------------------------------------------------------------------
     @property
@@ -145,9 +163,16 @@ class Navigator:
 
     def _control(self, t_s: float, state: VehicleState, on_ground: bool):
         if self.mode is FlightMode.OFFBOARD:
-            setpoint = self.offboard.control(t_s, self._psi_s_rad)
-            self._psi_s_rad = setpoint.psi_s_rad
+            setpoint = self.offboard.control(t_s, self._psi_s_rad, self.manual_config.collective_max_N)
+            if isinstance(setpoint, AttitudeSetpoint):
+                self._psi_s_rad = float(setpoint.eta_s_rad[2])
+            elif isinstance(setpoint, RateSetpoint):
+                self._psi_s_rad = float(state.eta_rad[2])
+            else:
+                self._psi_s_rad = setpoint.psi_s_rad
             return setpoint
+        if self.mode in MANUAL_MODES:
+            return self._manual_control(t_s, state, on_ground)
         if self.mode is FlightMode.DESCEND:
             return self._descend_step(state, on_ground)
         if self.mode is FlightMode.TERMINATION:
@@ -168,6 +193,29 @@ class Navigator:
                 break
         return PositionSetpoint(self._target_ned_m, self._psi_s_rad)
 
+    def _manual_control(self, t_s: float, state: VehicleState, on_ground: bool):
+        """The sticks' setpoint: the last sticks received while they are fresh (the RC-loss
+        failsafe acts on their age), centred once they are not. On the ground Position and
+        Altitude stay pressed onto it until the throttle asks to climb; Stabilized flies the
+        throttle's thrust from the ground up."""
+        c = self.manual_config
+        s = self.manual.sticks if self.manual_fresh(t_s) else sticks_map.CENTRED
+        dt = 0.0 if self._manual_step_s is None else t_s - self._manual_step_s
+        self._manual_step_s = t_s
+        psi = float(state.eta_rad[2])
+        climb_down = sticks_map.climb_rate_down_m_s(s, c)
+        if on_ground and self.mode is not FlightMode.STABILIZED and climb_down >= 0.0:
+            self._psi_s_rad = psi
+            return PositionSetpoint(self.planner.hold(state, True)[0].target_ned_m, psi)
+        self._psi_s_rad = math.remainder(self._psi_s_rad + sticks_map.yaw_rate_rad_s(s, c) * dt, math.tau)
+        if self.mode is FlightMode.POSITION:
+            return PositionRateSetpoint(sticks_map.position_rate_ned_m_s(s, psi, c), self._psi_s_rad)
+        phi, theta = sticks_map.tilt_rad(s, c)
+        eta_s = (phi, theta, self._psi_s_rad)
+        if self.mode is FlightMode.ALTITUDE:
+            return AltitudeSetpoint(climb_down, eta_s)
+        return AttitudeSetpoint(eta_s, sticks_map.collective_thrust_N(s, c))
+
     def _build(self, state: VehicleState, on_ground: bool) -> list:
         """The plan of the current mode, from the state now."""
         p = self.planner
@@ -176,17 +224,33 @@ class Navigator:
         if self.mode is FlightMode.LAND:
             return p.land(state)
         if self.mode is FlightMode.RETURN:
-            return p.return_home(state, on_ground)
+            return self._build_return(state, on_ground)
         if self.mode is FlightMode.MISSION:
             return self._build_mission_item(state, on_ground)
         if self._reposition is not None:
             return p.reposition(state, on_ground, *self._reposition)
         return p.hold(state, on_ground)
 
+    def _build_return(self, state: VehicleState, on_ground: bool) -> list:
+        """RETURN from here to where RTL_TYPE says, chosen now (as PX4 does on entering it);
+        on the ground: stay landed."""
+        if on_ground:
+            return self.planner.land(state)
+        route = plan_return(self.config.rtl_type, state.zeta_ned_m, self.home, self.rally_points,
+                            self.mission.items, self.mission.current)
+        where = route.kind if route.index is None else f"{route.kind} {route.index}"
+        self._say(SEVERITY_INFO, f"Return to {where}" if route.kind != HERE else
+                  "Return: no rally point, landing here")
+        if route.kind == HERE:
+            return self.planner.land(state)
+        return self.planner.return_to(state, route)
+
     def _build_mission_item(self, state: VehicleState, on_ground: bool) -> list:
         plan = self._items.plan(self.mission.items[self.mission.current], state, on_ground)
         if plan.speed_m_s is not None:
             self.set_speed(plan.speed_m_s)
+        if plan.home is not None:                     # DO_SET_HOME
+            self.set_home(*(() if plan.home == SET_HOME_HERE else plan.home))
         if plan.mode is not None:                     # NAV_RETURN_TO_LAUNCH: RETURN mode flies it
             self._events += self.mission.item_done()
             self._enter(plan.mode)
@@ -275,6 +339,7 @@ class Navigator:
             return
         self.mode = mode
         self._plan, self._reposition, self._descend = None, None, None
+        self._manual_step_s = None
         if mode is FlightMode.OFFBOARD:
             self.offboard.restart()
         self._events.append(ModeChanged(mode))
@@ -297,8 +362,13 @@ class Navigator:
         received = self.offboard.received_s
         return self._t_s if received is None else max(self._t_s, received)
 
-    def impose(self, mode: FlightMode) -> None:
-        """Fly ``mode`` because the commander says so (a failsafe begins or ends): no checks."""
+    def impose(self, mode: FlightMode, restart: bool = False) -> None:
+        """Fly ``mode`` because the commander says so (a failsafe begins or ends): no checks.
+        ``restart``: a failsafe begins in the mode already flown, which starts afresh (its
+        Hold holds where the vehicle is, not at the target of a reposition)."""
+        if restart and mode is self.mode:
+            self._plan, self._reposition, self._descend = None, None, None
+            return
         self._enter(mode)
 
     def offboard_fresh(self, t_s: float) -> bool:
@@ -312,6 +382,8 @@ class Navigator:
             return None
         if mode is FlightMode.OFFBOARD:
             return self.start_offboard()
+        if mode in MANUAL_MODES and not self.manual_fresh(self._t_s):
+            return f"Switching to {mode.value} is currently not possible: No manual control input"
         if mode is FlightMode.MISSION:
             return self.start_mission()
         if mode is FlightMode.TAKEOFF:
@@ -345,7 +417,7 @@ class Navigator:
         return None
 
     def return_to_launch(self) -> str | None:
-        """RETURN: climb to RTL_RETURN_ALT if lower, fly home, land, disarm (landed: stay)."""
+        """RETURN to where RTL_TYPE says, land there, disarm (landed: stay)."""
         self._enter(FlightMode.RETURN)
         return None
 
@@ -422,6 +494,14 @@ class Navigator:
                 self._sync_mission()
         return None
 
+    def set_rally_points(self, items: list[MissionItem]) -> str | None:
+        """New rally points (empty: none), used by the next RETURN."""
+        refused = rally_error(items)
+        if refused is not None:
+            return refused.reason
+        self.rally_points = list(items)
+        return None
+
     def set_current(self, seq: int) -> str | None:
         """MISSION_SET_CURRENT / DO_SET_MISSION_CURRENT: flying the mission, go there now."""
         running = self._armed and self.mode is FlightMode.MISSION
@@ -457,6 +537,26 @@ class Navigator:
             sp = offboard_frames.resolve(sp, self._state)
         self.offboard.receive(t_s, sp)
         return None
+
+    # -- sticks -------------------------------------------------------------------------------
+    def manual_input(self, t_s: float, sticks: Sticks) -> None:
+        """MANUAL_CONTROL's sticks at simulation time ``t_s`` (COM_RC_IN_MODE: the MAVLink
+        side passes them only when stick input comes from MAVLink)."""
+        self.manual.receive(t_s, sticks)
+
+    def manual_fresh(self, t_s: float) -> bool:
+        """Sticks younger than COM_RC_LOSS_T."""
+        received = self.manual.received_s
+        now = t_s if received is None else max(t_s, received)
+        return self.manual.fresh(now, self.manual_config.rc_loss_t_s)
+
+    def arming_refusal(self, t_s: float) -> str | None:
+        """Why arming in the current mode is refused (PX4's manual-mode checks), or None."""
+        if self.mode not in MANUAL_MODES:
+            return None
+        if not self.manual_fresh(t_s):
+            return "Arming denied: No manual control input"
+        return sticks_map.arming_refusal(self.mode is not FlightMode.STABILIZED, self.manual.sticks)
 
     def start_offboard(self) -> str | None:
         """OFFBOARD mode, only with a setpoint younger than COM_OF_LOSS_T (as PX4)."""

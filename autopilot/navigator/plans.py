@@ -15,11 +15,11 @@ import numpy as np
 from ..core import VehicleState
 from .config import NavigatorConfig
 from .home import Home
-from .tasks import LAND_PUSH_M, Climb, GoTo, HoldAt, Land, landing_speed
+from .tasks import LAND_PUSH_M, Climb, GoTo, HoldAt, Land, Ramp, landing_speed
 
 
 class Planner:
-    """Builds plans with the config's speeds and radii; RTL goes to ``home``."""
+    """Builds plans with the config's speeds and radii; heights are above ``home``."""
 
     def __init__(self, config: NavigatorConfig, home: Home):
         self.config = config
@@ -37,16 +37,19 @@ class Planner:
         return [HoldAt(target, duration_s)]
 
     def climb(self, state: VehicleState, end_down_m: float) -> list:
-        """Vertical climb at the takeoff speed from here to ``end_down_m`` (none if higher)."""
+        """Vertical climb at the takeoff speed (MPC_TKO_SPEED, at most MPC_Z_VEL_MAX_UP) from
+        here to ``end_down_m`` (none if higher)."""
         zeta = state.zeta_ned_m
         start = min(float(zeta[2]), self.config.ground_down_m)
         if end_down_m >= float(zeta[2]):
             return []
         return [Climb(float(zeta[0]), float(zeta[1]), start, end_down_m,
-                      self.config.takeoff_speed_m_s, self.config.alt_acceptance_radius_m)]
+                      min(self.config.takeoff_speed_m_s, self.config.z_vel_max_up_m_s),
+                      self.config.alt_acceptance_radius_m)]
 
     def goto(self, target_ned_m, radius_m: float | None = None, yaw_rad: float | None = None) -> GoTo:
-        radius = radius_m if radius_m else self.config.acceptance_radius_m
+        usable = radius_m is not None and math.isfinite(radius_m) and radius_m > 0.0
+        radius = radius_m if usable else self.config.acceptance_radius_m    # PX4: 0 or NaN -> NAV_ACC_RAD
         return GoTo(target_ned_m, radius, self.config.alt_acceptance_radius_m, yaw_rad)
 
     def land(self, state: VehicleState, north_m: float | None = None, east_m: float | None = None) -> list:
@@ -60,18 +63,36 @@ class Planner:
             tasks.append(self.goto((n, e, down)))
         return tasks + [Land(n, e, down, self.config.ground_down_m, self._landing_speed)]
 
-    def return_home(self, state: VehicleState, on_ground: bool) -> list:
-        """RTL: climb to the return altitude if lower, fly home at it, land (nothing if landed)."""
-        if on_ground:
-            return self.land(state)
-        zeta = state.zeta_ned_m
-        cruise_down = min(float(zeta[2]), self.down_at_height(self.config.rtl_return_alt_m))
-        home_n, home_e = float(self.home.ned_m[0]), float(self.home.ned_m[1])
-        tasks = []
-        if float(zeta[2]) - cruise_down > self.config.alt_acceptance_radius_m:
-            tasks.append(self.goto((zeta[0], zeta[1], cruise_down)))
-        tasks.append(self.goto((home_n, home_e, cruise_down)))
-        tasks.append(Land(home_n, home_e, cruise_down, self.config.ground_down_m, self._landing_speed))
+    def return_to(self, state: VehicleState, route) -> list:
+        """RETURN along ``route`` (an :class:`~.rtl.Return`), as PX4's RtlDirect flies it:
+        climb in place to RTL_RETURN_ALT above the destination if lower, fly there at that
+        altitude, descend (at MPC_Z_VEL_MAX_DN) to RTL_DESCEND_ALT above the destination if
+        higher, hover
+        RTL_LAND_DELAY (negative: stay there), land. A mission landing lands at once (as its
+        NAV_LAND). A route along the mission (RTL_TYPE 2, 4) flies through its points, each
+        at its own altitude, and on to the destination at the last one's, without the climb."""
+        c = self.config
+        dest = np.array(route.destination_ned_m, dtype=float)
+        n, e = float(dest[0]), float(dest[1])
+        tasks = [self.goto(p) for p in route.via_ned_m]
+        if route.via_ned_m:
+            cruise_down = float(route.via_ned_m[-1][2])
+        else:
+            zeta = state.zeta_ned_m
+            cruise_down = min(float(zeta[2]), float(dest[2]) - c.rtl_return_alt_m)
+            if float(zeta[2]) - cruise_down > c.alt_acceptance_radius_m:
+                tasks.append(self.goto((zeta[0], zeta[1], cruise_down)))
+        tasks.append(self.goto((n, e, cruise_down)))
+        land_from = cruise_down
+        if not route.lands_directly:
+            land_from = max(cruise_down, float(dest[2]) - c.rtl_descend_alt_m)
+            if land_from - cruise_down > c.alt_acceptance_radius_m:
+                tasks.append(Ramp(n, e, cruise_down, land_from, c.descent_speed_m_s,
+                                  c.alt_acceptance_radius_m))
+            if c.rtl_land_delay_s != 0.0:
+                tasks.append(HoldAt((n, e, land_from),
+                                    math.inf if c.rtl_land_delay_s < 0.0 else c.rtl_land_delay_s))
+        tasks.append(Land(n, e, land_from, c.ground_down_m, self._landing_speed))
         return tasks
 
     def reposition(self, state: VehicleState, on_ground: bool, target_ned_m,
@@ -82,4 +103,5 @@ class Planner:
 
     def _landing_speed(self, height_m: float) -> float:
         c = self.config
-        return landing_speed(height_m, c.land_speed_m_s, c.descent_speed_m_s, c.land_alt1_m, c.land_alt2_m)
+        return landing_speed(height_m, min(c.land_speed_m_s, c.descent_speed_m_s), c.descent_speed_m_s,
+                             c.land_alt1_m, c.land_alt2_m)

@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import math
 
-from airframes import Airframe
+from airframes import G_M_S2, Airframe
+
+from mavkit.sim_params import SIM_PARAMS
 
 from .schema import ParamDef
 
@@ -18,6 +20,12 @@ GCS_ONLY = "gcs_only"
 """Target of the parameters that exist only so that ground stations find them (no effect)."""
 
 _NO_EFFECT = "accepted for ground-station compatibility, no effect"
+
+PARAM_ALIASES = {"MPC_XY_P": "POS_K_ZETA"}
+"""PX4 names for a paper parameter: one value, two names (setting either sets both, and
+both are echoed; the Corollary 1 gain guard applies to either). The paper has one
+position gain k_zeta for all three axes, PX4 a horizontal one (MPC_XY_P) and a vertical
+one (MPC_Z_P): MPC_XY_P is k_zeta; MPC_Z_P, which would split the axes, is not declared."""
 
 
 def param_definitions(airframe: Airframe) -> tuple[ParamDef, ...]:
@@ -33,6 +41,9 @@ def param_definitions(airframe: Airframe) -> tuple[ParamDef, ...]:
                  "f_Ic = k_vI e_v - m g e_D", "Gains", "k_vI"),
         ParamDef("POS_K_ZETA", float, c.k_zeta, 1e-3, 1e2, "1/s", "k_zeta: position loop gain, "
                  "v_d = k_zeta e_zeta", "Gains", "k_zeta"),
+        ParamDef("MPC_XY_P", float, c.k_zeta, 1e-3, 1e2, "1/s", "PX4's position gain: here "
+                 "POS_K_ZETA under PX4's name (one value, two names; the paper's k_zeta acts on "
+                 "all three axes); guarded by Corollary 1 as POS_K_ZETA", "Gains", "k_zeta"),
         # Setpoint conditioning, lead compensator, sigma_c
         ParamDef("SP_V_MAX", float, c.v_max_m_s, 0.05, 20.0, "m/s", "Setpoint rate limiter: maximum "
                  "speed of the position setpoint along the line to the target", "Conditioning",
@@ -67,7 +78,7 @@ def param_definitions(airframe: Airframe) -> tuple[ParamDef, ...]:
         ParamDef("SEC_GAIN_GUARD", int, 1, 0, 1, "", "1: a gain change that the measured sector "
                  "coefficient says would violate Corollary 1 is refused; 0: gains are set unchecked",
                  "Monitor", "gain_guard"),
-    ) + _px4_compatibility() + _failsafes() + _simulator()
+    ) + _px4_compatibility() + _manual_control(airframe) + _estimator() + _failsafes() + _simulator()
 
 
 def _px4_compatibility() -> tuple[ParamDef, ...]:
@@ -80,22 +91,50 @@ def _px4_compatibility() -> tuple[ParamDef, ...]:
         ParamDef("RTL_RETURN_ALT", float, 30.0, 0.0, 150.0, "m", "Return altitude above home: climb "
                  "to it before flying home", g, "rtl_return_alt_m"),
         ParamDef("NAV_ACC_RAD", float, 2.0, 0.05, 200.0, "m", "Default acceptance radius of a "
-                 "waypoint (when its param2 is 0)", g, "acceptance_radius_m"),
+                 "waypoint (when its param2 is 0 or NaN)", g, "acceptance_radius_m"),
         ParamDef("MPC_LAND_SPEED", float, 0.7, 0.1, 5.0, "m/s", "Descent speed when landing", g,
                  "land_speed_m_s"),
         ParamDef("MPC_TKO_SPEED", float, 1.5, 0.1, 5.0, "m/s", "Climb speed during takeoff", g,
                  "takeoff_speed_m_s"),
-        ParamDef("MPC_XY_CRUISE", float, 5.0, 0.1, 20.0, "m/s", "Horizontal speed between "
-                 "waypoints unless DO_CHANGE_SPEED says otherwise", g, "cruise_speed_m_s"),
-        ParamDef("MPC_XY_VEL_MAX", float, 12.0, 0.1, 20.0, "m/s", "Upper limit of any requested "
-                 "horizontal speed (QGC offers change-speed when it exists)", g, "xy_vel_max_m_s"),
+        ParamDef("MPC_XY_CRUISE", float, 5.0, 0.1, 20.0, "m/s", "Horizontal speed in the auto "
+                 "modes unless DO_CHANGE_SPEED says otherwise: the rate limiter's speed (not "
+                 "SP_V_MAX), capped at MPC_XY_VEL_MAX", g, "cruise_speed_m_s"),
+        ParamDef("MPC_XY_VEL_MAX", float, 12.0, 0.1, 20.0, "m/s", "Hard limit of every "
+                 "horizontal speed the navigator asks for (MPC_XY_CRUISE, DO_CHANGE_SPEED, "
+                 "mission speeds)", g, "xy_vel_max_m_s"),
+        ParamDef("MPC_Z_VEL_MAX_UP", float, 3.0, 0.5, 8.0, "m/s", "Climb speed limit in the "
+                 "auto modes (the rate limiter's vertical part); the takeoff climbs at the "
+                 "lower of it and MPC_TKO_SPEED", g, "z_vel_max_up_m_s"),
+        ParamDef("MPC_Z_VEL_MAX_DN", float, 1.5, 0.5, 4.0, "m/s", "Descent speed limit in the "
+                 "auto modes (the rate limiter's vertical part); the landing's descent speed "
+                 "above MPC_LAND_ALT1", g, "descent_speed_m_s"),
+        # Return and geofence, as PX4 (RTL_* read by the navigator, GF_* by the geofence; PX4
+        # gives RTL_DESCEND_ALT and RTL_LAND_DELAY no maximum: 10000 stands for none)
+        ParamDef("RTL_TYPE", int, 0, 0, 6, "", "Return destination: 0 closest of home and rally "
+                 "points; 1 closest of mission landing and rally points (home if neither); 2 "
+                 "mission path to the mission landing, else backwards to home; 3 closest of home, "
+                 "mission landing and rally points; 4 as 2, whichever end is fewer items away; 5 "
+                 "closest rally point (none: land here); 6 as 0 (no flight-time estimate)", g,
+                 "rtl_type"),
+        ParamDef("RTL_DESCEND_ALT", float, 30.0, 0.0, 10000.0, "m", "Return: after arriving, "
+                 "descend to this altitude above the destination (if higher), wait RTL_LAND_DELAY, "
+                 "land", g, "rtl_descend_alt_m"),
+        ParamDef("RTL_LAND_DELAY", float, 0.0, -1.0, 10000.0, "s", "Return: hover this long at "
+                 "RTL_DESCEND_ALT before landing; negative (-1): hover there, do not land", g,
+                 "rtl_land_delay_s"),
+        ParamDef("GF_ACTION", int, 2, 0, 5, "", "Geofence breach action: 0 none (no check), "
+                 "1 warning, 2 hold, 3 return, 4 terminate, 5 land", g, "gf_action"),
+        ParamDef("GF_MAX_HOR_DIST", float, 0.0, 0.0, 10000.0, "m", "Geofence: maximum horizontal "
+                 "distance from home; 0: no limit", g, "max_hor_dist_m"),
+        ParamDef("GF_MAX_VER_DIST", float, 0.0, 0.0, 10000.0, "m", "Geofence: maximum height "
+                 "above home; 0: no limit", g, "max_ver_dist_m"),
         # Commander: auto-disarm and offboard loss (also read by the navigator)
         ParamDef("COM_DISARM_LAND", float, 2.0, -1.0, 20.0, "s", "Disarm this long after landing "
                  "is detected; negative: never", g, "disarm_land_s"),
         ParamDef("COM_DISARM_PRFLT", float, 10.0, -1.0, 20.0, "s", "Disarm this long after arming "
                  "if no takeoff follows; negative: never", g, "disarm_preflight_s"),
         ParamDef("COM_OF_LOSS_T", float, 1.0, 0.0, 60.0, "s", "Offboard setpoints older than this "
-                 "are lost: switch to Hold", g, "offboard_loss_s"),
+                 "are lost: the offboard-loss failsafe, COM_OBL_RC_ACT", g, "offboard_loss_s"),
         # Setup-page shim (gcs-expectations 5.9): QGC's PX4 pages look these up
         ParamDef("SYS_AUTOSTART", int, 4001, 1, 999_999, "", "Airframe id (4001: PX4 generic "
                  f"quadrotor); {_NO_EFFECT}", g, GCS_ONLY),
@@ -107,9 +146,114 @@ def _px4_compatibility() -> tuple[ParamDef, ...]:
                  f"calibrated; {_NO_EFFECT}", g, GCS_ONLY),
         ParamDef("CAL_ACC0_ID", int, 1, 0, 2**31 - 1, "", "Accelerometer device id, non-zero: "
                  f"calibrated; {_NO_EFFECT}", g, GCS_ONLY),
-        ParamDef("COM_RC_IN_MODE", int, 1, 0, 4, "", "Manual control input: 1 MAVLink (QGC's Radio "
-                 "page is then complete; the RC-loss failsafe watches MANUAL_CONTROL), 4 none (no "
-                 "RC-loss failsafe); 0, 2, 3 as 1", g, "rc_in_mode"),
+        ParamDef("COM_RC_IN_MODE", int, 1, 0, 4, "", "Stick input: 1, 2, 3 MANUAL_CONTROL from any "
+                 "ground station (QGC's Radio page is complete with 1); 0 an RC transmitter only and "
+                 "4 none: MANUAL_CONTROL is ignored (the simulated vehicle has no RC receiver)", g,
+                 "rc_in_mode"),
+        # Set by PX4 test scripts before a flight; no matching behaviour here (yet)
+        ParamDef("SENS_BAR_AUTOCAL", int, 1, 0, 1, "", "PX4: calibrate the offsets between several "
+                 "barometers at boot; this vehicle has one barometer (the estimator estimates its "
+                 f"offset); {_NO_EFFECT}", g, GCS_ONLY),
+    )
+
+
+def _manual_control(airframe: Airframe) -> tuple[ParamDef, ...]:
+    """PX4's parameters of the manual modes (Position, Altitude, Stabilized: sticks from
+    MANUAL_CONTROL, autopilot/navigator/manual.py) and of the RC-loss failsafe, PX4's
+    names, units, ranges and defaults; MPC_THR_HOVER defaults to the airframe's hover
+    thrust m g / (4 Tmax)."""
+    g, p = "Manual control", airframe.physical
+    hover = round(p.m_kg * G_M_S2 / (4.0 * p.Tmax_N), 4)
+    return (
+        ParamDef("MPC_VEL_MANUAL", float, 10.0, 3.0, 20.0, "m/s", "Position mode: horizontal "
+                 "velocity at full stick (at most MPC_XY_VEL_MAX)", g,
+                 "vel_manual_m_s"),
+        ParamDef("MPC_MAN_Y_MAX", float, 150.0, 0.0, 400.0, "deg/s", "Yaw rate at full yaw stick "
+                 "in Position, Altitude and Stabilized mode", g, "man_y_max_deg_s"),
+        ParamDef("MPC_MAN_TILT_MAX", float, 35.0, 1.0, 70.0, "deg", "Tilt at full roll/pitch stick "
+                 "in Altitude and Stabilized mode (sigma_c, TILT_MAX, still clamps)", g,
+                 "man_tilt_max_deg"),
+        ParamDef("MPC_HOLD_DZ", float, 0.1, 0.0, 1.0, "", "Stick deadzone (fraction of the half "
+                 "range) of the velocity and yaw-rate sticks: inside it Position mode holds", g,
+                 "hold_dz"),
+        ParamDef("MPC_XY_MAN_EXPO", float, 0.6, 0.0, 1.0, "", "Expo of the horizontal velocity "
+                 "sticks in Position mode: (1 - e) x + e x^3", g, "xy_man_expo"),
+        ParamDef("MPC_Z_MAN_EXPO", float, 0.6, 0.0, 1.0, "", "Expo of the climb-rate stick", g,
+                 "z_man_expo"),
+        ParamDef("MPC_YAW_EXPO", float, 0.6, 0.0, 1.0, "", "Expo of the yaw-rate stick", g,
+                 "yaw_expo"),
+        ParamDef("MPC_THR_HOVER", float, hover, 0.1, 0.8, "norm", "Hover thrust (of 4 Tmax): the "
+                 "centred throttle stick in Stabilized mode (PX4's MPC_THR_CURVE 0 with this as "
+                 "the estimate); the paper's loops compensate gravity with m g", g, "thr_hover"),
+        ParamDef("MPC_MANTHR_MIN", float, 0.08, 0.0, 1.0, "norm", "Stabilized mode: collective "
+                 "thrust (of 4 Tmax) at the bottom of the throttle stick", g, "manthr_min"),
+        ParamDef("COM_RC_LOSS_T", float, 0.5, 0.0, 35.0, "s", "Manual control loss: no "
+                 "MANUAL_CONTROL for this long (simulation time); switching into a manual mode "
+                 "needs sticks younger than this", g, "rc_loss_t_s"),
+        ParamDef("NAV_RCL_ACT", int, 2, 1, 6, "", "Manual control loss action: 1 Hold, 2 Return, "
+                 "3 Land, 5 Terminate, 6 Disarm (both stop the motors); 4 (undefined in PX4) none. "
+                 "Not if the sticks were lost at arming, until they come back (PX4)", g, "rcl_act"),
+        ParamDef("COM_RCL_EXCEPT", int, 0, 0, 15, "", "Modes where manual control loss is ignored "
+                 "(bits): 0 Mission, 1 Hold (and Takeoff, Land, Return), 2 Offboard, 3 External "
+                 "(no external modes here)", g, "rcl_except"),
+    )
+
+
+def _estimator() -> tuple[ParamDef, ...]:
+    """PX4 EKF2's parameters (names, units, defaults and ranges of PX4; docs/estimation.md)."""
+    from ..estimation.config import EstimatorConfig
+
+    d, g = EstimatorConfig(), "Estimator (EKF2)"
+    return (
+        ParamDef("EKF2_GYR_NOISE", float, d.gyr_noise_rad_s, 0.0001, 0.1, "rad/s", "Rate gyro "
+                 "noise for covariance prediction", g, "gyr_noise_rad_s"),
+        ParamDef("EKF2_ACC_NOISE", float, d.acc_noise_m_s2, 0.01, 1.0, "m/s^2", "Accelerometer "
+                 "noise for covariance prediction", g, "acc_noise_m_s2"),
+        ParamDef("EKF2_GYR_B_NOISE", float, d.gyr_b_noise_rad_s2, 0.0, 0.01, "rad/s^2", "Process "
+                 "noise for IMU rate gyro bias prediction", g, "gyr_b_noise_rad_s2"),
+        ParamDef("EKF2_ACC_B_NOISE", float, d.acc_b_noise_m_s3, 0.0, 0.01, "m/s^3", "Process "
+                 "noise for IMU accelerometer bias prediction", g, "acc_b_noise_m_s3"),
+        ParamDef("EKF2_GPS_P_NOISE", float, d.gps_p_noise_m, 0.01, 10.0, "m", "Measurement noise "
+                 "for GNSS position (floor of the reported eph)", g, "gps_p_noise_m"),
+        ParamDef("EKF2_GPS_V_NOISE", float, d.gps_v_noise_m_s, 0.01, 5.0, "m/s", "Measurement noise "
+                 "for GNSS velocity (floor of the reported speed accuracy)", g, "gps_v_noise_m_s"),
+        ParamDef("EKF2_BARO_NOISE", float, d.baro_noise_m, 0.01, 15.0, "m", "Measurement noise for "
+                 "barometric altitude", g, "baro_noise_m"),
+        ParamDef("EKF2_HEAD_NOISE", float, d.head_noise_rad, 0.01, 1.0, "rad", "Measurement noise "
+                 "for magnetic heading fusion", g, "head_noise_rad"),
+        ParamDef("EKF2_GPS_P_GATE", float, d.gps_p_gate_sd, 1.0, 10.0, "SD", "Gate size for GNSS "
+                 "position fusion", g, "gps_p_gate_sd"),
+        ParamDef("EKF2_GPS_V_GATE", float, d.gps_v_gate_sd, 1.0, 10.0, "SD", "Gate size for GNSS "
+                 "velocity fusion", g, "gps_v_gate_sd"),
+        ParamDef("EKF2_BARO_GATE", float, d.baro_gate_sd, 1.0, 10.0, "SD", "Gate size for "
+                 "barometric and GNSS height fusion", g, "baro_gate_sd"),
+        ParamDef("EKF2_HDG_GATE", float, d.hdg_gate_sd, 1.0, 10.0, "SD", "Gate size for magnetic "
+                 "heading fusion", g, "hdg_gate_sd"),
+        ParamDef("EKF2_GPS_DELAY", float, d.gps_delay_ms, 0.0, 300.0, "ms", "GNSS measurement "
+                 "delay relative to IMU measurements", g, "gps_delay_ms"),
+        ParamDef("EKF2_HGT_REF", int, d.hgt_ref, 0, 1, "", "Height reference: 0 barometer, "
+                 "1 GNSS (PX4's 2 range and 3 vision are not modelled)", g, "hgt_ref"),
+        ParamDef("EKF2_GPS_CTRL", int, d.gps_ctrl, 0, 7, "", "GNSS aiding bitmask: 1 lon/lat, "
+                 "2 altitude, 4 3D velocity", g, "gps_ctrl"),
+        ParamDef("EKF2_BARO_CTRL", int, d.baro_ctrl, 0, 1, "", "Barometric height fusion: "
+                 "0 disabled, 1 enabled", g, "baro_ctrl"),
+        ParamDef("EKF2_NOAID_TOUT", int, d.noaid_tout_us, 500_000, 10_000_000, "us", "Maximum "
+                 "inertial dead-reckoning time: then horizontal position is invalid", g,
+                 "noaid_tout_us"),
+        ParamDef("EKF2_NOAID_NOISE", float, d.noaid_noise_m, 0.5, 50.0, "m", "Measurement noise "
+                 "of the fake position fused without aiding", g, "noaid_noise_m"),
+        ParamDef("EKF2_REQ_NSATS", int, d.req_nsats, 4, 12, "", "Required satellite count for "
+                 "GNSS use", g, "req_nsats"),
+        ParamDef("EKF2_REQ_EPH", float, d.req_eph_m, 2.0, 100.0, "m", "Required horizontal "
+                 "accuracy (eph) for GNSS use", g, "req_eph_m"),
+        ParamDef("EKF2_REQ_EPV", float, d.req_epv_m, 2.0, 100.0, "m", "Required vertical "
+                 "accuracy (epv) for GNSS use", g, "req_epv_m"),
+        ParamDef("EKF2_REQ_SACC", float, d.req_sacc_m_s, 0.5, 5.0, "m/s", "Required speed "
+                 "accuracy for GNSS use", g, "req_sacc_m_s"),
+        ParamDef("EKF2_REQ_GPS_H", float, d.req_gps_h_s, 0.1, 30.0, "s", "Required GNSS health "
+                 "time: the checks pass this long before GNSS is used", g, "req_gps_h_s"),
+        ParamDef("EKF2_MAG_DECL", float, d.mag_decl_deg, -180.0, 180.0, "deg", "Magnetic "
+                 "declination used by the heading fusion", g, "mag_decl_deg"),
     )
 
 
@@ -129,15 +273,8 @@ def _failsafes() -> tuple[ParamDef, ...]:
                  g, "dll_except"),
         ParamDef("COM_OBL_RC_ACT", int, 0, 0, 7, "", "Offboard loss action: 0 Position, 1 Altitude, "
                  "2 Stabilized, 3 Return, 4 Land, 5 Hold, 6 Terminate, 7 Disarm; without manual "
-                 "control 0-2 become NAV_RCL_ACT (PX4), and Altitude/Stabilized are not flown here",
+                 "control 0-2 become NAV_RCL_ACT (PX4)",
                  g, "obl_rc_act"),
-        ParamDef("COM_RC_LOSS_T", float, 0.5, 0.0, 35.0, "s", "Manual control loss: no manual "
-                 "control input for this long", g, "rc_loss_t_s"),
-        ParamDef("NAV_RCL_ACT", int, 2, 1, 7, "", "Manual control loss action: 1 Hold, 2 Return, "
-                 "3 Land, 5 Terminate, 6 Disarm, 7 Hold without failsafe; not if lost at arming "
-                 "until regained (PX4)", g, "rcl_act", (1, 2, 3, 5, 6, 7)),
-        ParamDef("COM_RCL_EXCEPT", int, 0, 0, 31, "", "Modes where manual control loss is ignored "
-                 "(bits as COM_DLL_EXCEPT)", g, "rcl_except"),
         ParamDef("BAT_LOW_THR", float, 0.15, 0.12, 0.5, "norm", "Battery low below this state of "
                  "charge: warning", g, "bat_low_thr"),
         ParamDef("BAT_CRIT_THR", float, 0.07, 0.05, 0.5, "norm", "Battery critical below this: "
@@ -153,8 +290,6 @@ def _failsafes() -> tuple[ParamDef, ...]:
         ParamDef("COM_SPOOLUP_TIME", float, 1.0, 0.0, 30.0, "s", "Battery unhealthy this soon after "
                  "arming disarms (later it warns); the navigator does not wait for it", g,
                  "spoolup_time_s"),
-        ParamDef("GF_ACTION", int, 2, 0, 5, "", "Geofence breach action: 0 none, 1 warning, 2 Hold, "
-                 "3 Return, 4 Terminate, 5 Land", g, "gf_action"),
         ParamDef("COM_POS_FS_DELAY", int, 1, 1, 100, "s", "Position (or altitude) invalid this long "
                  "before the modes that need it stop: Hold/Mission/Return fall back to Land, then "
                  "Descend (PX4's GPS loss)", g, "pos_fs_delay_s"),
@@ -174,16 +309,9 @@ SIM_PREFIX = "SIM_"
 
 
 def _simulator() -> tuple[ParamDef, ...]:
-    """PX4 SITL's simulator parameters, applied by the simulator: the autopilot pushes them at
-    the first sensor sample and at each change."""
-    g = "Simulator"
-    return (
-        ParamDef("SIM_BAT_DRAIN", float, 60.0, 1.0, 86400.0, "s", "Simulated battery: time for a "
-                 "full drain (at hover thrust; it drains with the thrust produced)", g,
-                 "sim_bat_drain_s"),
-        ParamDef("SIM_BAT_MIN_PCT", float, 50.0, 0.0, 100.0, "%", "Simulated battery: it drains no "
-                 "lower than this (PX4 SITL's 50 %: no battery failsafe by default)", g,
-                 "sim_bat_min_pct"),
-        ParamDef("SIM_GPS_USED", int, 10, 0, 50, "", "Simulated GPS: satellites used", g,
-                 "sim_gps_used"),
-    )
+    """PX4 SITL's simulator parameters (``mavkit.sim_params``: names, defaults, ranges shared
+    with the simulator, which applies them): declared here so that ground stations set them
+    as on PX4; the autopilot pushes them at the first sensor sample and at each change."""
+    return tuple(ParamDef(p.name, p.type, p.default, p.min, p.max, p.unit, f"{p.description} "
+                          "(applied by the simulator)", "Simulator", "sim_" + p.name[4:].lower())
+                 for p in SIM_PARAMS)

@@ -158,8 +158,12 @@ def test_malformed_frames_and_garbage_are_dropped(flying):
 ])
 def test_bad_command_parameters_are_refused(flying, cmd, params, result):
     sitl, ep, conn, raw = flying
+    drain(conn)
     ack = command(conn, cmd, *params, timeout_s=5)
     assert ack.result == result, (ack, params)
+    if result == M.MAV_RESULT_DENIED:                    # every denial says why (docs/vehicle.md)
+        wait_until(conn, "STATUSTEXT", lambda m: m.severity <= M.MAV_SEVERITY_WARNING, 3,
+                   f"the reason command {cmd} {params} was denied")
     assert_still_flying(sitl, conn, 0.5)
 
 
@@ -188,6 +192,21 @@ def test_non_finite_setpoints_are_ignored(flying):
                                                          0, 0, 0, 0, 0, 0, 0, 0)
     # and switching to OFFBOARD on the strength of them is refused: no fresh valid setpoint
     # (a non-finite yaw alone is "no yaw" and leaves a valid setpoint: not sent here)
+    ack = command(conn, M.MAV_CMD_DO_SET_MODE, 1, 6, 0)
+    assert ack.result == M.MAV_RESULT_DENIED
+    assert_still_flying(sitl, conn, 1.5)
+
+
+def test_non_finite_attitude_setpoints_are_ignored(flying):
+    sitl, ep, conn, raw = flying
+    nan = math.nan
+    for q, rates, thrust, mask in [((nan, 0, 0, 0), (0, 0, 0), 0.5, 0b111),     # attitude
+                                   ((0, 0, 0, 0), (0, 0, 0), 0.5, 0b111),       # no rotation at all
+                                   ((1, 0, 0, 0), (0, 0, 0), nan, 0b111),       # thrust
+                                   ((1, 0, 0, 0), (nan, 0, math.inf), 0.5, 128),   # body rates
+                                   ((1, 0, 0, 0), (0, 0, 0), 0.5, 128 | 0b11)]:    # neither
+        for _ in range(3):
+            conn.mav.set_attitude_target_send(0, 1, 1, mask, q, *rates, thrust)
     ack = command(conn, M.MAV_CMD_DO_SET_MODE, 1, 6, 0)
     assert ack.result == M.MAV_RESULT_DENIED
     assert_still_flying(sitl, conn, 1.5)
@@ -324,7 +343,7 @@ def test_unknown_param_set_gets_a_statustext(flying):
     drain(conn)
     for raw_name in (b"NO_SUCH_PARAM", b"\xff\xfe\x01", b""):
         conn.mav.param_set_send(1, 1, raw_name, 1.0, M.MAV_PARAM_TYPE_REAL32)
-        text = wait_until(conn, "STATUSTEXT", lambda m: "unknown" in m.text.lower(), 3, "unknown parameter")
+        wait_until(conn, "STATUSTEXT", lambda m: "unknown" in m.text.lower(), 3, "unknown parameter")
     conn.mav.param_request_read_send(1, 1, b"NO_SUCH_PARAM", -1)
     conn.mav.param_request_read_send(1, 1, b"", 30000)
     assert conn.recv_match(type="PARAM_VALUE", blocking=True, timeout=0.5) is None

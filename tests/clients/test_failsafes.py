@@ -10,8 +10,8 @@
   and sees arming refused while a condition holds.
 
 Each failsafe ends in the mode PX4 would choose within the configured time, and landed and
-disarmed where that is the action. The tests marked *world* need the simulator side of the
-HIL-link contract (BATTERY_STATUS, INJECT_FAILURE applied; docs/hil-link.md).
+disarmed where that is the action. The *world* tests show the simulator's side of the
+HIL-link contract acting (its battery, its failures; docs/hil-link.md).
 """
 
 from __future__ import annotations
@@ -264,7 +264,7 @@ def test_arming_is_refused_while_the_gcs_is_lost_and_allowed_again_when_it_is_ba
     beats.stop()
 
 
-# =========================================================================== world: the simulator side
+# =========================================================================== world: the simulator's failures
 
 def test_world_gps_failure_makes_the_vehicle_descend_and_land(start_sitl):
     """Needs the simulator to apply GPS OFF (ODOMETRY x, y, vx, vy NaN)."""
@@ -273,10 +273,13 @@ def test_world_gps_failure_makes_the_vehicle_descend_and_land(start_sitl):
     ack = command(conn, M.MAV_CMD_INJECT_FAILURE, M.FAILURE_UNIT_SENSOR_GPS, M.FAILURE_TYPE_OFF, 0)
     assert ack.result == M.MAV_RESULT_ACCEPTED
     descending, texts = texts_until(conn, "HEARTBEAT", lambda m: m.custom_mode == LAND, 20, "Descend (AUTO.LAND)")
-    assert "Failsafe activated: Autopilot disengaged, switching to descend" in texts
-    status = wait_until(conn, "FAILSAFE_STATUS", lambda m: True, 5, "FAILSAFE_STATUS")
+    status, more = texts_until(conn, "FAILSAFE_STATUS", lambda m: True, 5, "FAILSAFE_STATUS")
     assert status.action == 8 and status.conditions & 256                 # DESCEND, POSITION_INVALID
-    landed_and_disarmed(conn, 60)
+    _, landing = texts_until(conn, "HEARTBEAT", lambda m: not m.base_mode & M.MAV_MODE_FLAG_SAFETY_ARMED,
+                             60, "disarmed")
+    assert "Failsafe activated: Autopilot disengaged, switching to descend" in texts + more + landing
+    assert "Disarmed: landed" in landing
+    landed_and_disarmed(conn, 10)
 
 
 def test_world_motor_failure_takes_the_vehicle_down(start_sitl, tmp_path):
@@ -290,6 +293,20 @@ def test_world_motor_failure_takes_the_vehicle_down(start_sitl, tmp_path):
     sitl.stop()
     rows = read_record(record)
     assert rows[-1]["landed"] == 1.0 or -rows[-1]["down"] < 1.0, "the vehicle flew on with a motor off"
+
+
+def test_world_sitl_param_reaches_the_simulator_and_the_autopilots_table(start_sitl):
+    """`sectorpilot sitl --param SIM_...` sets the simulator and the autopilot's table alike, so
+    the push at the first sample keeps it: the pack drains to SIM_BAT_MIN_PCT 30 % in 10 s."""
+    sitl, ep = start_sitl(speed=SPEED, sim_params=["SIM_BAT_DRAIN=10", "SIM_BAT_MIN_PCT=30"])
+    conn = gcs(ep.gcs_remote[1])
+    conn.mav.param_request_read_send(1, 1, b"SIM_BAT_DRAIN", -1)
+    echo = wait_until(conn, "PARAM_VALUE", lambda m: m.param_id == "SIM_BAT_DRAIN", 10, "SIM_BAT_DRAIN")
+    assert echo.param_value == 10.0
+    take_off(conn)
+    wait_until(conn, "BATTERY_STATUS", lambda m: m.battery_remaining <= 31, 30, "the pack at its floor")
+    assert all(wait_until(conn, "BATTERY_STATUS", lambda m: True, 5, "BATTERY_STATUS").battery_remaining >= 29
+               for _ in range(3))
 
 
 def test_world_low_battery_lands_at_critical_and_refuses_to_arm(start_sitl):

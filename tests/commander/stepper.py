@@ -26,6 +26,7 @@ class Stepper:
         self.geofence: str | None = None
         self.mission = False
         self.gcs_every_s: float | None = None       # send GCS heartbeats at this period
+        self.sticks = False                         # manual-control input every step
         self.battery: BatteryReading | None = None  # reported at 10 Hz when set
         self.modes: list[tuple[float, FlightMode]] = []
         self.notices: list[tuple[int, str]] = []
@@ -46,6 +47,8 @@ class Stepper:
         if self.battery is not None and t >= self._next_battery_s:
             self.c.battery_status(t, self.battery)
             self._next_battery_s = t + 0.1
+        if self.sticks:
+            self.manual_control_s = t
         mc = self.manual_control_s
         mode = self.c.update(t, self.armed, self.user_mode, self.updated, self.valid, self.offboard_fresh,
                              None if mc is None else t - mc, self.geofence, self.mission)

@@ -6,7 +6,8 @@ parameters: what acts, after how long, how it ends, and who may take over.
 
 import pytest
 
-from autopilot.commander import Action, Cause
+from autopilot.commander import Action, Cause, Failure
+from autopilot.commander.failures import TYPE_OFF, TYPE_OK, UNIT_RC_SIGNAL
 from autopilot.navigator.modes import FlightMode
 from autopilot.state_source import Validity
 
@@ -235,7 +236,7 @@ def test_offboard_loss_without_manual_control_returns_as_px4_does():
 
 
 @pytest.mark.parametrize("obl, rc_in_mode, mode", [(5, 1, HOLD), (4, 1, LAND), (0, 4, FlightMode.POSITION),
-                                                   (1, 4, RETURN)])
+                                                   (1, 4, FlightMode.ALTITUDE), (2, 4, FlightMode.STABILIZED)])
 def test_offboard_loss_actions(obl, rc_in_mode, mode):
     s = flying(obl_rc_act=obl, rc_in_mode=rc_in_mode)
     s.offboard_fresh = True
@@ -244,6 +245,28 @@ def test_offboard_loss_actions(obl, rc_in_mode, mode):
     s.offboard_fresh = False
     s.run(0.1)
     assert s.mode is mode
+
+
+def test_position_mode_without_position_falls_back_to_altitude_then_stabilized():
+    s = flying()
+    s.sticks = True
+    s.set_mode(FlightMode.POSITION)
+    s.run(1.0)
+    assert s.mode is FlightMode.POSITION
+    s.valid = GPS_OFF
+    assert s.run(1.2, until=lambda s: s.mode is FlightMode.ALTITUDE)       # COM_POS_FS_DELAY, no wait
+    assert s.c.action is Action.FALLBACK_ALTCTRL and s.user_mode is FlightMode.POSITION
+    s.valid = Validity(horizontal_velocity=False, horizontal_position=False, vertical=False)
+    assert s.run(1.2, until=lambda s: s.mode is FlightMode.STABILIZED)
+    s.sticks = False                                   # the sticks go too: NAV_RCL_ACT (Return), which
+    assert s.run(7.0, until=lambda s: s.mode is FlightMode.DESCEND)     # cannot run: Land, then Descend
+    s.valid = Validity()
+    s.sticks = True
+    s.run(0.2)
+    assert s.mode is RETURN                            # the RC-loss Return, possible again, lasts
+    s.set_mode(FlightMode.POSITION)                    # until a mode change
+    s.step()
+    assert s.mode is FlightMode.POSITION
 
 
 # -- manual control loss (COM_RC_LOSS_T, NAV_RCL_ACT) ------------------------------------------------
@@ -259,6 +282,19 @@ def test_manual_control_loss_needs_it_seen_and_then_acts_with_nav_rcl_act():
         s.step()
     assert s.run(7.0, until=lambda s: s.mode is LAND)   # 0.5 s after the last input, + 5 s Hold
     assert "Manual control lost" in s.texts()
+
+
+def test_an_injected_rc_signal_off_is_manual_control_loss():
+    s = flying(rcl_act=3, fail_act_t_s=0.0)
+    s.sticks = True
+    s.run(1.0)
+    s.c.failures.apply(Failure(UNIT_RC_SIGNAL, TYPE_OFF, 0))      # the sticks still arrive
+    assert s.run(0.1, until=lambda s: s.mode is LAND)
+    assert "Manual control lost" in s.texts()
+    s.c.failures.apply(Failure(UNIT_RC_SIGNAL, TYPE_OK, 0))
+    s.set_mode(HOLD)
+    s.step()
+    assert s.mode is HOLD
 
 
 # -- the stability failsafe (SEC_FS_ACT, SEC_FS_T) ---------------------------------------------

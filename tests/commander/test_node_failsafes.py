@@ -14,6 +14,7 @@ import socket
 
 import pytest
 
+from mavkit import sim_params
 from autopilot.mavlink.dialect import mavlink as mav
 from autopilot.mavlink.node import AutopilotNode, NodeConfig
 from autopilot.navigator.modes import FlightMode, px4_custom_mode
@@ -148,8 +149,10 @@ def test_inject_failure_is_denied_until_sys_failure_en_then_forwarded_to_the_sim
 
 def test_sim_parameters_go_to_the_simulator_at_the_first_sample_and_on_change(rig):
     rig.step()
-    pushed = {m.param_id: m.param_value for m in rig.of_type("PARAM_SET", rig.to_sim)}
-    assert pushed == {"SIM_BAT_DRAIN": 60.0, "SIM_BAT_MIN_PCT": 50.0, "SIM_GPS_USED": 10.0}
+    pushed = {m.param_id: sim_params.decode(sim_params.BY_NAME[m.param_id], m.param_value, m.param_type)
+              for m in rig.of_type("PARAM_SET", rig.to_sim)}       # as the simulator reads them
+    assert pushed == {"SIM_BAT_ENABLE": 1, "SIM_BAT_DRAIN": 60.0, "SIM_BAT_MIN_PCT": 50.0, "SIM_GPS_USED": 10}
+    assert type(pushed["SIM_GPS_USED"]) is int
     rig.set_param("SIM_BAT_MIN_PCT", 3.0)
     last = rig.of_type("PARAM_SET", rig.to_sim)[-1]
     assert (last.param_id, last.param_value, last.target_system) == ("SIM_BAT_MIN_PCT", 3.0, 0)

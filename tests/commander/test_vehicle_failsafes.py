@@ -33,6 +33,23 @@ def test_gcs_loss_lands_after_com_dl_loss_t_and_com_fail_act_t_and_disarms():
     assert "GCS connection loss: switching to land in 5 seconds" in s.texts
 
 
+def test_a_failsafe_hold_during_a_reposition_holds_where_the_vehicle_is():
+    """The user's Hold flies to a reposition target; the GCS-loss Hold (NAV_DLL_ACT 1) stops
+    there and then, and keeps holding after the link is back (the reposition is over)."""
+    s = SimVehicle(NAV_DLL_ACT=1, COM_DL_LOSS_T=5)
+    s.gcs_every_s = 1.0
+    s.take_off()
+    assert s.vehicle.reposition(200.0, 0.0, -3.0, None) is None
+    s.gcs_every_s = None
+    assert s.run(20.0, until=lambda s: s.vehicle.commander.action is Action.HOLD)
+    stopped_at = s.position[0]
+    s.run(10.0)
+    assert s.vehicle.mode is HOLD and abs(s.position[0] - stopped_at) < 8.0     # braking only
+    s.gcs_every_s = 1.0
+    s.run(10.0)
+    assert abs(s.position[0] - stopped_at) < 8.0 and s.position[0] < 100.0
+
+
 def test_gps_loss_descends_without_horizontal_position_and_disarms_on_the_ground():
     s = SimVehicle()
     s.take_off(4.0)
@@ -143,8 +160,8 @@ def test_failure_injection_is_gated_checked_remembered_and_queued_for_the_simula
 def test_sim_parameters_are_queued_at_change_and_all_of_them_on_request():
     s = SimVehicle()
     s.vehicle.push_sim_params()
-    assert dict(s.vehicle.take_world_messages()) == {"SIM_BAT_DRAIN": 60.0, "SIM_BAT_MIN_PCT": 50.0,
-                                                    "SIM_GPS_USED": 10}
+    assert dict(s.vehicle.take_world_messages()) == {"SIM_BAT_ENABLE": 1, "SIM_BAT_DRAIN": 60.0,
+                                                     "SIM_BAT_MIN_PCT": 50.0, "SIM_GPS_USED": 10}
     s.vehicle.params.set("SIM_BAT_MIN_PCT", 5.0)
     s.vehicle.on_param_change("SIM_BAT_MIN_PCT", 5.0)
     assert s.vehicle.take_world_messages() == [("SIM_BAT_MIN_PCT", 5.0)]

@@ -99,11 +99,11 @@ def test_status_and_fly_show_an_active_failsafe_and_the_injected_failures(vehicl
     while not L.seen("PARAM_VALUE", lambda m: m.param_id == "SYS_FAILURE_EN"):
         assert time.monotonic() < deadline, "no SYS_FAILURE_EN echo"
         time.sleep(0.05)
-    L.conn.mav.command_long_send(1, 1, sp.MAV_CMD_INJECT_FAILURE, 0, sp.FAILURE_UNIT_SYSTEM_MOTOR,
-                                 sp.FAILURE_TYPE_WRONG, 2, 0, 0, 0, 0)
+    L.conn.mav.command_long_send(1, 1, sp.MAV_CMD_INJECT_FAILURE, 0, sp.FAILURE_UNIT_SENSOR_MAG,
+                                 sp.FAILURE_TYPE_OFF, 1, 0, 0, 0, 0)    # the state source needs no mag
     p = sectorpilot("fly", "takeoff", "--alt", "3", *c)
     assert p.returncode == 0, p.stderr
-    assert "failures: motor 2 wrong" in p.stderr
+    assert "failures: mag 1 off" in p.stderr
     beats.stop()
     deadline = time.monotonic() + 30                 # COM_DL_LOSS_T 5 s + COM_FAIL_ACT_T 5 s
     while not L.seen("FAILSAFE_STATUS", lambda m: m.action == sp.FAILSAFE_ACTION_RTL):
@@ -112,12 +112,12 @@ def test_status_and_fly_show_an_active_failsafe_and_the_injected_failures(vehicl
     p = sectorpilot("status", "--json", *c)
     assert p.returncode == 0, p.stderr
     s = json.loads(p.stdout)
-    assert s["flight_mode"] == "Return" and s["failures"] == ["motor 2 wrong"]
+    assert s["flight_mode"] == "Return" and s["failures"] == ["mag 1 off"]
     assert s["failsafe"]["action"] == "rtl" and s["failsafe"]["cause"] == "gcs_connection_loss"
     assert s["failsafe"]["user_mode"] == "Hold"      # (the tools' own heartbeats may bring the link back)
     human = sectorpilot("status", *c)
     assert "failsafe     rtl (gcs connection loss)" in human.stdout and "user mode Hold" in human.stdout
-    assert "failures     motor 2 wrong" in human.stdout
+    assert "failures     mag 1 off" in human.stdout
     p = sectorpilot("fly", "hold", *c)               # a mode change ends it, or takes over if still lost
     assert p.returncode == 0, p.stderr
     assert ("failsafe: warning (gcs connection loss), taken over by the user" in p.stderr
