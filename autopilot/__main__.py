@@ -51,6 +51,16 @@ def microseconds(text: str) -> int:
     return value
 
 
+def assignment(text: str) -> tuple[str, float]:
+    name, eq, raw = text.partition("=")
+    try:
+        if eq:
+            return name.strip().upper(), float(raw)
+    except ValueError:
+        pass
+    raise argparse.ArgumentTypeError(f"expected NAME=VALUE with a number, got {text!r}")
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="python -m autopilot", description=__doc__.split("\n\n")[0])
     p.add_argument("--airframe", default="starmac", help="starmac, hummingbird or a TOML file")
@@ -72,6 +82,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="poll the simulator this long before blocking; for --speed max with the "
                         "simulator on another core (default 0)")
     p.add_argument("--flight", help="fly a scripted flight from the first sample: paper, hifreq or a CSV")
+    p.add_argument("--param", type=assignment, action="append", default=[], metavar="NAME=VALUE",
+                   help="a parameter's value from the start (repeatable), e.g. SIM_BAT_DRAIN=120: "
+                        "the simulator's SIM_* go to the simulator at its first sample")
     net = add_security_arguments(p, "--link")
     net.add_argument("--gcs-bind", type=host_address, metavar="ADDR", help="local address of the GCS link")
     net.add_argument("--api-bind", type=host_address, metavar="ADDR", help="local address of the API link")
@@ -120,7 +133,7 @@ def main(argv: list[str] | None = None) -> int:
     from .flights import FlightError, load_flight
     from .mavlink.node import AutopilotNode, NodeConfig
     from .mavlink.signing import SigningError, fingerprint, is_loopback
-    from .params import ParamStore
+    from .params import ParamError, ParamStore
     from .vehicle import Vehicle
 
     i = args.instance
@@ -129,6 +142,13 @@ def main(argv: list[str] | None = None) -> int:
         flight = load_flight(args.flight) if args.flight else None
     except (AirframeError, FlightError) as exc:
         print(f"autopilot: error: {exc}", file=sys.stderr)
+        return 2
+    params = ParamStore(airframe)
+    try:
+        for name, value in args.param:
+            params.set(name, value)
+    except ParamError as exc:
+        print(f"autopilot: error: --param: {exc}", file=sys.stderr)
         return 2
     sysid = args.sysid if args.sysid is not None else 1 + i
     if not 1 <= sysid <= 255 or not 1 <= args.compid <= 255:
@@ -152,7 +172,7 @@ def main(argv: list[str] | None = None) -> int:
                         identity=args.autopilot, busy_poll_s=args.busy_poll_us * 1e-6,
                         signing_key=args.signing_key, signing=signing_policies(args))
     try:
-        node = AutopilotNode(Vehicle(ParamStore(airframe), flight, sysid, args.home), config)
+        node = AutopilotNode(Vehicle(params, flight, sysid, args.home), config)
     except SigningError as exc:
         print(f"autopilot: error: {exc}", file=sys.stderr)
         return 2

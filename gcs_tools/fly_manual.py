@@ -18,9 +18,9 @@ the sticks stream, armed if needed (PX4's throttle checks apply: low throttle in
 Stabilized, not above centre otherwise). At the end ``--then land`` (default) lands and
 streams centred sticks until the disarm; ``hold`` switches to Hold and stops, ``none``
 just stops. Sticks that stop while the vehicle is armed are a lost RC for it: after
-COM_RC_LOSS_T its failsafe (NAV_RCL_ACT, PX4's default Return) acts in every mode that
-COM_RCL_EXCEPT does not except, Hold included unless bit 1 is set, as in PX4; with
-``hold`` the tool says so when that bit is clear.
+COM_RC_LOSS_T and COM_FAIL_ACT_T's Hold its failsafe (NAV_RCL_ACT, PX4's default Return)
+acts in every mode that COM_RCL_EXCEPT does not except, Hold included unless bit 1 is set,
+as in PX4; with ``hold`` the tool says so when that bit is clear.
 """
 
 from __future__ import annotations
@@ -210,7 +210,7 @@ async def warn_rc_loss_in_hold(vehicle) -> None:
         return
     if not excepted & 2 and await vehicle.telemetry.armed():
         say("note: the sticks stop now; COM_RCL_EXCEPT does not except Hold (bit 1), so the "
-            "vehicle's RC-loss failsafe (NAV_RCL_ACT) acts after COM_RC_LOSS_T")
+            "vehicle's RC-loss failsafe (NAV_RCL_ACT) acts after COM_RC_LOSS_T and COM_FAIL_ACT_T")
 
 
 async def fly_script(vehicle, stream: StickStream, times, rows, clock: str, timeout_s: float) -> None:

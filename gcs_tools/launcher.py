@@ -245,6 +245,8 @@ class Sitl:
             if o.flight:
                 ap_argv += ["--flight", o.flight]
             ap_argv += _security_args(o)
+            # the autopilot's table holds the SIM_* values it pushes at the first sample
+            ap_argv += [a for value in o.sim_params for a in ("--param", value)]
             self.autopilot = _Child("autopilot", ap_argv, self.echo)
             self.endpoints = self._read_endpoints(hil_port)
         except BaseException:

@@ -7,7 +7,8 @@ import pytest
 
 from airframes import load_airframe
 from autopilot.params import ParamError, ParamStore
-from autopilot.params.definitions import GCS_ONLY, PARAM_ALIASES
+from autopilot.commander import CommanderConfig
+from autopilot.params.definitions import GCS_ONLY, PARAM_ALIASES, SIM_PREFIX
 from autopilot.params.doc import render_markdown
 from autopilot.core import ControllerConfig
 from autopilot.estimation import EstimatorConfig
@@ -46,9 +47,10 @@ def test_every_parameter_reaches_the_controller_or_the_monitor():
     estimator_fields = set(EstimatorConfig.field_names())     # ParamStore.build(EstimatorConfig)
     geofence_fields = {f.name for f in fields(GeofenceConfig)}      # Vehicle.geofence
     manual_fields = {f.name for f in fields(ManualConfig)}          # ParamStore.build(ManualConfig)
-    rc_loss_fields = {"rcl_act", "rcl_except"}                      # Vehicle._manual_control_loss
+    commander_fields = set(CommanderConfig.field_names())      # autopilot/commander/config.py
+    simulator = {d.target for d in store.definitions if d.name.startswith(SIM_PREFIX)}  # pushed to sim
     consumed = (config_fields | monitor_fields | telemetry_fields | guard_fields | navigator_fields
-                | estimator_fields | geofence_fields | manual_fields | rc_loss_fields)
+                | estimator_fields | geofence_fields | manual_fields | commander_fields | simulator)
     for d in store.definitions:
         assert d.target in consumed | {GCS_ONLY}, d.name
         if d.target == GCS_ONLY:

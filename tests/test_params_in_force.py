@@ -24,7 +24,7 @@ from autopilot.mavlink.node import AutopilotNode, NodeConfig
 from autopilot.mavlink.param_protocol import int32_to_float
 from autopilot.estimation import EstimatorConfig
 from autopilot.params import ParamStore
-from autopilot.params.definitions import GCS_ONLY
+from autopilot.params.definitions import GCS_ONLY, SIM_PREFIX
 from autopilot.vehicle import Vehicle
 from sim import Simulator
 from verification.run import vehicle_state
@@ -43,13 +43,16 @@ def _in_force(node: AutopilotNode, target: str):
     if target == "sector_rate_hz":
         interval = node.scheduler.streams["SECTOR_STABILITY_STATUS"].interval_us
         return 1e6 / interval if interval else 0.0
-    if target in ("gain_guard", "rcl_act", "rcl_except"):       # read from the table at each use
+    if target == "gain_guard":                                  # read from the table at each use
         return int(v.params.by_target(target))
     if target == "lead_enabled":
         return int(not isinstance(v.controller.lead, NoLead))
+    for d in v.params.definitions:                          # SIM_*: pushed to the simulator
+        if d.target == target and d.name.startswith(SIM_PREFIX):
+            return node.hil.params_sent.get(d.name)
     estimator = getattr(v, "estimator", None)
     for config in (v.controller.config, v.navigator.config, v.geofence.config, v.navigator.manual_config,
-                   getattr(estimator, "config", None)):
+                   v.commander.config, getattr(estimator, "config", None)):
         if hasattr(config, target):
             return getattr(config, target)
     raise AssertionError(f"no consumer known for {target!r}: add it to _in_force")

@@ -14,9 +14,12 @@ LAND descends on PX4's landing profile until the land detector says on the
 ground; RETURN flies to the destination RTL_TYPE chooses (home, a rally point, the
 mission landing; :mod:`.rtl`) and lands there (:meth:`.plans.Planner.return_to`);
 MISSION flies the mission; OFFBOARD follows offboard setpoints (position,
-velocity, attitude or body rates). After a
-touchdown the vehicle is disarmed after COM_DISARM_LAND, and if it never
-took off after COM_DISARM_PRFLT (``NavOutput.disarm``).
+velocity, attitude or body rates; their loss is the commander's:
+:meth:`Navigator.offboard_fresh`). Two modes only a failsafe enters
+(:meth:`Navigator.impose`): DESCEND lands without a horizontal position (level,
+at MPC_LAND_SPEED), TERMINATION flies nothing. After a touchdown the vehicle is
+disarmed after COM_DISARM_LAND, and if it never took off after COM_DISARM_PRFLT
+(``NavOutput.disarm``).
 """
 
 from __future__ import annotations
@@ -30,10 +33,11 @@ from mavkit.geo import PX4_SITL_HOME
 
 from ..core import (AltitudeSetpoint, AttitudeSetpoint, PositionRateSetpoint, PositionSetpoint,
                     RateSetpoint, VehicleState, VelocitySetpoint)
+from ..state_source import ALL_VALID, Validity
 from . import manual as sticks_map
 from . import offboard as offboard_frames
 from .config import NavigatorConfig
-from .events import (SEVERITY_INFO, SEVERITY_WARNING, LandedState, LandedStateChanged, MissionState,
+from .events import (SEVERITY_INFO, LandedState, LandedStateChanged, MissionState,
                      ModeChanged, NavEvent, StatusText)
 from .land_detector import LandDetector
 from .mission_items import MissionItem
@@ -46,7 +50,7 @@ from .plan import Plan
 from .plans import Planner
 from .rally import rally_error
 from .rtl import HERE, plan_return
-from .tasks import Climb, Land
+from .tasks import Climb, Descend, Land
 
 SPEED_NO_CHANGE, SPEED_DEFAULT = -1.0, -2.0
 """DO_CHANGE_SPEED param2 values that do not set a speed."""
@@ -104,6 +108,8 @@ class Navigator:
         self._taken_off = False
         self._touchdown_s: float | None = None
         self._landed_state = LandedState.ON_GROUND
+        self._valid = ALL_VALID
+        self._descend: Descend | None = None
         self._manual_step_s: float | None = None
 
     def configure(self, config: NavigatorConfig) -> None:
@@ -138,12 +144,13 @@ class Navigator:
         return self._speed_m_s if self._speed_m_s is not None else self.config.cruise_speed_m_s
 
     # -- the control step ------------------------------------------------------------------
-    def step(self, t_s: float, state: VehicleState, armed: bool) -> NavOutput:
-        self._t_s, self._state = t_s, state
-        on_ground = self.detector.update(t_s, state)
+    def step(self, t_s: float, state: VehicleState, armed: bool, valid: Validity = ALL_VALID) -> NavOutput:
+        """One control step; ``valid`` says which parts of ``state`` can be trusted (the rest
+        holds its last valid value)."""
+        self._t_s, self._state, self._valid = t_s, state, valid
+        on_ground = self.detector.update(t_s, state, valid.horizontal_velocity)
         if armed != self._armed:
             self._arming_changed(armed, state)
-        self._check_offboard(t_s)
         if armed:
             setpoint = self._control(t_s, state, on_ground)
             self._taken_off |= not on_ground
@@ -166,6 +173,10 @@ class Navigator:
             return setpoint
         if self.mode in MANUAL_MODES:
             return self._manual_control(t_s, state, on_ground)
+        if self.mode is FlightMode.DESCEND:
+            return self._descend_step(state, on_ground)
+        if self.mode is FlightMode.TERMINATION:
+            return PositionSetpoint(np.array(state.zeta_ned_m, dtype=float), self._psi_s_rad)
         for _ in range(self.mission.total + 4):         # each pass flies, or moves to the next plan
             if self._plan is None:
                 self._plan = Plan(self._build(state, on_ground))
@@ -246,6 +257,13 @@ class Navigator:
             return self._build(state, on_ground)
         return plan.tasks
 
+    def _descend_step(self, state: VehicleState, on_ground: bool) -> VelocitySetpoint:
+        if self._descend is None:
+            self._descend = Descend(self.config.land_speed_m_s, self.config.velocity_tau_s)
+        if on_ground and self._landed_state is not LandedState.ON_GROUND:
+            self._say(SEVERITY_INFO, "Landing complete" if self._taken_off else "Landed")
+        return VelocitySetpoint(self._descend.velocity(state, self._valid.vertical), self._psi_s_rad)
+
     def _plan_finished(self, state: VehicleState, on_ground: bool) -> None:
         """The last task of the plan completed (once per plan)."""
         if self.mode is FlightMode.TAKEOFF:
@@ -291,11 +309,6 @@ class Navigator:
             self._target_ned_m = np.array(state.zeta_ned_m, dtype=float)
         self._sync_mission()
 
-    def _check_offboard(self, t_s: float) -> None:
-        if self.mode is FlightMode.OFFBOARD and not self.offboard.fresh(t_s, self.config.offboard_loss_s):
-            self._say(SEVERITY_WARNING, "Offboard setpoints lost: holding")
-            self._enter(FlightMode.HOLD)
-
     def _auto_disarm(self, t_s: float, on_ground: bool) -> bool:
         """COM_DISARM_LAND after a touchdown, COM_DISARM_PRFLT after arming without a takeoff."""
         if not on_ground:
@@ -318,7 +331,7 @@ class Navigator:
             landed = LandedState.ON_GROUND
         elif isinstance(task, Climb):
             landed = LandedState.TAKEOFF
-        elif isinstance(task, Land):
+        elif isinstance(task, Land) or (armed and self.mode is FlightMode.DESCEND):
             landed = LandedState.LANDING
         else:
             landed = LandedState.IN_AIR
@@ -332,7 +345,7 @@ class Navigator:
         if mode is self.mode:
             return
         self.mode = mode
-        self._plan, self._reposition = None, None
+        self._plan, self._reposition, self._descend = None, None, None
         self._manual_step_s = None
         if mode is FlightMode.OFFBOARD:
             self.offboard.restart()
@@ -356,9 +369,18 @@ class Navigator:
         received = self.offboard.received_s
         return self._t_s if received is None else max(self._t_s, received)
 
-    def impose(self, mode: FlightMode) -> None:
-        """Fly ``mode`` because the commander says so (a failsafe begins or ends): no checks."""
+    def impose(self, mode: FlightMode, restart: bool = False) -> None:
+        """Fly ``mode`` because the commander says so (a failsafe begins or ends): no checks.
+        ``restart``: a failsafe begins in the mode already flown, which starts afresh (its
+        Hold holds where the vehicle is, not at the target of a reposition)."""
+        if restart and mode is self.mode:
+            self._plan, self._reposition, self._descend = None, None, None
+            return
         self._enter(mode)
+
+    def offboard_fresh(self, t_s: float) -> bool:
+        """An offboard setpoint arrived within COM_OF_LOSS_T of ``t_s``."""
+        return self.offboard.fresh(t_s, self.config.offboard_loss_s)
 
     # -- commands --------------------------------------------------------------------------
     def set_mode(self, mode: FlightMode) -> str | None:

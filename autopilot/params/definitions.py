@@ -6,6 +6,8 @@ import math
 
 from airframes import G_M_S2, Airframe
 
+from mavkit.sim_params import SIM_PARAMS
+
 from .schema import ParamDef
 
 EPS_MIN_DEFAULTS = {"yw": 1e-8, "eta": 1e-8, "vI": 1e-4, "zeta": 1e-4}
@@ -76,7 +78,7 @@ def param_definitions(airframe: Airframe) -> tuple[ParamDef, ...]:
         ParamDef("SEC_GAIN_GUARD", int, 1, 0, 1, "", "1: a gain change that the measured sector "
                  "coefficient says would violate Corollary 1 is refused; 0: gains are set unchecked",
                  "Monitor", "gain_guard"),
-    ) + _px4_compatibility() + _manual_control(airframe) + _estimator()
+    ) + _px4_compatibility() + _manual_control(airframe) + _estimator() + _failsafes() + _simulator()
 
 
 def _px4_compatibility() -> tuple[ParamDef, ...]:
@@ -132,7 +134,7 @@ def _px4_compatibility() -> tuple[ParamDef, ...]:
         ParamDef("COM_DISARM_PRFLT", float, 10.0, -1.0, 20.0, "s", "Disarm this long after arming "
                  "if no takeoff follows; negative: never", g, "disarm_preflight_s"),
         ParamDef("COM_OF_LOSS_T", float, 1.0, 0.0, 60.0, "s", "Offboard setpoints older than this "
-                 "are lost: switch to Hold", g, "offboard_loss_s"),
+                 "are lost: the offboard-loss failsafe, COM_OBL_RC_ACT", g, "offboard_loss_s"),
         # Setup-page shim (gcs-expectations 5.9): QGC's PX4 pages look these up
         ParamDef("SYS_AUTOSTART", int, 4001, 1, 999_999, "", "Airframe id (4001: PX4 generic "
                  f"quadrotor); {_NO_EFFECT}", g, GCS_ONLY),
@@ -188,8 +190,8 @@ def _manual_control(airframe: Airframe) -> tuple[ParamDef, ...]:
         ParamDef("COM_RC_LOSS_T", float, 0.5, 0.0, 35.0, "s", "Manual control loss: no "
                  "MANUAL_CONTROL for this long (simulation time); switching into a manual mode "
                  "needs sticks younger than this", g, "rc_loss_t_s"),
-        ParamDef("NAV_RCL_ACT", int, 2, 1, 6, "", "Manual control loss action while armed: 1 Hold, "
-                 "2 Return, 3 Land, 5 Terminate and 6 Disarm (both stop the motors); 4 warns only. "
+        ParamDef("NAV_RCL_ACT", int, 2, 1, 6, "", "Manual control loss action: 1 Hold, 2 Return, "
+                 "3 Land, 5 Terminate, 6 Disarm (both stop the motors); 4 (undefined in PX4) none. "
                  "Not if the sticks were lost at arming, until they come back (PX4)", g, "rcl_act"),
         ParamDef("COM_RCL_EXCEPT", int, 0, 0, 15, "", "Modes where manual control loss is ignored "
                  "(bits): 0 Mission, 1 Hold (and Takeoff, Land, Return), 2 Offboard, 3 External "
@@ -253,3 +255,63 @@ def _estimator() -> tuple[ParamDef, ...]:
         ParamDef("EKF2_MAG_DECL", float, d.mag_decl_deg, -180.0, 180.0, "deg", "Magnetic "
                  "declination used by the heading fusion", g, "mag_decl_deg"),
     )
+
+
+def _failsafes() -> tuple[ParamDef, ...]:
+    """PX4's failsafe parameters (commander_params.yaml, battery_params.c), PX4's defaults,
+    and the sector-stability failsafe. The commander reads them (autopilot/commander)."""
+    g = "Failsafes"
+    link = "0 disabled, 1 Hold, 2 Return, 3 Land, 5 Terminate, 6 Disarm"
+    return (
+        ParamDef("COM_DL_LOSS_T", int, 10, 5, 300, "s", "GCS connection loss: no HEARTBEAT from a "
+                 "MAV_TYPE_GCS sender for this long (simulation time), counted once one was seen",
+                 g, "dl_loss_t_s"),
+        ParamDef("NAV_DLL_ACT", int, 0, 0, 6, "", f"GCS connection loss action: {link} (in the "
+                 "air too: PX4's lockdown)", g, "dll_act", (0, 1, 2, 3, 5, 6)),
+        ParamDef("COM_DLL_EXCEPT", int, 0, 0, 31, "", "Modes where GCS connection loss is ignored "
+                 "(bits): 0 Mission, 1 auto modes (Hold, Takeoff, Land, Return, Descend), 2 Offboard",
+                 g, "dll_except"),
+        ParamDef("COM_OBL_RC_ACT", int, 0, 0, 7, "", "Offboard loss action: 0 Position, 1 Altitude, "
+                 "2 Stabilized, 3 Return, 4 Land, 5 Hold, 6 Terminate, 7 Disarm; without manual "
+                 "control 0-2 become NAV_RCL_ACT (PX4)",
+                 g, "obl_rc_act"),
+        ParamDef("BAT_LOW_THR", float, 0.15, 0.12, 0.5, "norm", "Battery low below this state of "
+                 "charge: warning", g, "bat_low_thr"),
+        ParamDef("BAT_CRIT_THR", float, 0.07, 0.05, 0.5, "norm", "Battery critical below this: "
+                 "COM_LOW_BAT_ACT; arming refused", g, "bat_crit_thr"),
+        ParamDef("BAT_EMERGEN_THR", float, 0.05, 0.03, 0.5, "norm", "Battery emergency below this: "
+                 "COM_LOW_BAT_ACT", g, "bat_emergen_thr"),
+        ParamDef("COM_LOW_BAT_ACT", int, 0, 0, 3, "", "Battery failsafe: 0 warning, 2 Land at "
+                 "critical, 3 Return at critical and Land at emergency (1, deprecated: Return)", g,
+                 "low_bat_act"),
+        ParamDef("COM_FAIL_ACT_T", float, 5.0, 0.0, 25.0, "s", "Hold this long before a failsafe's "
+                 "Return/Land/Descend (a mode change takes over meanwhile); 0: act at once", g,
+                 "fail_act_t_s"),
+        ParamDef("COM_SPOOLUP_TIME", float, 1.0, 0.0, 30.0, "s", "Battery unhealthy this soon after "
+                 "arming disarms (later it warns); the navigator does not wait for it", g,
+                 "spoolup_time_s"),
+        ParamDef("COM_POS_FS_DELAY", int, 1, 1, 100, "s", "Position (or altitude) invalid this long "
+                 "before the modes that need it stop: Hold/Mission/Return fall back to Land, then "
+                 "Descend (PX4's GPS loss)", g, "pos_fs_delay_s"),
+        ParamDef("SEC_FS_ACT", int, 0, 0, 3, "", "Sector-stability failsafe: a loop violating "
+                 "Corollary 1 on its windowed coefficient for SEC_FS_T: 0 off, 1 warning, 2 Hold, "
+                 "3 Land", g, "sec_fs_act"),
+        ParamDef("SEC_FS_T", float, 5.0, 0.0, 60.0, "s", "How long a loop must be violated "
+                 "(windowed coefficient) before SEC_FS_ACT (STARMAC's position loop stays violated "
+                 "up to ~2 s after a takeoff while flying well)", g, "sec_fs_t_s"),
+        ParamDef("SYS_FAILURE_EN", int, 0, 0, 1, "", "1: MAV_CMD_INJECT_FAILURE is accepted "
+                 "(forwarded to the simulator); 0: refused (DENIED)", g, "failure_injection"),
+    )
+
+
+SIM_PREFIX = "SIM_"
+"""The simulator's parameters: pushed to it on the HIL link (docs/hil-link.md)."""
+
+
+def _simulator() -> tuple[ParamDef, ...]:
+    """PX4 SITL's simulator parameters (``mavkit.sim_params``: names, defaults, ranges shared
+    with the simulator, which applies them): declared here so that ground stations set them
+    as on PX4; the autopilot pushes them at the first sensor sample and at each change."""
+    return tuple(ParamDef(p.name, p.type, p.default, p.min, p.max, p.unit, f"{p.description} "
+                          "(applied by the simulator)", "Simulator", "sim_" + p.name[4:].lower())
+                 for p in SIM_PARAMS)

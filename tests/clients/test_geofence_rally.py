@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
-import importlib.util
 import math
 import time
 from types import SimpleNamespace
@@ -161,8 +160,6 @@ def test_geofence_plugin_native_fence_is_breached_by_a_goto_past_it(start_sitl, 
     assert max(r["north"] for r in rows) > FENCE_HALF_M                # it did fly past
 
 
-@pytest.mark.skipif(importlib.util.find_spec("autopilot.commander") is None,
-                    reason="GF_ACTION is acted on by the commander's failsafes (branch commander)")
 def test_goto_past_the_fence_triggers_gf_action_return(start_sitl, tmp_path):
     """GF_ACTION 3: the breach ends in Return (after COM_FAIL_ACT_T), home, landed, disarmed."""
     from mavsdk.asyncio.plugins.geofence import FenceType, GeofenceData, Point, Polygon

@@ -282,12 +282,15 @@ def test_qgc_virtual_joystick_altitude_stabilized_and_stick_loss(start_sitl, tmp
     qgc.mode_is(POSCTL)
     qgc.wait_sim(3.0)
 
-    # the joystick switched off in flight: RC loss after COM_RC_LOSS_T, NAV_RCL_ACT 2 (Return)
+    # the joystick switched off in flight: RC loss after COM_RC_LOSS_T, COM_FAIL_ACT_T's Hold
+    # (5 s, PX4), then NAV_RCL_ACT 2 (Return)
     qgc.sticks = None
     lost_at = qgc.t_s
     qgc.text("Manual control lost", 30)
-    qgc.mode_is(RTL)
+    qgc.mode_is(HOLD)
+    qgc.mode_is(RTL, 30)
     returned_at = qgc.t_s
+    assert "Manual control loss: switching to RTL in 5 seconds" in qgc.texts
     sitl.stop()
 
     truth = Truth(record)
@@ -297,7 +300,7 @@ def test_qgc_virtual_joystick_altitude_stabilized_and_stick_loss(start_sitl, tmp
     assert all(abs(r["vd"]) < 0.1 for r in truth.between(centred_at, hold_to))
     pitch = [math.degrees(r["pitch"]) for r in truth.between(tilt_from, tilt_to)]
     assert all(abs(p - 0.4 * 35.0) < 1.0 for p in pitch), pitch[::25]
-    assert RC_LOSS_T_S - 0.5 < returned_at - lost_at < RC_LOSS_T_S + 2.0
+    assert RC_LOSS_T_S + 5.0 - 0.5 < returned_at - lost_at < RC_LOSS_T_S + 5.0 + 2.0
 
 
 def test_qgc_virtual_joystick_position_mode_moves_north_and_stops(start_sitl, tmp_path):

@@ -233,8 +233,29 @@ def test_stick_loss_in_flight_triggers_nav_rcl_act(action, mode):
     f.step(0.4)
     assert f.vehicle.mode is FlightMode.POSITION               # COM_RC_LOSS_T is 0.5 s
     f.step(0.3)
-    assert f.vehicle.mode is mode
+    assert f.vehicle.mode is FlightMode.HOLD                   # COM_FAIL_ACT_T's Hold (5 s) first
     assert "Manual control lost" in f.events
+    f.step(5.0)
+    assert f.vehicle.mode is mode
+
+
+def test_an_injected_rc_signal_off_ignores_the_sticks_into_the_rc_loss_failsafe():
+    from autopilot.commander import Failure, Verdict
+    from autopilot.commander.failures import TYPE_OFF, TYPE_OK, UNIT_RC_SIGNAL
+    f = Flight()
+    f.set_param("SYS_FAILURE_EN", 1)
+    f.set_param("NAV_RCL_ACT", 3)
+    f.set_param("COM_FAIL_ACT_T", 0.0)
+    f.take_off_in_position_mode()
+    assert f.vehicle.inject_failure(Failure(UNIT_RC_SIGNAL, TYPE_OFF, 0)) is Verdict.ACCEPTED
+    f.sticks(x=1000, seconds=1.0)                              # still sent: ignored
+    assert f.vehicle.manual_control_age(f.t_s) > 0.9
+    assert f.vehicle.mode is FlightMode.LAND and "Manual control lost" in f.events
+    assert np.linalg.norm(f.velocity()[:2]) < 0.5              # the push was not flown
+    assert f.vehicle.take_world_messages() == []               # the autopilot's own unit
+    assert f.vehicle.inject_failure(Failure(UNIT_RC_SIGNAL, TYPE_OK, 0)) is Verdict.ACCEPTED
+    f.sticks(seconds=0.2)
+    assert f.vehicle.set_mode(FlightMode.POSITION) is None and f.vehicle.mode is FlightMode.POSITION
 
 
 def test_stale_sticks_are_flown_centred():
@@ -270,7 +291,7 @@ def test_stick_loss_is_ignored_in_the_modes_com_rcl_except_names():
     f.set_param("COM_RCL_EXCEPT", 0)
     f.sticks(seconds=0.2)
     f.stick = None
-    f.step(1.0)
+    f.step(6.0)                                                # COM_RC_LOSS_T, COM_FAIL_ACT_T's Hold
     assert f.vehicle.mode is FlightMode.RETURN
 
 
