@@ -39,8 +39,10 @@ EVENT_S = 20.0
 DURATION_S = 40.0
 WINDOWS_S = (10.0, 1.0)
 HOLD_S = 1.0
-"""How long the windowed coefficient must stay violated (the SEC_FS_T of the study)."""
+"""A short hold, for comparison with the failsafe's own SEC_FS_T (its default, below)."""
 TOLERANCES_M = (0.5, 2.0)
+SEC_FS_T_S = float(ParamStore(load_airframe("starmac")).definition("SEC_FS_T").default)
+"""SEC_FS_T's default: how long the stability failsafe waits (autopilot/params/definitions.py)."""
 SCENARIOS = ("motor WRONG", "gust", "bad gains")
 GAIN_FACTOR = 3.0
 """The bad gain set: k_eta times this (an attitude loop that rings and grows)."""
@@ -154,7 +156,7 @@ def measure(airframe_name: str, scenario: str, nominal: Flight | None = None) ->
     for w in WINDOWS_S:
         alarms = [loop.name.lower() for loop in Loop if first_violation(nominal, w, loop, EVENT_S, 0.0)]
         false_alarm[w] = alarms
-        for hold in (0.0, HOLD_S):
+        for hold in (0.0, HOLD_S, SEC_FS_T_S):
             candidates = [(first_violation(faulty, w, loop, EVENT_S, hold), loop) for loop in Loop
                           if loop.name.lower() not in alarms]
             hits = sorted((t, loop) for t, loop in candidates if t is not None)
@@ -175,14 +177,17 @@ def _fmt(value) -> str:
 
 
 def _warn(r: Row, window_s: float) -> str:
-    onset, held = r.warning_s[(window_s, 0.0)], r.warning_s[(window_s, HOLD_S)]
+    onset = r.warning_s[(window_s, 0.0)]
     if onset is None:
         return "never"
-    return f"{onset[1]:.2f} s / {_fmt(held)}" if held else f"{onset[1]:.2f} s / never ({onset[0]})"
+    held = [r.warning_s[(window_s, h)] for h in (HOLD_S, SEC_FS_T_S)]
+    return f"{onset[1]:.2f} / " + " / ".join("never" if h is None else f"{h[1]:.2f}" for h in held) + \
+        f" s ({onset[0].replace('_', ' ')})"
 
 
 def table(rows: list[Row]) -> str:
-    head = ("| airframe | scenario | window 10 s: onset / held 1 s | window 1 s: onset / held 1 s | "
+    held = f"onset / held {HOLD_S:g} s / held {SEC_FS_T_S:g} s"
+    head = (f"| airframe | scenario | window 10 s: {held} | window 1 s: {held} | "
             "0.5 m off the nominal path | 2 m off | loops violated in the nominal flight (10 s / 1 s) |")
     lines = [head, "|" + "---|" * 7]
     for r in rows:
