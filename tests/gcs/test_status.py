@@ -94,7 +94,10 @@ def test_status_and_fly_show_an_active_failsafe_and_the_injected_failures(vehicl
     beats = Heartbeats(L.conn)
     for name, value in (("NAV_DLL_ACT", 2), ("COM_DL_LOSS_T", 5), ("SYS_FAILURE_EN", 1)):
         L.conn.mav.param_set_send(1, 1, name.encode(), int32_to_float(value), sp.MAV_PARAM_TYPE_INT32)
-    L.conn.mav.param_set_send(1, 1, b"RTL_RETURN_ALT", 100.0, sp.MAV_PARAM_TYPE_REAL32)   # a long Return
+    # the Return from above home must not end before the tools look: hover at home, never land
+    # (RTL_LAND_DELAY -1; a Return at home starts descending at once, and under load the tools
+    # took long enough for it to land and disarm, which ends the failsafe)
+    L.conn.mav.param_set_send(1, 1, b"RTL_LAND_DELAY", -1.0, sp.MAV_PARAM_TYPE_REAL32)
     deadline = time.monotonic() + 10
     while not L.seen("PARAM_VALUE", lambda m: m.param_id == "SYS_FAILURE_EN"):
         assert time.monotonic() < deadline, "no SYS_FAILURE_EN echo"
