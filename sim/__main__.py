@@ -24,9 +24,11 @@ from .failures import SensorFailures
 from .hil_link import HilLink, run_lockstep
 from .hil_messages import STATE_MESSAGES, HilEncoder, Home
 from .pacing import Pacer
+from .sensors import SensorParams, Sensors
 from .simulator import Simulator
 from .world import World
 
+SENSOR_MODELS = ("realistic", "ideal", "measured")
 RECORD_COLUMNS = "t,north,east,down,vn,ve,vd,roll,pitch,yaw,p,q,r,landed"
 RECORD_FLUSH_S = 1.0
 
@@ -134,6 +136,11 @@ def _parser() -> argparse.ArgumentParser:
                    help="vehicle state message (default %(default)s)")
     p.add_argument("--home", type=_home, default=Home(), metavar="LAT,LON,ALT",
                    help="geodetic NED origin, deg, deg, m AMSL (default %s)" % ",".join(map(str, Home())))
+    p.add_argument("--sensors", choices=SENSOR_MODELS, default="realistic",
+                   help="HIL_SENSOR and HIL_GPS from the sensor models of sim/sensors.py with "
+                        "their noise, bias, rates and latency (realistic), the same models "
+                        "exact (ideal), or encoded from the simulator's measurement with the "
+                        "--effects (measured) (default %(default)s)")
     p.add_argument("--record", metavar="PATH.csv", help="CSV of the true state after each step")
     p.add_argument("--busy-poll-us", type=lambda t: _number(
         t, lambda v: 0 <= v <= 1_000_000, "microseconds 0..1000000", int), default=0, metavar="US",
@@ -216,6 +223,15 @@ class CsvRecorder:
         self._file.close()
 
 
+def _sensors(args, sim: Simulator) -> Sensors | None:
+    """The sensor models of ``--sensors`` (None: ``measured``), seeded from ``--seed``."""
+    if args.sensors == "measured":
+        return None
+    params = SensorParams() if args.sensors == "realistic" else SensorParams.ideal()
+    return Sensors(params, seed=args.seed, home=tuple(args.home),
+                   imu_period_s=sim.airframe.control.Ts_s)
+
+
 def _serve(args) -> int:
     sim = _simulator(args)
     with contextlib.ExitStack() as resources:
@@ -238,7 +254,8 @@ def _serve(args) -> int:
         pacer = None if math.isinf(args.speed) else Pacer(args.speed)
         failures = SensorFailures(seed=args.seed, home_alt_m=args.home.alt_m)
         world = World(sim, HilEncoder(args.home, args.state_message, failures=failures),
-                      args.fail, args.param, log=link.log)
+                      args.fail, args.param, log=link.log, sensors=_sensors(args, sim),
+                      truth=True)
         run_lockstep(world, link, pacer, recorder)
 
 

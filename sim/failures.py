@@ -242,10 +242,14 @@ class Failures:
         order for equal times.
     log : callable or None
         Receives one line per failure injected.
+    models : sim.sensors.Sensors or None
+        The sensor models, when HIL_SENSOR and HIL_GPS come from them: a sensor failure
+        sets their ``failure`` too (``sensors`` then acts on the state message only).
     """
 
-    def __init__(self, sim, sensors: SensorFailures, battery, schedule=(), log=None):
+    def __init__(self, sim, sensors: SensorFailures, battery, schedule=(), log=None, models=None):
         self.sim, self.sensors, self.battery, self.log = sim, sensors, battery, log
+        self.models = models
         self.motor_gain = list(sim.motor_gain)
         self._schedule = deque(sorted(schedule, key=lambda s: s.time_s))
         self.next_due_us = self._next_due_us()
@@ -274,6 +278,8 @@ class Failures:
             self.battery.failure = failure_type
         elif unit in SENSORS:
             self.sensors.set(unit, failure_type)
+            if self.models is not None:         # the sensor models behind HIL_SENSOR / HIL_GPS
+                self.models.by_unit[unit].failure = failure_type
         if self.log is not None:
             self.log(f"failure {FailureSpec(unit, instance, failure_type, time_usec * 1e-6)}")
         return True

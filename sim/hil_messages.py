@@ -33,7 +33,8 @@ from .atmosphere import isa_altitude_m, isa_baro
 from .attitude import ned_to_body
 from .failures import SensorFailures
 from .measurement import Measurement
-from .sensors import GPS_FIX_3D, GPS_FIX_NONE, GPS_MIN_SATELLITES, GPS_NO_FIX_ACCURACY_M
+from .sensors import (GPS_FIX_3D, GPS_FIX_NONE, GPS_MIN_SATELLITES, GPS_NO_FIX_ACCURACY_M,
+                      SensorReadings)
 
 __all__ = ["SYSTEM_ID", "COMPONENT_ID", "STATE_MESSAGES", "GPS_PERIOD_US", "FIELDS_UPDATED",
            "EARTH_FIELD_NED_GAUSS", "STANDARD_GRAVITY_M_S2", "Home", "HilEncoder", "isa_baro",
@@ -129,15 +130,80 @@ class HilEncoder:
         self._state = self.odometry if state_message == "odometry" else self.hil_state_quaternion
         self._gps_slot = -1
 
-    def datagram(self, time_usec: int, m: Measurement, wind_ned_m_s=(0.0, 0.0, 0.0)) -> bytes:
-        """HIL_SENSOR + the state message, + HIL_GPS at the first step of each
-        :data:`GPS_PERIOD_US` slot of sim time (so at t = 0, 0.2 s, ...)."""
-        if self.failures.active:
-            return self._failed_datagram(time_usec, m, wind_ned_m_s)
-        data = self.hil_sensor(time_usec, m) + self._state(time_usec, m, wind_ned_m_s)
-        if self._gps_due(time_usec):
-            data += self.hil_gps(time_usec, m)
+    def datagram(self, time_usec: int, m: Measurement, wind_ned_m_s=(0.0, 0.0, 0.0),
+                 readings: SensorReadings | None = None, truth: Measurement | None = None) -> bytes:
+        """HIL_SENSOR + the state message + HIL_GPS, then HIL_STATE_QUATERNION of ``truth``
+        if given (and the state message is ODOMETRY).
+
+        Without ``readings`` HIL_SENSOR and HIL_GPS are encoded from ``m`` (HIL_GPS at the
+        first step of each :data:`GPS_PERIOD_US` slot of sim time, so at t = 0, 0.2 s, ...);
+        with ``readings`` (:meth:`sim.sensors.Sensors.sample`) from the sensor models:
+        HIL_SENSOR with the bits of the sensors that delivered, HIL_GPS when the receiver
+        delivers a fix (its rate and latency)."""
+        if readings is not None:
+            data = self._sensor_datagram(time_usec, m, readings, wind_ned_m_s)
+        elif self.failures.active:
+            data = self._failed_datagram(time_usec, m, wind_ned_m_s)
+        else:
+            data = self.hil_sensor(time_usec, m) + self._state(time_usec, m, wind_ned_m_s)
+            if self._gps_due(time_usec):
+                data += self.hil_gps(time_usec, m)
+        if truth is not None and self.state_message == "odometry":
+            data += self.hil_state_quaternion(time_usec, truth, wind_ned_m_s)
         return data
+
+    def _sensor_datagram(self, t: int, m: Measurement, r: SensorReadings, wind_ned_m_s) -> bytes:
+        """HIL_SENSOR and HIL_GPS from the sensor models' readings (their own failures,
+        noise and latency), the state message from ``m`` through the state channels of
+        :attr:`failures`."""
+        bits = 0
+        accel, gyro, mag, baro = r.accel_frd_m_s2, r.gyro_frd_rad_s, r.mag_frd_gauss, r.baro
+        if accel is None:
+            accel = _NAN3
+        else:
+            bits |= ACCEL_UPDATED
+        if gyro is None:
+            gyro = _NAN3
+        else:
+            bits |= GYRO_UPDATED
+        if mag is None:
+            mag = _NAN3
+        else:
+            bits |= MAG_UPDATED
+        if baro is None:
+            pressure_hPa = alt_m = temperature_degC = math.nan
+        else:
+            bits |= BARO_UPDATED
+            pressure_hPa, temperature_degC, alt_m = (baro.pressure_hPa, baro.temperature_degC,
+                                                     baro.pressure_alt_m)
+        data = self.writer.frame(mavlink.MAVLink_hil_sensor_message, t, *accel, *gyro, *mag,
+                                 pressure_hPa, 0.0, alt_m, temperature_degC, bits, 0)
+        f = self.failures
+        if self.state_message != "odometry":
+            data += self.hil_state_quaternion(t, m, wind_ned_m_s)
+        elif f.active:
+            head = _ODOMETRY_HEAD.pack(t, *f.state(t, m.position_ned_m, m.quaternion_wxyz,
+                                                   m.velocity_ned_m_s, m.body_rate_frd_rad_s))
+            data += self.writer.frame_payload(_ODOMETRY, head + _ODOMETRY_TAIL)
+        else:
+            data += self.odometry(t, m)
+        if r.gps is not None:
+            data += self.gps_reading(t, r.gps)
+        return data
+
+    def gps_reading(self, time_usec: int, gps) -> bytes:
+        """HIL_GPS id 0 of a :class:`sim.sensors.GpsReading` delivered at ``time_usec``: its
+        position (degE7, mm AMSL), NED velocity and ground speed (cm/s), course, fix type,
+        satellites, and its accuracies as eph/epv in cm (PX4 reads them as metres x 100)."""
+        lat, lon, alt_m = ned_to_geodetic(*gps.position_ned_m, self.home)
+        vn, ve, vd = gps.velocity_ned_m_s
+        vel_cm_s = _int(100.0 * math.hypot(vn, ve), 0, 65534)
+        cog_cdeg = 65535 if vel_cm_s == 0 else round(100.0 * math.degrees(math.atan2(ve, vn))) % 36000
+        return self.writer.frame(mavlink.MAVLink_hil_gps_message, time_usec,
+                                 _i32(lat * 1e7), _i32(lon * 1e7), _i32(alt_m * 1000.0),
+                                 _int(gps.eph_m * 100.0, 0, 65535), _int(gps.epv_m * 100.0, 0, 65535),
+                                 vel_cm_s, _i16(vn * 100.0), _i16(ve * 100.0), _i16(vd * 100.0),
+                                 cog_cdeg, gps.fix_type, _int(gps.satellites_used, 0, 255), 0, 0)
 
     def _gps_due(self, time_usec: int) -> bool:
         slot = time_usec // GPS_PERIOD_US

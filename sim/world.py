@@ -60,19 +60,27 @@ class World:
         :func:`mavkit.sim_params.check`).
     log : callable or None
         One line per failure injected or PARAM_SET refused.
+    sensors : sim.sensors.Sensors or None
+        The sensor models HIL_SENSOR and HIL_GPS come from (sampled on the truth each
+        step; sensor failures act on them too); None: encoded from ``sim.measure()``.
+    truth : bool
+        Send the true state as HIL_STATE_QUATERNION in every step's datagram (with the
+        ODOMETRY state message).
     """
 
-    def __init__(self, sim, encoder: HilEncoder, failures=(), params=(), log=None):
+    def __init__(self, sim, encoder: HilEncoder, failures=(), params=(), log=None, sensors=None,
+                 truth: bool = False):
         self.sim, self.encoder, self.log = sim, encoder, log
+        self.sensors, self.truth = sensors, truth
         physical = sim.airframe.physical
         self.battery = Battery(physical.m_kg, physical.m_kg * G_M_S2 / 4.0)
-        self.failures = Failures(sim, encoder.failures, self.battery, failures, log)
+        self.failures = Failures(sim, encoder.failures, self.battery, failures, log, models=sensors)
         self.params = {p.name: p.default for p in SIM_PARAMS}
         self._setters = {
             "SIM_BAT_ENABLE": lambda v: setattr(self.battery, "enabled", bool(v)),
             "SIM_BAT_DRAIN": lambda v: setattr(self.battery, "drain_s", v),
             "SIM_BAT_MIN_PCT": lambda v: setattr(self.battery, "min_pct", v),
-            "SIM_GPS_USED": encoder.failures.set_satellites,
+            "SIM_GPS_USED": self._set_satellites,
         }
         for name, value in params:
             self.set_param(name, value)
@@ -84,6 +92,11 @@ class World:
         self._Tmax_N = physical.Tmax_N
         self.time_usec = 0
         self.battery.power = self.battery.relative_power(sim.rotor_thrust_N)
+
+    def _set_satellites(self, satellites: int) -> None:
+        self.encoder.failures.set_satellites(satellites)
+        if self.sensors is not None:
+            self.sensors.gps.satellites_used = int(satellites)
 
     def set_param(self, name: str, value) -> None:
         """Put a checked SIM_* value in force."""
@@ -99,7 +112,10 @@ class World:
         if due is not None and time_usec >= due:
             self.failures.due(time_usec)
         sim = self.sim
-        data = self.encoder.datagram(time_usec, sim.measure(), sim.wind_ned_m_s)
+        readings = None if self.sensors is None else self.sensors.sample(
+            time_usec * 1e-6, sim.true_signals()[0])
+        data = self.encoder.datagram(time_usec, sim.measure(), sim.wind_ned_m_s, readings,
+                                     sim.truth() if self.truth else None)
         slot = time_usec // BATTERY_PERIOD_US
         if slot != self._battery_slot:
             self._battery_slot = slot

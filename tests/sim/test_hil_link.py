@@ -118,7 +118,8 @@ def launch():
     started = []
 
     def _launch(*args):
-        sim = SimProcess("--airframe", "hummingbird", "--speed", "max", *args)
+        sensors = () if "--sensors" in args else ("--sensors", "measured")
+        sim = SimProcess("--airframe", "hummingbird", "--speed", "max", *sensors, *args)
         peer = Peer(sim.port)
         started.append((sim, peer))
         return sim, peer
@@ -137,7 +138,7 @@ def test_silent_until_the_autopilot_speaks_then_sends_t0(launch):
         peer.receive(timeout_s=0.3)
     peer.heartbeat()
     msgs = peer.receive()
-    assert set(msgs) == {"HIL_SENSOR", "ODOMETRY", "HIL_GPS", "BATTERY_STATUS"}
+    assert set(msgs) == {"HIL_SENSOR", "ODOMETRY", "HIL_GPS", "HIL_STATE_QUATERNION", "BATTERY_STATUS"}
     sensor, odom, gps = msgs["HIL_SENSOR"], msgs["ODOMETRY"], msgs["HIL_GPS"]
     assert sensor.time_usec == odom.time_usec == gps.time_usec == 0
     assert sensor.get_srcSystem() == 1
@@ -457,3 +458,22 @@ def test_only_loopback_or_an_autopilot_host_may_be_the_autopilot(launch, allowed
         outsider.close()
     rc, err = sim.stop()
     assert rc == 0 and ("ignoring datagrams from udp " + address in err) != allowed, err
+
+
+def test_realistic_sensors_by_default_and_the_truth_in_every_datagram(launch):
+    sim, peer = launch("--sensors", "realistic", *HOVERING_AT_1M)
+    peer.heartbeat()
+    first = peer.receive()
+    assert set(first) == {"HIL_SENSOR", "ODOMETRY", "HIL_STATE_QUATERNION", "BATTERY_STATUS"}
+    assert first["HIL_SENSOR"].zacc != pytest.approx(-G_M_S2, abs=1e-5)   # noise and bias
+    truth = first["HIL_STATE_QUATERNION"]
+    assert truth.time_usec == 0 and truth.alt == 489000 and truth.attitude_quaternion == [1, 0, 0, 0]
+    peer.answer(0, [HOVER] * 4)
+    gps_at = []
+    while len(gps_at) < 2:
+        msgs = peer.receive()
+        t = msgs["HIL_SENSOR"].time_usec
+        if t != peer.last_answer[0]:
+            gps_at += [t // TS_US] if "HIL_GPS" in msgs else []
+        peer.answer(t, [HOVER] * 4)
+    assert gps_at == [11, 31]       # the fixes of t = 0 and 0.2 s, delivered 110 ms later

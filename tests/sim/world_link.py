@@ -47,7 +47,7 @@ class WorldLink:
 
     def __init__(self, *fail: str, params=(), airframe="hummingbird", state_message="odometry",
                  start_ned_m=(0.0, 0.0, -10.0), velocity_ned_m_s=(0.0, 0.0, 0.0),
-                 rate_frd_rad_s=(0.0, 0.0, 0.0), seed=0):
+                 rate_frd_rad_s=(0.0, 0.0, 0.0), seed=0, sensors=None, truth=False):
         self.airframe = load_airframe(airframe)
         phys = self.airframe.physical
         self.hover_N = phys.m_kg * G_M_S2 / 4
@@ -58,8 +58,11 @@ class WorldLink:
                                thrust_N=(self.hover_N,) * 4)
         encoder = HilEncoder(state_message=state_message, failures=SensorFailures(seed=seed))
         self.log_lines: list[str] = []
+        if sensors is not None:         # SensorParams: the sensor models behind HIL_SENSOR/HIL_GPS
+            from sim.sensors import Sensors
+            sensors = Sensors(sensors, seed=seed, imu_period_s=self.airframe.control.Ts_s)
         self.world = World(self.sim, encoder, [parse_failure(s) for s in fail], params,
-                           log=self.log_lines.append)
+                           log=self.log_lines.append, sensors=sensors, truth=truth)
         self.mav = mavlink.MAVLink(None, 1, mavlink.MAV_COMP_ID_AUTOPILOT1)
         self.Ts_us = round(self.airframe.control.Ts_s * 1e6)
         self.time_usec = 0
