@@ -16,6 +16,8 @@ from pathlib import Path
 from airframes import AirframeError, load_airframe
 from mavkit.geo import PX4_SITL_HOME
 
+STATE_SOURCE_NAMES = ("estimator", "ground-truth")
+"""autopilot.params.definitions.STATE_SOURCES' names, here so that --help loads no table."""
 POLICIES = ("require", "accept", "off")
 """autopilot.mavlink.signing.POLICIES, named here so that --help does not load the dialect."""
 
@@ -82,6 +84,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="poll the simulator this long before blocking; for --speed max with the "
                         "simulator on another core (default 0)")
     p.add_argument("--flight", help="fly a scripted flight from the first sample: paper, hifreq or a CSV")
+    p.add_argument("--state-source", choices=STATE_SOURCE_NAMES,
+                   help="what the controller flies (parameter EST_SOURCE): the estimator on the "
+                        "simulated sensors (default, as PX4 SITL flies EKF2) or the simulator's "
+                        "ground truth (default with --flight, for verification)")
     p.add_argument("--param", type=assignment, action="append", default=[], metavar="NAME=VALUE",
                    help="a parameter's value from the start (repeatable), e.g. SIM_BAT_DRAIN=120: "
                         "the simulator's SIM_* go to the simulator at its first sample")
@@ -128,6 +134,22 @@ def signing_policies(args) -> dict[str, str]:
     return policies
 
 
+def warm_up_estimator() -> None:
+    """Compile (or load from numba's cache) the estimator's kernels before the links open.
+
+    Done in the first lockstep steps instead, it would stall the link for seconds (the
+    simulator re-sends). A throwaway estimator aligns at rest and fuses baro, heading and
+    GNSS once each, which calls every kernel."""
+    from .estimation import Estimator, EstimatorConfig, GpsFix
+
+    est = Estimator(EstimatorConfig(req_gps_h_s=0.1))
+    fix = GpsFix((0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+    for k in range(200):
+        est.step(k * 0.01, (0.0, 0.0, 0.0), (0.0, 0.0, -9.80665), (0.2, 0.0, 0.4), 488.0,
+                 fix if k % 20 == 0 else None)
+    est.status()
+
+
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     from .flights import FlightError, load_flight
@@ -143,7 +165,14 @@ def main(argv: list[str] | None = None) -> int:
     except (AirframeError, FlightError) as exc:
         print(f"autopilot: error: {exc}", file=sys.stderr)
         return 2
+    from mavkit.geomag import declination_deg
+
+    from .params.definitions import STATE_SOURCES
     params = ParamStore(airframe)
+    # PX4's EKF2_DECL_TYPE geo lookup: the declination of the World Magnetic Model at home
+    params.set("EKF2_MAG_DECL", round(declination_deg(*args.home), 3))
+    source = args.state_source or ("ground-truth" if flight else "estimator")
+    params.set("EST_SOURCE", STATE_SOURCES[source])
     try:
         for name, value in args.param:
             params.set(name, value)
@@ -171,6 +200,7 @@ def main(argv: list[str] | None = None) -> int:
                         compid=args.compid, home=args.home, log_dir=args.log_dir, instance=i,
                         identity=args.autopilot, busy_poll_s=args.busy_poll_us * 1e-6,
                         signing_key=args.signing_key, signing=signing_policies(args))
+    warm_up_estimator()
     try:
         node = AutopilotNode(Vehicle(params, flight, sysid, args.home), config)
     except SigningError as exc:

@@ -129,3 +129,68 @@ class GroundTruthSource:
 
 def _unit(q) -> bool:
     return abs(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3] - 1.0) <= 1e-3
+
+
+GYRO_BITS, ACCEL_BITS, MAG_BITS = 0b111000, 0b111, 0b111000000
+PRESSURE_ALT_BIT = 1 << 11
+"""HIL_SENSOR ``fields_updated``: the bits of each sensor the estimator reads."""
+HIL_GPS_SPEED_ACCURACY_M_S = 0.25
+"""HIL_GPS has no speed accuracy; PX4's simulator_mavlink takes 0.25 m/s."""
+_UNKNOWN_DOP = 65535
+
+
+class EstimatorSource:
+    """The ``estimator`` state source: each HIL_SENSOR (with the HIL_GPS of its step) steps
+    :class:`autopilot.estimation.Estimator` and yields the :class:`Estimate` it flies.
+
+    A sensor whose bits are clear in ``fields_updated`` (or whose fields are not finite)
+    gave no sample; HIL_GPS is read in the local NED frame of ``home`` (the NED origin).
+    A repeated time_usec (a re-sent datagram) returns the previous estimate without
+    stepping the filter again; a time going backwards (a simulator restart) resets it.
+    """
+
+    def __init__(self, estimator, home: tuple[float, float, float]):
+        self.estimator = estimator
+        self.home = home
+        self.time_us: int | None = None
+        self.last: Estimate | None = None
+
+    def reset(self) -> None:
+        self.estimator.reset()
+        self.time_us = self.last = None
+
+    def step(self, time_us: int, sensor, gps=None) -> Estimate:
+        if self.time_us is not None:
+            if time_us == self.time_us and self.last is not None:
+                return self.last
+            if time_us < self.time_us:
+                self.reset()
+        self.time_us = time_us
+        bits = sensor.fields_updated
+        s = sensor
+        gyro = (s.xgyro, s.ygyro, s.zgyro) if bits & GYRO_BITS == GYRO_BITS else None
+        if gyro is not None and not _finite(*gyro):
+            gyro = None
+        accel = (s.xacc, s.yacc, s.zacc) if bits & ACCEL_BITS == ACCEL_BITS else None
+        if accel is not None and not _finite(*accel):
+            accel = None
+        mag = (s.xmag, s.ymag, s.zmag) if bits & MAG_BITS == MAG_BITS else None
+        if mag is not None and not _finite(*mag):
+            mag = None
+        baro = s.pressure_alt if bits & PRESSURE_ALT_BIT and _finite(s.pressure_alt) else None
+        est = self.estimator
+        state = est.step(time_us * 1e-6, gyro, accel, mag, baro,
+                         None if gps is None else self.gps_fix(gps))
+        self.last = Estimate(state, est.validity())
+        return self.last
+
+    def gps_fix(self, gps):
+        """HIL_GPS -> :class:`autopilot.estimation.GpsFix` in the local NED frame (eph/epv cm -> m;
+        65535, unknown, as infinite)."""
+        from .estimation import GpsFix
+
+        position = geodetic_to_ned(gps.lat * 1e-7, gps.lon * 1e-7, gps.alt * 1e-3, self.home)
+        eph = math.inf if gps.eph == _UNKNOWN_DOP else gps.eph * 0.01
+        epv = math.inf if gps.epv == _UNKNOWN_DOP else gps.epv * 0.01
+        return GpsFix(position, (gps.vn * 0.01, gps.ve * 0.01, gps.vd * 0.01), gps.fix_type,
+                      gps.satellites_visible, eph, epv, HIL_GPS_SPEED_ACCURACY_M_S)

@@ -34,7 +34,7 @@ from .navigator.navigator import Navigator
 from .navigator.offboard import OffboardSetpoint
 from .navigator.speed import navigator_speed_m_s
 from .params import ParamStore
-from .params.definitions import SIM_PREFIX
+from .params.definitions import SIM_PREFIX, STATE_SOURCE_ESTIMATOR
 from .state_source import ALL_VALID, Validity
 
 SEVERITY_CRITICAL, SEVERITY_WARNING, SEVERITY_INFO = 2, 4, 6
@@ -48,6 +48,52 @@ RECOVERED_MARGIN = 0.95
 FLYING = (LandedState.IN_AIR, LandedState.TAKEOFF, LandedState.LANDING)
 _NOT_AFTER_DISARM = PREVENTS_ARMING | {FlightMode.TAKEOFF}
 """User modes not kept after a disarm (PX4: modes that prevent arming, and takeoff)."""
+
+
+class EstimatorAnnouncer:
+    """What of the estimator's state the ground station is told (STATUSTEXT), from its
+    :class:`~autopilot.estimation.EstimatorStatus` at a modest rate: a change of the reason
+    the estimate is not ready (numbers aside, so a countdown is not a change), each aiding
+    sensor rejected by its innovation gate and fused again, and the horizontal position
+    lost and regained."""
+
+    SENSORS = {"gps": "GPS", "baro": "Barometer", "mag": "Magnetometer"}
+
+    def __init__(self):
+        self.reason_key: str | None = None
+        self.rejected: set[str] = set()
+        self.position_valid: bool | None = None
+
+    def update(self, status) -> list[Event]:
+        import re
+
+        events = []
+        key = re.sub(r"-?\d+(\.\d+)?", "#", status.reason)
+        if key != self.reason_key:
+            if status.reason:
+                events.append(Event(SEVERITY_WARNING if self.reason_key == "" else SEVERITY_INFO,
+                                    f"EKF: not ready: {status.reason.removeprefix('estimator: ')}"))
+            elif self.reason_key is not None:
+                events.append(Event(SEVERITY_INFO, "EKF: estimate ready"))
+            self.reason_key = key
+        for name, label in self.SENSORS.items():
+            h = status.health[name]
+            if h.rejected and name not in self.rejected:
+                self.rejected.add(name)
+                events.append(Event(SEVERITY_WARNING, f"EKF: {label} rejected: {h.reason}"))
+            elif not h.rejected and name in self.rejected:
+                self.rejected.discard(name)
+                if h.fused:
+                    events.append(Event(SEVERITY_INFO, f"EKF: {label} fused again"))
+        valid = status.pos_horiz_valid
+        if self.position_valid and not valid:
+            events.append(Event(SEVERITY_CRITICAL, "EKF: horizontal position invalid "
+                                "(no aiding for EKF2_NOAID_TOUT)"))
+        elif self.position_valid is False and valid:
+            events.append(Event(SEVERITY_INFO, "EKF: horizontal position valid"))
+        if valid or self.position_valid is not None:
+            self.position_valid = valid
+        return events
 
 
 @dataclass(frozen=True, slots=True)
@@ -83,6 +129,12 @@ class Vehicle:
         self.commander = Commander(params.build(CommanderConfig),
                                    [self.monitor.loops[loop] for loop in Loop],
                                    [self.controller.gains[loop] for loop in Loop])
+        from .estimation import Estimator, EstimatorConfig
+
+        self.estimator = Estimator(params.build(EstimatorConfig))
+        """The estimator (EKF2_* parameters); stepped by the node while EST_SOURCE is 1."""
+        self.estimator_events = EstimatorAnnouncer()
+        self._home_valid = False
         self.user_mode = FlightMode.HOLD        # PX4's user intended mode
         self.valid: Validity = ALL_VALID
         self.world_messages: list = []          # for the simulator: Failure, (SIM_* name, value)
@@ -235,6 +287,8 @@ class Vehicle:
         self.commander.reset()
         self._failsafe_action = Action.NONE
         self.user_mode, self._user_mode_updated = FlightMode.HOLD, False
+        self._home_valid = False
+        self.estimator_events = EstimatorAnnouncer()
         self.events.append(Event(SEVERITY_WARNING, "Simulator restarted (time went backwards): disarmed"))
         self.push_sim_params()
 
@@ -250,9 +304,32 @@ class Vehicle:
         return self.sensors_healthy and self.state is not None
 
     @property
+    def uses_estimator(self) -> bool:
+        """The controller flies the estimate (EST_SOURCE 1), not the simulator's state message."""
+        return int(self.params.get("EST_SOURCE")) == STATE_SOURCE_ESTIMATOR
+
+    def estimate_refusal(self) -> str | None:
+        """Why the estimate does not allow arming yet (PX4's "Preflight Fail" wording), or None
+        (always None flying on ground truth)."""
+        if not self.uses_estimator:
+            return None
+        reason = self.estimator.reason
+        return f"Preflight Fail: {reason[0].upper()}{reason[1:]}" if reason else None
+
+    @property
+    def home_valid(self) -> bool:
+        """Home is set (HOME_POSITION is sent): on ground truth from the first sample, on the
+        estimator once its estimate was first ready (PX4 sets home at the first valid global
+        position) and then kept, as PX4 keeps it, until the simulator restarts."""
+        if not self._home_valid and self.state is not None:
+            self._home_valid = not self.uses_estimator or self.estimator.ready
+        return self._home_valid
+
+    @property
     def prearm_ok(self) -> bool:
         """The pre-arm checks pass (SYS_STATUS PREARM_CHECK health)."""
-        return self.armable and self.commander.prearm_failure(self.user_mode) is None
+        return (self.armable and self.commander.prearm_failure(self.user_mode) is None
+                and self.estimate_refusal() is None)
 
     @property
     def mode(self) -> FlightMode:
@@ -339,7 +416,7 @@ class Vehicle:
         if not force and not self.armable:
             return "Arming denied: sensors unhealthy (no simulator data)"
         if not force:
-            refused = (self.commander.prearm_failure(self.user_mode)
+            refused = (self.estimate_refusal() or self.commander.prearm_failure(self.user_mode)
                        or self.navigator.arming_refusal((self.time_us or 0) * 1e-6))
             if refused:
                 return refused
@@ -474,6 +551,12 @@ class Vehicle:
                     f"(Corollary 1); SEC_GAIN_GUARD 0 allows it")
         return None
 
+    def param_lock(self, name: str, value: float) -> str | None:
+        """Why a parameter cannot change now: EST_SOURCE only while disarmed."""
+        if name == "EST_SOURCE" and self.armed:
+            return "the state source cannot change while armed (disarm first)"
+        return None
+
     def on_param_change(self, name: str, value: float | int) -> None:
         """A parameter was set: every user of the table gets its new values now, so that any
         message handled after the PARAM_VALUE echo sees them (the node is single-threaded and
@@ -489,6 +572,21 @@ class Vehicle:
         self.commander.set_gains([self.controller.gains[loop] for loop in Loop])
         if name.startswith(SIM_PREFIX):
             self.world_messages.append((name, self.params.get(name)))
+        if name.startswith("EKF2_"):
+            from .estimation import EstimatorConfig
+            self.estimator.configure(self.params.build(EstimatorConfig))
+        if name == "EST_SOURCE":
+            self.state_source_changed()
+
+    def state_source_changed(self) -> None:
+        """EST_SOURCE changed (disarmed): to the estimator, it starts again from alignment
+        (arming waits for it, and home for its first ready estimate)."""
+        self._home_valid = False
+        self.estimator_events = EstimatorAnnouncer()
+        if self.uses_estimator:
+            self.estimator.reset()
+        self.events.append(Event(SEVERITY_INFO, "State source: " + (
+            "estimator" if self.uses_estimator else "ground truth")))
 
     def push_sim_params(self) -> None:
         """Queue every simulator parameter (the first sensor sample, a simulator restart)."""

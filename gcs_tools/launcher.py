@@ -53,6 +53,10 @@ class SitlOptions:
     start_ned: str | None = None
     start_hovering: bool = False
     state_message: str = "odometry"
+    state_source: str | None = None                     # estimator | ground-truth; None: estimator,
+                                                        # ground-truth with a flight
+    sensors: str = "realistic"                          # the simulator's --sensors
+    wait_for_estimate: bool = True                      # start() returns once arming is possible
     record: Path | None = None
     hil_port: int | None = None
     gcs_port: int | None = None
@@ -213,7 +217,7 @@ class Sitl:
         sim_argv = [*sim_prefix, sys.executable, "-m", "sim", *placement_args, "--airframe", o.airframe,
                     "--hil-port", str(o.port(o.hil_port, 4560)), "--speed", o.speed,
                     "--effects", o.effects, "--seed", str(o.seed), "--home", o.home,
-                    "--state-message", o.state_message]
+                    "--state-message", o.state_message, "--sensors", o.sensors]
         start_ned, hovering = o.start_ned, o.start_hovering
         if o.flight:
             from autopilot.flights import load_flight
@@ -244,6 +248,8 @@ class Sitl:
                 ap_argv += ["--log-dir", str(o.log_dir)]
             if o.flight:
                 ap_argv += ["--flight", o.flight]
+            if o.state_source:
+                ap_argv += ["--state-source", o.state_source]
             ap_argv += _security_args(o)
             # the autopilot's table holds the SIM_* values it pushes at the first sample
             ap_argv += [a for value in o.sim_params for a in ("--param", value)]
@@ -267,8 +273,11 @@ class Sitl:
             tlog = Path(ap.wait_for(r"autopilot: log (.+)$", READY_TIMEOUT_S).group(1))
         extra = [remote for name, (_, remote) in links.items() if name.startswith("extra")]
         # ready means armable: the simulator's first sample has arrived (a fresh checkout's
-        # first simulator start spends several seconds compiling its kernel)
+        # first simulator start spends several seconds compiling its kernel) and, flying the
+        # estimator, its estimate is aligned and aided (about 11 s of simulation time)
         ap.wait_for(r"autopilot: simulator data from", READY_TIMEOUT_S)
+        if self.options.wait_for_estimate:
+            ap.wait_for(r"autopilot: ready to arm", READY_TIMEOUT_S)
         return Endpoints(hil_port=hil_port, gcs_local=links["gcs"][0], gcs_remote=links["gcs"][1],
                          api_local=links["api"][0], api_remote=links["api"][1], extra=extra,
                          tlog=tlog, sysid=sysid)

@@ -14,7 +14,9 @@ The fixture starts ``python -m sim`` and ``python -m autopilot`` on free ports
 (never the well-known 14540/14550/4560), yields a :class:`SitlHandle`, and
 always stops both processes, whatever the test does. Options, in order of
 precedence: the ``sitl`` marker's keywords, then ``--sitl-airframe``,
-``--sitl-speed`` and ``--sitl-instance`` on the pytest command line.
+``--sitl-speed``, ``--sitl-instance`` and ``--sitl-state-source`` on the pytest command
+line. The state source is the estimator by default (``state_source="ground-truth"`` flies
+the simulator's truth); the fixture returns once the estimate allows arming.
 
 With ``@pytest.mark.sitl(signing_key=True)`` the vehicle gets a fresh MAVLink 2
 signing key (the GCS link then requires signing, the API link accepts MAVSDK
@@ -59,6 +61,8 @@ def pytest_addoption(parser) -> None:
     group.addoption("--sitl-airframe", default="starmac", help="airframe of the sitl fixture")
     group.addoption("--sitl-speed", default="10", help="simulation speed of the sitl fixture (N or max)")
     group.addoption("--sitl-instance", type=int, default=0, help="instance (system id 1 + I)")
+    group.addoption("--sitl-state-source", default="estimator", choices=("estimator", "ground-truth"),
+                    help="state source of the sitl fixture (default estimator, as PX4 SITL)")
 
 
 def pytest_configure(config) -> None:
@@ -81,6 +85,7 @@ def sitl(request, tmp_path_factory):
         airframe=chosen.pop("airframe", opt("--sitl-airframe")),
         speed=str(chosen.pop("speed", opt("--sitl-speed"))),
         instance=chosen.pop("instance", opt("--sitl-instance")),
+        state_source=chosen.pop("state_source", opt("--sitl-state-source")),
         log_dir=log_dir, hil_port=0, gcs_port=free_udp_port(), api_port=free_udp_port(),
         gcs_local_port=0, api_local_port=0, signing_key=key_file, **chosen)
     runner = Sitl(options)

@@ -32,6 +32,12 @@ def add_parser(sub) -> None:
     g.add_argument("--flight", metavar="paper|hifreq|FILE",
                    help="fly a scripted flight from a hover at its start point (as `verify` does)")
     g.add_argument("--state-message", choices=("odometry", "hil_state_quaternion"), default="odometry")
+    g.add_argument("--state-source", choices=("estimator", "ground-truth"),
+                   help="what the autopilot flies: its estimator on the simulated sensors "
+                        "(default, as PX4 SITL flies EKF2) or the simulator's ground truth "
+                        "(default with --flight)")
+    g.add_argument("--sensors", choices=("realistic", "ideal", "measured"), default="realistic",
+                   help="the simulator's sensor models (default %(default)s; docs/hil-link.md)")
     g.add_argument("--record", type=Path, metavar="CSV", help="the simulator writes the true trajectory here")
     g.add_argument("--fail", action="append", default=[], metavar="UNIT:INSTANCE:TYPE[@T]",
                    help="the simulator injects this failure at T s of simulation time, e.g. "
@@ -107,7 +113,8 @@ def run(args: argparse.Namespace) -> int:
     options = SitlOptions(
         airframe=args.airframe, speed=args.speed, instance=args.instance, home=args.home, gcs=args.gcs,
         log_dir=args.log_dir, effects=args.effects, seed=args.seed, flight=args.flight,
-        state_message=args.state_message, record=args.record, pin_cpu=args.pin_cpu,
+        state_message=args.state_message, state_source=args.state_source, sensors=args.sensors,
+        record=args.record, pin_cpu=args.pin_cpu,
         fail=args.fail, sim_params=args.param,
         hil_port=args.hil_port, gcs_port=args.gcs_port, api_port=args.api_port,
         gcs_local_port=args.gcs_local_port, api_local_port=args.api_local_port, bind=args.bind,

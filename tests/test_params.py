@@ -39,6 +39,7 @@ def test_every_parameter_reaches_the_controller_or_the_monitor():
     monitor_fields = {"eps_yw", "eps_eta", "eps_vI", "eps_zeta", "window_s"}
     telemetry_fields = {"sector_rate_hz"}
     guard_fields = {"gain_guard"}               # ParamProtocol: calls the guard only when 1
+    source_fields = {"state_source"}            # EST_SOURCE: Vehicle.uses_estimator, read per step
     navigator_fields = {        # NavigatorConfig (autopilot/navigator/config.py), via by_target
         "takeoff_alt_m", "rtl_return_alt_m", "rtl_descend_alt_m", "rtl_land_delay_s", "rtl_type",
         "acceptance_radius_m", "land_speed_m_s", "takeoff_speed_m_s", "cruise_speed_m_s",
@@ -49,7 +50,8 @@ def test_every_parameter_reaches_the_controller_or_the_monitor():
     manual_fields = {f.name for f in fields(ManualConfig)}          # ParamStore.build(ManualConfig)
     commander_fields = set(CommanderConfig.field_names())      # autopilot/commander/config.py
     simulator = {d.target for d in store.definitions if d.name.startswith(SIM_PREFIX)}  # pushed to sim
-    consumed = (config_fields | monitor_fields | telemetry_fields | guard_fields | navigator_fields
+    consumed = (config_fields | monitor_fields | telemetry_fields | guard_fields | source_fields
+                | navigator_fields
                 | estimator_fields | geofence_fields | manual_fields | commander_fields | simulator)
     for d in store.definitions:
         assert d.target in consumed | {GCS_ONLY}, d.name

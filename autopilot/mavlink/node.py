@@ -32,7 +32,7 @@ from ..commander import Failure
 from ..commander.failures import UNIT_MAVLINK_SIGNAL
 from ..navigator.events import (LandedStateChanged, MissionCurrentChanged, MissionItemReached,
                                 ModeChanged)
-from ..state_source import GroundTruthSource
+from ..state_source import EstimatorSource, GroundTruthSource
 from ..vehicle import Vehicle
 from .dialect import mavlink as mav
 from .handlers import GcsHandlers
@@ -40,13 +40,16 @@ from .links import Address, TlogWriter, UdpLink
 from .mission_protocol import MissionProtocol, MissionStore
 from .param_protocol import ParamProtocol
 from .signing import Signing
-from .telemetry import DEFAULT_RATES_HZ, ON_REQUEST, Scheduler, VehicleTelemetry, statustext
+from .telemetry import (DEFAULT_RATES_HZ, LOG_RATES_HZ, ON_REQUEST, Scheduler, VehicleTelemetry,
+                        statustext)
 from .translate import actuator_controls, battery_reading
 
 LOCKSTEP_FLAG = 1
 SIM_SYSID, SIM_COMPID = 1, mav.MAV_COMP_ID_SYSTEM_CONTROL
 SENSOR_TIMEOUT_S = 1.0
 FALLBACK_PERIOD_S = 1.0
+ESTIMATOR_EVENTS_PERIOD_US = 500_000
+"""How often (simulation time) the estimator's status is looked at for STATUSTEXT news."""
 GCS_POLL_S = 0.005
 """While busy polling the simulator: wall time between looks at the ground-station sockets
 and sends of the queued telemetry (in full datagrams meanwhile). Each datagram wakes a
@@ -159,12 +162,21 @@ class AutopilotNode:
             name, config.signing.get(name, "off"), local[0], config.sysid, config.compid))
             for name, local, remote in config.links]
         self.packer = mav.MAVLink(None, srcSystem=config.sysid, srcComponent=config.compid)
+        self.truth = None           # the simulator's latest HIL_STATE_QUATERNION: the true state
         self.telemetry = VehicleTelemetry(vehicle, config.autopilot_type, self.hil.decoder.latest,
-                                          logging=config.log_dir is not None)
+                                          logging=config.log_dir is not None,
+                                          truth=lambda: self.truth)
         self.scheduler = self._scheduler()
+        self.log_scheduler = self._log_scheduler()
+        self._log_packer = mav.MAVLink(None, srcSystem=config.sysid, srcComponent=config.compid)
         self.source = GroundTruthSource()
+        self.estimate_source = EstimatorSource(vehicle.estimator, config.home)
+        self._sensor_frames = self._gps_frames = 0
+        self._ready_announced = False
+        self._estimator_events_us = 0
         params = ParamProtocol(vehicle.params, config.sysid, config.compid, config.identity,
-                               guard=vehicle.gain_guard, on_change=self._param_changed)
+                               guard=vehicle.gain_guard, on_change=self._param_changed,
+                               lock=vehicle.param_lock)
         missions = MissionProtocol(config.sysid, config.compid, vehicle.set_mission,
                                    lambda: vehicle.mission_items, vehicle.set_mission_current,
                                    mission_state=lambda: vehicle.mission_progress()[2],
@@ -193,6 +205,15 @@ class AutopilotNode:
             "SECTOR_STABILITY_STATUS"])
         for name in ON_REQUEST:                                 # off until asked for
             s.add(name, 0.0, builders[name])
+        return s
+
+    def _log_scheduler(self) -> Scheduler:
+        """What the .tlog records besides what the links get (LOG_RATES_HZ): the truth and the
+        estimate, also when no client asked for them."""
+        builders = self.telemetry.builders()
+        s = Scheduler()
+        for name, rate_hz in LOG_RATES_HZ.items():
+            s.add(name, rate_hz, builders[name])
         return s
 
     def _param_changed(self, name: str, value) -> None:
@@ -233,6 +254,19 @@ class AutopilotNode:
             if self.tlog:
                 self.tlog.write(self._timestamp_us(), frame)
 
+    def _log_only(self, messages: list) -> None:
+        """Write to the .tlog alone (own sequence numbers, so the links' stay gapless) what a
+        link stream of the same message does not already carry at least as often."""
+        streams, logged = self.scheduler.streams, self.log_scheduler.streams
+        for msg in messages:
+            name = msg.get_type()
+            stream = streams.get(name)
+            if stream is not None and 0 < stream.interval_us <= logged[name].interval_us:
+                continue
+            frame = msg.pack(self._log_packer)
+            self._log_packer.seq = (self._log_packer.seq + 1) & 0xFF
+            self.tlog.write(self._timestamp_us(), frame)
+
     def _send_events(self) -> None:
         """STATUSTEXT for the vehicle's events; the navigator's events as the messages that
         report them at once (mode, landed state, mission progress)."""
@@ -253,17 +287,48 @@ class AutopilotNode:
 
     # -- input ------------------------------------------------------------------------------
     def _on_hil(self) -> None:
-        self._on_hil_messages(self.hil.receive())
+        recv, decode = self.hil.sock.recv, self.hil.decoder.decode
+        while True:
+            try:
+                data = recv(65535)
+            except (BlockingIOError, InterruptedError):
+                return
+            except OSError:
+                continue
+            self._on_hil_messages(decode(data))
 
     def _on_hil_messages(self, messages: list) -> None:
+        """One datagram of the simulator (one lockstep step). Flying the estimator, its
+        HIL_SENSOR (with the HIL_GPS of the same datagram) drives the control step; on ground
+        truth, its state message does: ODOMETRY, else HIL_STATE_QUATERNION. A
+        HIL_STATE_QUATERNION next to an ODOMETRY is the truth, kept for the ground-truth
+        stream and the log, never flown."""
+        odometry = hsq = None
         for msg in messages:
             kind = msg.get_type()
             if kind == "ODOMETRY":
-                self._control_step(msg.time_usec, self.source.from_odometry(msg))
+                odometry = msg
             elif kind == "HIL_STATE_QUATERNION":
-                self._control_step(msg.time_usec, self.source.from_hil_state_quaternion(msg, self.config.home))
+                hsq = msg
             elif kind == "COMMAND_ACK" and msg.command == mav.MAV_CMD_INJECT_FAILURE and msg.result:
                 self.vehicle.refuse(f"Simulator refused the failure injection (MAV_RESULT {msg.result})")
+        if hsq is not None:
+            self.truth = hsq
+        decoder = self.hil.decoder
+        sensors, fixes = (decoder.received(mav.MAVLink_hil_sensor_message),
+                          decoder.received(mav.MAVLink_hil_gps_message))
+        new_sensor, new_fix = sensors != self._sensor_frames, fixes != self._gps_frames
+        self._sensor_frames, self._gps_frames = sensors, fixes
+        if self.vehicle.uses_estimator:
+            if new_sensor:
+                sensor = decoder.latest(mav.MAVLink_hil_sensor_message)
+                gps = decoder.latest(mav.MAVLink_hil_gps_message) if new_fix else None
+                self._control_step(sensor.time_usec,
+                                   self.estimate_source.step(sensor.time_usec, sensor, gps))
+        elif odometry is not None:
+            self._control_step(odometry.time_usec, self.source.from_odometry(odometry))
+        elif hsq is not None:
+            self._control_step(hsq.time_usec, self.source.from_hil_state_quaternion(hsq, self.config.home))
 
     def _control_step(self, time_us: int, estimate) -> None:
         """One lockstep step; always answered, whatever the state source could trust."""
@@ -279,13 +344,26 @@ class AutopilotNode:
             print(f"autopilot: simulator data from t = {time_us * 1e-6:.3f} s", flush=True)
             self.vehicle.push_sim_params()
         self._last_sensor_wall = time.monotonic()
+        if not self._ready_announced and (not self.vehicle.uses_estimator or self.vehicle.estimator.ready):
+            # the launcher's "ready": arming is not refused for the estimate any more
+            self._ready_announced = True
+            source = "estimator" if self.vehicle.uses_estimator else "ground truth"
+            print(f"autopilot: ready to arm at t = {time_us * 1e-6:.3f} s (state source {source})",
+                  flush=True)
         mode = mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | (
             mav.MAV_MODE_FLAG_SAFETY_ARMED if self.vehicle.armed else 0)
         self.hil.send_controls(time_us, actuator_controls(thrust, self._Tmax_N), mode)
         self.vehicle.finish_step()
         if restarted:
             self.scheduler.reset()
+            self.log_scheduler.reset()
+            self._estimator_events_us = 0
+        if self.vehicle.uses_estimator and time_us >= self._estimator_events_us:
+            self._estimator_events_us = time_us + ESTIMATOR_EVENTS_PERIOD_US
+            self.vehicle.events += self.vehicle.estimator_events.update(self.vehicle.estimator.status())
         self.send(self.scheduler.due(time_us))
+        if self.tlog:
+            self._log_only(self.log_scheduler.due(time_us))
         version = self.vehicle.commander.version
         if version != self._failsafe_version:
             self._failsafe_version = version

@@ -81,16 +81,19 @@ class ParamProtocol:
     """Answers the parameter messages of one vehicle component."""
 
     def __init__(self, store: ParamStore, sysid: int, compid: int, identity: str = "px4", *,
-                 guard: Guard | None = None, on_change: OnChange | None = None):
+                 guard: Guard | None = None, on_change: OnChange | None = None,
+                 lock: Guard | None = None):
         """``guard(name, value)`` returns a reason to refuse an accepted-by-the-table value
-        (called only while SEC_GAIN_GUARD is 1, and only for a change); ``on_change(name,
-        value)`` is called after a new value is stored."""
+        (called only while SEC_GAIN_GUARD is 1, and only for a change); ``lock(name, value)``
+        a reason the value cannot change now (always asked, for a change: PARAM_ERROR
+        PERMISSION_DENIED); ``on_change(name, value)`` is called after a new value is stored."""
         if identity not in IDENTITIES:
             raise ValueError(f"identity must be one of {IDENTITIES}, not {identity!r}")
         self.store = store
         self.sysid, self.compid = sysid, compid
         self.identity = identity
         self.guard = guard
+        self.lock = lock
         self.on_change = on_change
         self._statustext_id = 0
 
@@ -171,6 +174,10 @@ class ParamProtocol:
         except ParamError as refused:
             return self._refused(source, name, mav.MAV_PARAM_ERROR_VALUE_OUT_OF_RANGE, str(refused))
         if value != self.store.get(name):
+            locked = self.lock(name, value) if self.lock is not None else None
+            if locked:
+                return self._refused(source, name, mav.MAV_PARAM_ERROR_PERMISSION_DENIED,
+                                     f"{name} refused: {locked}")
             reason = self._guard_reason(name, value)
             if reason:
                 return self._refused(source, name, mav.MAV_PARAM_ERROR_VALUE_OUT_OF_RANGE,

@@ -41,12 +41,23 @@ DEFAULT_RATES_HZ = {
     "LOCAL_POSITION_NED": 10.0, "ATTITUDE": 10.0, "ATTITUDE_QUATERNION": 10.0, "VFR_HUD": 4.0,
     "GPS_RAW_INT": 1.0, "HOME_POSITION": 0.5, "BATTERY_STATUS": 0.5, "MISSION_CURRENT": 1.0,
     "CURRENT_MODE": 0.5, "POSITION_TARGET_LOCAL_NED": 10.0, "FAILSAFE_STATUS": 1.0,
+    "ESTIMATOR_STATUS": 1.0, "ODOMETRY": 10.0,
 }
-"""Streamed by default; SECTOR_STABILITY_STATUS runs at the SEC_RATE_HZ parameter."""
+"""Streamed by default; SECTOR_STABILITY_STATUS runs at the SEC_RATE_HZ parameter.
+ESTIMATOR_STATUS and ODOMETRY (of the estimate) only while flying the estimator."""
 
-ON_REQUEST = ("SCALED_IMU", "HIGHRES_IMU", "ACTUATOR_OUTPUT_STATUS")
+ON_REQUEST = ("SCALED_IMU", "HIGHRES_IMU", "ACTUATOR_OUTPUT_STATUS", "HIL_STATE_QUATERNION")
 """Streams that are off until SET_MESSAGE_INTERVAL asks for them (PX4 scripts do, e.g.
-MAVSDK's ``set_rate_imu``, ``set_rate_scaled_imu``, ``set_rate_actuator_output_status``)."""
+MAVSDK's ``set_rate_imu``, ``set_rate_scaled_imu``, ``set_rate_actuator_output_status``,
+``set_rate_ground_truth``: HIL_STATE_QUATERNION is the simulator's truth)."""
+
+LOG_RATES_HZ = {"HIL_STATE_QUATERNION": 10.0, "ODOMETRY": 10.0}
+"""Written to the .tlog whatever the clients asked for (docs/sitl.md, *Telemetry logs*): the
+truth and the estimate, for `sectorpilot report`; a link stream at least as fast is logged
+instead."""
+
+_POSE_DIAGONAL = (0, 6, 11, 15, 18, 20)
+"""ODOMETRY's covariances: the upper triangle of a 6 x 6 matrix, row-major; its diagonal."""
 
 G_M_S2 = 9.80665
 """Standard gravity (PX4's CONSTANTS_ONE_G): SCALED_IMU's milli-g."""
@@ -117,8 +128,9 @@ class VehicleTelemetry:
     """Builders for every message the vehicle sends on its own."""
 
     def __init__(self, vehicle: Vehicle, autopilot_type: int, latest_sensor: Callable[[type], object],
-                 logging: bool = False):
+                 logging: bool = False, truth: Callable[[], object] = lambda: None):
         self.vehicle = vehicle
+        self.truth = truth                          # the simulator's latest HIL_STATE_QUATERNION
         self.autopilot_type = autopilot_type
         self.latest_sensor = latest_sensor          # latest HIL_GPS / HIL_SENSOR from the simulator
         self.logging = logging                      # a .tlog is written (SYS_STATUS LOGGING)
@@ -143,6 +155,8 @@ class VehicleTelemetry:
             "SECTOR_STABILITY_STATUS": self.sector, "FAILSAFE_STATUS": self.failsafe_status,
             "SCALED_IMU": self.scaled_imu, "HIGHRES_IMU": self.highres_imu,
             "ACTUATOR_OUTPUT_STATUS": self.actuator_output_status,
+            "ESTIMATOR_STATUS": self.estimator_status, "ODOMETRY": self.odometry,
+            "HIL_STATE_QUATERNION": self.ground_truth,
         }
 
     # -- identity and health ------------------------------------------------------------------
@@ -167,10 +181,13 @@ class VehicleTelemetry:
         v, c = self.vehicle, self.vehicle.commander
         present = SENSORS | PREARM
         health = 0
-        if v.sensors_healthy:
+        if v.sensors_healthy and v.uses_estimator:
+            ok = _estimator_health(v.estimator.status())
+        elif v.sensors_healthy:
             valid = v.valid
             ok = {GYRO: valid.attitude, ACCEL: valid.attitude, MAG: True, BARO: valid.vertical,
                   GPS: valid.horizontal_position}
+        if v.sensors_healthy:
             for bit, unit in SENSOR_UNITS:
                 if ok[bit] and c.failures.active(unit) != TYPE_OFF:
                     health |= bit
@@ -297,7 +314,55 @@ class VehicleTelemetry:
         return [mav.MAVLink_actuator_output_status_message(self.vehicle.time_us or 0, len(outputs),
                                                            outputs + [0.0] * 28)]
 
+    # -- the estimate and the truth -------------------------------------------------------------
+    def estimator_status(self) -> list:
+        """ESTIMATOR_STATUS as PX4's EKF2 sends it (flags = solution status, sqrt test ratios,
+        accuracies); nothing while flying ground truth."""
+        v = self.vehicle
+        if not v.uses_estimator or v.time_us is None:
+            return []
+        st = v.estimator.status()
+        return [mav.MAVLink_estimator_status_message(
+            v.time_us, int(st.flags), st.vel_test_ratio, st.pos_horiz_test_ratio,
+            st.pos_vert_test_ratio, st.mag_test_ratio, math.nan, math.nan,
+            st.pos_horiz_accuracy_m, st.pos_vert_accuracy_m)]
+
+    def odometry(self) -> list:
+        """ODOMETRY of the estimate, as PX4's: pose in LOCAL_NED, velocity and rates in
+        BODY_FRD, the diagonal covariances (position, attitude; velocity) of the filter,
+        reset_counter, estimator type AUTOPILOT; nothing while flying ground truth."""
+        v = self.vehicle
+        if not v.uses_estimator or v.time_us is None:
+            return []
+        st = v.estimator.status()
+        P = st.covariance
+        w, x, y, z = st.quaternion_wxyz
+        vb = _ned_to_body((w, x, y, z), st.v_I_ned_m_s)
+        pose = [0.0] * 21
+        for i, k in zip(_POSE_DIAGONAL, (6, 7, 8, 0, 1, 2)):
+            pose[i] = float(P[k, k])
+        velocity = [0.0] * 21
+        for i, k in zip(_POSE_DIAGONAL[:3], (3, 4, 5)):
+            velocity[i] = float(P[k, k])
+        for i in _POSE_DIAGONAL[3:]:
+            velocity[i] = math.nan                  # the body rates' variance: not estimated
+        return [mav.MAVLink_odometry_message(
+            v.time_us, mav.MAV_FRAME_LOCAL_NED, mav.MAV_FRAME_BODY_FRD, *st.zeta_ned_m,
+            [w, x, y, z], *vb, *st.w_frd_rad_s, pose, velocity, st.reset_counter & 0xFF,
+            mav.MAV_ESTIMATOR_TYPE_AUTOPILOT, 0)]
+
+    def ground_truth(self) -> list:
+        """HIL_STATE_QUATERNION: the simulator's true state of the latest step, as it sent it
+        (PX4 SITL's ground truth; MAVSDK ``telemetry.ground_truth()``)."""
+        t = self.truth()
+        if t is None:
+            return []
+        cls = mav.MAVLink_hil_state_quaternion_message
+        return [cls(*(getattr(t, name) for name in cls.fieldnames))]
+
     def home_position(self) -> list:
+        if not self.vehicle.home_valid:
+            return []               # PX4: no home before the first valid global position
         lat, lon, alt = self.vehicle.home
         x, y, z = self.vehicle.navigator.home.ned_m.tolist()
         return [mav.MAVLink_home_position_message(_i32(lat * 1e7), _i32(lon * 1e7), _i32(alt * 1000),
@@ -367,6 +432,26 @@ class VehicleTelemetry:
             for name, value in sector_mirror(report):
                 messages.append(mav.MAVLink_named_value_float_message(t, name.encode(), value))
         return messages
+
+
+def _estimator_health(st) -> dict[int, bool]:
+    """SYS_STATUS sensor health from the estimator's: the IMU's (gyro also needs a valid
+    attitude), the magnetometer's and barometer's, and GPS healthy only while its position
+    is fused and the horizontal position valid (MAVSDK's global and local position OK)."""
+    h = st.health
+    imu = h["imu"].healthy
+    return {GYRO: imu and st.attitude_valid, ACCEL: imu, MAG: h["mag"].healthy,
+            BARO: h["baro"].healthy,
+            GPS: h["gps"].healthy and st.gps_fusion and st.pos_horiz_valid}
+
+
+def _ned_to_body(q, v):
+    """``v`` (NED) in body FRD for the attitude ``q`` = [w, x, y, z]: R(q)^T v."""
+    w, x, y, z = q
+    vn, ve, vd = v
+    return ((1 - 2 * (y * y + z * z)) * vn + 2 * (x * y + w * z) * ve + 2 * (x * z - w * y) * vd,
+            2 * (x * y - w * z) * vn + (1 - 2 * (x * x + z * z)) * ve + 2 * (y * z + w * x) * vd,
+            2 * (x * z + w * y) * vn + 2 * (y * z - w * x) * ve + (1 - 2 * (x * x + y * y)) * vd)
 
 
 def _battery_fields(b) -> tuple[int, int, int]:

@@ -78,7 +78,20 @@ def param_definitions(airframe: Airframe) -> tuple[ParamDef, ...]:
         ParamDef("SEC_GAIN_GUARD", int, 1, 0, 1, "", "1: a gain change that the measured sector "
                  "coefficient says would violate Corollary 1 is refused; 0: gains are set unchecked",
                  "Monitor", "gain_guard"),
+        ParamDef("EST_SOURCE", int, STATE_SOURCE_GROUND_TRUTH, 0, 1, "", "State source the "
+                 "controller flies: 1 the estimator (autopilot/estimation on HIL_SENSOR and "
+                 "HIL_GPS, as PX4 SITL flies EKF2; `python -m autopilot` sets 1 unless "
+                 "--state-source ground-truth or --flight); 0 the simulator's state message "
+                 "(ODOMETRY: ground truth with the digital effects, for verification; the "
+                 "default of a Vehicle fed its states directly). Changes only while disarmed "
+                 "(armed: PARAM_ERROR PERMISSION_DENIED); PX4 has no such parameter",
+                 "State source", "state_source"),
     ) + _px4_compatibility() + _manual_control(airframe) + _estimator() + _failsafes() + _simulator()
+
+
+STATE_SOURCE_GROUND_TRUTH, STATE_SOURCE_ESTIMATOR = 0, 1
+STATE_SOURCES = {"ground-truth": STATE_SOURCE_GROUND_TRUTH, "estimator": STATE_SOURCE_ESTIMATOR}
+"""EST_SOURCE's values by their command-line names (``--state-source``)."""
 
 
 def _px4_compatibility() -> tuple[ParamDef, ...]:
