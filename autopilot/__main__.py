@@ -200,7 +200,8 @@ def main(argv: list[str] | None = None) -> int:
                         compid=args.compid, home=args.home, log_dir=args.log_dir, instance=i,
                         identity=args.autopilot, busy_poll_s=args.busy_poll_us * 1e-6,
                         signing_key=args.signing_key, signing=signing_policies(args))
-    warm_up_estimator()
+    if source == "estimator":
+        warm_up_estimator()
     try:
         node = AutopilotNode(Vehicle(params, flight, sysid, args.home), config)
     except SigningError as exc:

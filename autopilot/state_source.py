@@ -150,10 +150,16 @@ class EstimatorSource:
     """
 
     def __init__(self, estimator, home: tuple[float, float, float]):
-        self.estimator = estimator
+        """``estimator``: the Estimator, or a function returning it (built at first use)."""
+        self._estimator = estimator
         self.home = home
         self.time_us: int | None = None
         self.last: Estimate | None = None
+
+    @property
+    def estimator(self):
+        e = self._estimator
+        return e() if callable(e) else e
 
     def reset(self) -> None:
         self.estimator.reset()

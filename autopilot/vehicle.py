@@ -129,10 +129,7 @@ class Vehicle:
         self.commander = Commander(params.build(CommanderConfig),
                                    [self.monitor.loops[loop] for loop in Loop],
                                    [self.controller.gains[loop] for loop in Loop])
-        from .estimation import Estimator, EstimatorConfig
-
-        self.estimator = Estimator(params.build(EstimatorConfig))
-        """The estimator (EKF2_* parameters); stepped by the node while EST_SOURCE is 1."""
+        self._estimator = None
         self.estimator_events = EstimatorAnnouncer()
         self._home_valid = False
         self.user_mode = FlightMode.HOLD        # PX4's user intended mode
@@ -302,6 +299,16 @@ class Vehicle:
     @property
     def armable(self) -> bool:
         return self.sensors_healthy and self.state is not None
+
+    @property
+    def estimator(self):
+        """The estimator (:class:`autopilot.estimation.Estimator`, the EKF2_* parameters),
+        stepped by the node while EST_SOURCE is 1; built at first use, so that a vehicle
+        flying ground truth does not load numba (about 100 MB, docs/estimation.md §7)."""
+        if self._estimator is None:
+            from .estimation import Estimator, EstimatorConfig
+            self._estimator = Estimator(self.params.build(EstimatorConfig))
+        return self._estimator
 
     @property
     def uses_estimator(self) -> bool:
@@ -572,7 +579,7 @@ class Vehicle:
         self.commander.set_gains([self.controller.gains[loop] for loop in Loop])
         if name.startswith(SIM_PREFIX):
             self.world_messages.append((name, self.params.get(name)))
-        if name.startswith("EKF2_"):
+        if name.startswith("EKF2_") and self._estimator is not None:
             from .estimation import EstimatorConfig
             self.estimator.configure(self.params.build(EstimatorConfig))
         if name == "EST_SOURCE":

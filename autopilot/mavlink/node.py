@@ -170,7 +170,7 @@ class AutopilotNode:
         self.log_scheduler = self._log_scheduler()
         self._log_packer = mav.MAVLink(None, srcSystem=config.sysid, srcComponent=config.compid)
         self.source = GroundTruthSource()
-        self.estimate_source = EstimatorSource(vehicle.estimator, config.home)
+        self.estimate_source = EstimatorSource(lambda: vehicle.estimator, config.home)
         self._sensor_frames = self._gps_frames = 0
         self._ready_announced = False
         self._estimator_events_us = 0
