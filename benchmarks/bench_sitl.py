@@ -1,13 +1,19 @@
 """Two-process lockstep speed at --speed max (run by hand, not a test).
 
     .venv/bin/python benchmarks/bench_sitl.py [--repeat 3] [--effects all] [--pin-cpu auto|none|N|A,B]
-                                              [--record]
+                                              [--record] [--state-source ground-truth|estimator]
+                                              [--airframe starmac|hummingbird]
 
-Flies the `paper` flight (201 s) through `python -m sim` and `python -m autopilot`
-over UDP for both airframes, with both ground-station links received by this
-process (as QGroundControl and MAVSDK on the same machine would), and prints
-simulated seconds per wall second (from the vehicle's ATTITUDE time, between
-t = 5 s and 195 s), then
+With ``--state-source ground-truth`` (the default here) flies the `paper` flight (201 s)
+through `python -m sim` and `python -m autopilot` over UDP for both airframes; with
+``estimator`` (the simulator's realistic sensors, the autopilot on its estimate) the
+scripted flight cannot start before the estimate is aligned, so the vehicle takes off
+over MAVLink once it is ready (takeoff to 5 m, then Hold) and hovers instead: the
+estimator, the control law and the monitor run every step either way. Both
+ground-station links are received by this process (as QGroundControl and MAVSDK on the
+same machine would); it prints simulated seconds per wall second (from the vehicle's
+ATTITUDE time, over 190 s of simulation time from 5 s after the start or the
+takeoff), the autopilot's resident memory (VmRSS) at the end, then
 the per-step cost split measured in one process, on the code paths the two
 processes run: physics (``Simulator.advance``), the simulator's MAVLink side
 (``sim.measure()`` + ``HilEncoder.datagram`` + decoding the answer), the
@@ -75,22 +81,44 @@ class Sink:
         self.sock.close()
 
 
-def lockstep_ratio(name: str, effects: str, pin: str, record: bool) -> float:
-    """Simulated seconds per wall second from t = 5 s to 195 s of the paper flight."""
+def rss_mb(pid: int) -> float:
+    """Resident memory of a process, MB (VmRSS of /proc)."""
+    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+        if line.startswith("VmRSS:"):
+            return int(line.split()[1]) / 1024
+    return float("nan")
+
+
+def lockstep_ratio(name: str, effects: str, pin: str, record: bool,
+                   source: str = "ground-truth") -> tuple[float, float]:
+    """(simulated seconds per wall second over 190 s of flight, the autopilot's RSS in MB)."""
     sinks = [Sink(), Sink()]
+    estimator = source == "estimator"
     with tempfile.TemporaryDirectory() as tmp:
-        options = SitlOptions(airframe=name, speed="max", flight="paper", effects=effects,
+        options = SitlOptions(airframe=name, speed="max", flight=None if estimator else "paper",
+                              effects=effects, state_source=source,
+                              sensors="realistic" if estimator else "measured",
                               record=Path(tmp) / "t.csv" if record else None, log_dir=None,
                               hil_port=0, gcs_port=sinks[0].port, api_port=sinks[1].port,
                               gcs_local_port=0, api_local_port=0, pin_cpu=pin)
+        runner = Sitl(options)
         try:
-            with Sitl(options):
+            with runner as ep:
                 def reach(t_s: float) -> tuple[float, float]:
                     while (s := sinks[1].sim_time_s()) < t_s:
                         time.sleep(0.05)
                     return time.perf_counter(), s
-                (w0, s0), (w1, s1) = reach(5.0), reach(FLIGHT_S - 6)
-                return (s1 - s0) / (w1 - w0)
+                start_s = 0.0
+                if estimator:                   # ready (aligned): take off to 5 m, then Hold
+                    client = mav.MAVLink(None, srcSystem=255, srcComponent=190)
+                    for msg in (mav.MAVLink_command_long_message(1, 1, mav.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0,
+                                                                 float("nan"), float("nan"), float("nan"), 5.0),
+                                mav.MAVLink_command_long_message(1, 1, mav.MAV_CMD_COMPONENT_ARM_DISARM, 0,
+                                                                 1, 0, 0, 0, 0, 0, 0)):
+                        sinks[0].sock.sendto(msg.pack(client), ep.gcs_local)
+                    start_s = reach(0.0)[1]
+                (w0, s0), (w1, s1) = reach(start_s + 5.0), reach(start_s + FLIGHT_S - 6)
+                return (s1 - s0) / (w1 - w0), rss_mb(runner.autopilot.proc.pid)
         finally:
             for sink in sinks:
                 sink.close()
@@ -145,12 +173,18 @@ def main() -> None:
     p.add_argument("--effects", default="none")
     p.add_argument("--pin-cpu", default="auto")
     p.add_argument("--record", action="store_true", help="the simulator also writes its --record CSV")
+    p.add_argument("--state-source", choices=("ground-truth", "estimator"), default="ground-truth")
+    p.add_argument("--airframe", choices=("starmac", "hummingbird"), action="append")
     args = p.parse_args()
-    print(f"two-process lockstep, paper flight, --speed max, effects {args.effects}, pin {args.pin_cpu}, "
+    flown = "takeoff and hover on the estimate" if args.state_source == "estimator" else "paper flight"
+    print(f"two-process lockstep, {flown}, --speed max, effects {args.effects}, pin {args.pin_cpu}, "
           f"record {'on' if args.record else 'off'}, two ground-station links read on this machine")
-    for name in ("starmac", "hummingbird"):
-        ratios = [lockstep_ratio(name, args.effects, args.pin_cpu, args.record) for _ in range(args.repeat)]
+    for name in args.airframe or ("starmac", "hummingbird"):
+        runs = [lockstep_ratio(name, args.effects, args.pin_cpu, args.record, args.state_source)
+                for _ in range(args.repeat)]
+        ratios = [r for r, _ in runs]
         ratio = statistics.median(ratios)
+        print(f"{name:12s} autopilot RSS {statistics.median(m for _, m in runs):.0f} MB")
         Ts = load_airframe(name).control.Ts_s
         step_us = Ts * 1e6 / ratio
         parts = split(name, parse_effects(args.effects))

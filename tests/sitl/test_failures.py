@@ -17,7 +17,8 @@ from .test_lockstep import connect
 def test_fail_and_param_reach_the_simulator(start_sitl):
     """GPS WRONG (50 m north) and SIM_GPS_USED=7: the vehicle's GPS_RAW_INT, copied from the
     simulator's HIL_GPS, shows both."""
-    sitl, ep = start_sitl(fail=["gps:0:wrong"], sim_params=["SIM_GPS_USED=7"])
+    # ideal sensors: the receiver's own error and latency would hide the exact 50 m
+    sitl, ep = start_sitl(fail=["gps:0:wrong"], sim_params=["SIM_GPS_USED=7"], sensors="ideal")
     conn = connect(ep.gcs_remote[1])
     try:
         gps = recv(conn, "GPS_RAW_INT", condition=lambda m: m.lat != 0)

@@ -33,7 +33,8 @@ def start_autopilot(hil_port: int, gcs_port: int, wait=()) -> _Child:
     child = _Child("autopilot", [sys.executable, "-m", "autopilot", "--airframe", "hummingbird", "--hil",
                                  f"127.0.0.1:{hil_port}", "--gcs-port", str(gcs_port), "--api-port",
                                  str(free_udp_port()), "--gcs-local-port", "0", "--api-local-port", "0",
-                                 *wait], echo=False)
+                                 # process life cycle, not estimation: armable at the first sample
+                                 "--state-source", "ground-truth", *wait], echo=False)
     child.wait_for(r"autopilot: link api", 60)
     return child
 

@@ -43,7 +43,10 @@ def hovering(tmp_path_factory):
     write_key(key, bytes(range(32)))
     record = tmp / "truth.csv"
     use_dialect(make_current=False)
-    sitl = Sitl(sitl_options(speed=SPEED, record=record, signing_key=key, gcs_signing="accept"))
+    # ground truth: "changes nothing" is asserted on the true trajectory to 5 cm, which the
+    # estimate (the receiver's metre-level wander) cannot hold by design
+    sitl = Sitl(sitl_options(speed=SPEED, record=record, signing_key=key, gcs_signing="accept",
+                             state_source="ground-truth"))
     ep = sitl.start()
     conn = mavutil.mavlink_connection(f"udpin:127.0.0.1:{ep.gcs_remote[1]}", dialect="sectorpilot",
                                       source_system=255, source_component=190)
