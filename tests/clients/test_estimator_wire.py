@@ -186,3 +186,29 @@ def test_ground_truth_with_mavsdk_equals_the_simulators_record(start_sitl, tmp_p
         assert nearest < 0.02, f"ground truth {point} is {nearest:.3f} m from the simulator's record"
     heights = [-geodetic_to_ned(lat, lon, alt, PX4_SITL_HOME)[2] for _, lat, lon, alt in samples]
     assert max(heights) > 2.0, "the samples were taken in flight"
+
+
+def test_the_tlog_records_the_truth_and_the_estimate_at_10_hz_unasked(start_sitl, tmp_path):
+    from pymavlink import mavutil
+
+    record = tmp_path / "truth.csv"
+    sitl, ep = start_sitl(speed=SPEED, log_dir=tmp_path, record=record)
+    conn = gcs(ep.gcs_remote[1])
+    start = wait_until(conn, "ATTITUDE", lambda m: True, 10, "ATTITUDE").time_boot_ms
+    wait_until(conn, "ATTITUDE", lambda m: m.time_boot_ms > start + 5000, 30, "5 s more")
+    conn.close()
+    sitl.stop()
+    log = mavutil.mavlink_connection(str(ep.tlog), dialect="common")
+    truth, estimate = [], []
+    while (m := log.recv_match(type=["HIL_STATE_QUATERNION", "ODOMETRY"])) is not None:
+        (truth if m.get_type() == "HIL_STATE_QUATERNION" else estimate).append(m)
+    t_truth = [m.time_usec for m in truth]
+    assert len(truth) > 50 and all(b - a == 100_000 for a, b in zip(t_truth, t_truth[1:]))
+    assert len(estimate) > 50 and all(m.estimator_type == M.MAV_ESTIMATOR_TYPE_AUTOPILOT for m in estimate)
+    rows = {round(r["t"] * 1e6): r for r in read_record(record)}
+    from mavkit.geo import PX4_SITL_HOME, geodetic_to_ned
+    for m in truth[-20:]:                         # the simulator's truth of that step
+        r = rows[m.time_usec]
+        point = geodetic_to_ned(m.lat * 1e-7, m.lon * 1e-7, m.alt * 1e-3, PX4_SITL_HOME)
+        assert math.dist(point, (r["north"], r["east"], r["down"])) < 0.02
+    assert all(math.dist((m.x, m.y, m.z), (0.0, 0.0, 0.0)) < 5.0 for m in estimate[-20:])
