@@ -16,9 +16,10 @@ ATTITUDE time, over 190 s of simulation time from 5 s after the start or the
 takeoff), the autopilot's resident memory (VmRSS) at the end, then
 the per-step cost split measured in one process, on the code paths the two
 processes run: physics (``Simulator.advance``), the simulator's MAVLink side
-(``sim.measure()`` + ``HilEncoder.datagram`` + decoding the answer), the
-autopilot's MAVLink side (``FrameDecoder`` on the datagram, ODOMETRY to
-VehicleState, ``FrameEncoder`` packing HIL_ACTUATOR_CONTROLS), control (controller + monitor),
+(``sim.measure()`` + ``HilEncoder.datagram`` + decoding the answer; with the estimator
+also ``Sensors.sample`` and the truth), the autopilot's MAVLink side (``FrameDecoder`` on
+the datagram, ODOMETRY to VehicleState, or with the estimator ``EstimatorSource.step``
+on the HIL_SENSOR, ``FrameEncoder`` packing HIL_ACTUATOR_CONTROLS), control (controller + monitor),
 and the remainder (transport, scheduling, telemetry) by difference.
 """
 
@@ -39,12 +40,15 @@ from airframes import load_airframe
 from autopilot.core import FlightController, PositionSetpoint, VehicleState
 from autopilot.mavlink.dialect import mavlink as mav
 from autopilot.mavlink.translate import actuator_controls
-from autopilot.state_source import GroundTruthSource
+from autopilot.estimation import Estimator
+from autopilot.state_source import EstimatorSource, GroundTruthSource
+from mavkit.geo import PX4_SITL_HOME
 from autopilot.params import ParamStore
 from gcs_tools.launcher import Sitl, SitlOptions
 from mavkit.frames import FrameDecoder, FrameEncoder
 from sim import Simulator, parse_effects
 from sim.hil_messages import HilEncoder, clamp_controls, decode_datagram
+from sim.sensors import SensorParams, Sensors
 
 FLIGHT_S = 201.0
 
@@ -131,7 +135,7 @@ def per_step(f, n: int = 3000) -> float:
     return (time.perf_counter() - t0) / n * 1e6
 
 
-def split(name: str, effects: frozenset) -> dict[str, float]:
+def split(name: str, effects: frozenset, source: str = "ground-truth") -> dict[str, float]:
     af = load_airframe(name)
     params = ParamStore(af)
     config = params.controller_config()
@@ -145,16 +149,31 @@ def split(name: str, effects: frozenset) -> dict[str, float]:
     decoder = FrameDecoder([mav.MAVLink_odometry_message, mav.MAVLink_hil_state_quaternion_message],
                            fallback, lazy=[mav.MAVLink_hil_sensor_message, mav.MAVLink_hil_gps_message])
     time_usec = [0]
-    source = GroundTruthSource()
+    truth = GroundTruthSource()
+    estimator = source == "estimator"
+    sensors = Sensors(SensorParams(), imu_period_s=config.Ts_s) if estimator else None
+    estimate = EstimatorSource(Estimator(), PX4_SITL_HOME)
+    counts = [0]
 
     def sim_side():
         time_usec[0] += 10_000
-        return encoder.datagram(time_usec[0], sim.measure(), sim.wind_ned_m_s)
+        if not estimator:
+            return encoder.datagram(time_usec[0], sim.measure(), sim.wind_ned_m_s)
+        readings = sensors.sample(time_usec[0] * 1e-6, sim.true_signals()[0])
+        return encoder.datagram(time_usec[0], sim.measure(), sim.wind_ned_m_s, readings, sim.truth())
 
     def autopilot_side(datagram: bytes) -> bytes:
-        for msg in decoder.decode(datagram):
-            if msg.get_type() == "ODOMETRY":
-                source.from_odometry(msg)
+        messages = decoder.decode(datagram)
+        if estimator:
+            n = decoder.received(mav.MAVLink_hil_sensor_message)
+            if n != counts[0]:
+                counts[0] = n
+                sensor = decoder.latest(mav.MAVLink_hil_sensor_message)
+                time_usec[0] += 10_000
+                estimate.step(time_usec[0], sensor, None)
+        for msg in messages:
+            if msg.get_type() == "ODOMETRY" and not estimator:
+                truth.from_odometry(msg)
         return encoder_ap.frame(mav.MAVLink_hil_actuator_controls_message, time_usec[0], 1,
                                 *actuator_controls(out.thrust_cmd_N, config.Tmax_N), 129)
 
@@ -187,7 +206,7 @@ def main() -> None:
         print(f"{name:12s} autopilot RSS {statistics.median(m for _, m in runs):.0f} MB")
         Ts = load_airframe(name).control.Ts_s
         step_us = Ts * 1e6 / ratio
-        parts = split(name, parse_effects(args.effects))
+        parts = split(name, parse_effects(args.effects), args.state_source)
         rest = step_us - sum(parts.values())
         print(f"{name:12s} {ratio:6.1f}x real time (median of {args.repeat}: "
               + ", ".join(f"{r:.1f}" for r in ratios) + f"); {step_us:.0f} us per step = "
