@@ -46,6 +46,9 @@ RECOVERED_MARGIN = 0.95
 """A loop announced violated is announced recovered once its margin -k a is below this
 (hysteresis: a margin wandering about 1 would otherwise flood the ground station)."""
 FLYING = (LandedState.IN_AIR, LandedState.TAKEOFF, LandedState.LANDING)
+LOW_THRUST_FRACTION = 0.9
+"""Flying an estimate, the land detector takes a collective below this fraction of hover
+thrust, with no vertical motion, for ground contact (PX4: LNDMC_LOW_T_THR)."""
 _NOT_AFTER_DISARM = PREVENTS_ARMING | {FlightMode.TAKEOFF}
 """User modes not kept after a disarm (PX4: modes that prevent arming, and takeoff)."""
 
@@ -208,7 +211,13 @@ class Vehicle:
             return self.output.thrust_cmd_N
         nav_mode = self._commander_step(t_s)
         flying_user_mode = nav_mode is self.user_mode
-        nav = self.navigator.step(t_s, state, self.armed, self.valid)
+        low_thrust = None
+        if self.uses_estimator:         # the estimate's height wanders: PX4's land detection
+            if not self.armed:          # disarmed is on the ground (the vehicle starts there)
+                self.navigator.detector.hold_on_ground(state)
+            out = self.output if self.armed else None
+            low_thrust = out is not None and out.T_c_N < LOW_THRUST_FRACTION * self.config.hover_thrust_N
+        nav = self.navigator.step(t_s, state, self.armed, self.valid, low_thrust)
         if flying_user_mode and self.navigator.mode is not self.user_mode:
             self._user_mode_changed()           # the navigator's own (takeoff done, mission RTL)
         self.nav_events += nav.events

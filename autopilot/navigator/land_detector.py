@@ -23,6 +23,11 @@ AIRBORNE_HEIGHT_M = 0.10
 V_DOWN_MAX_M_S = 0.2
 V_XY_MAX_M_S = 0.5
 
+ESTIMATED_GROUND_TOLERANCE_M = 2.0
+"""On an estimate (``low_thrust`` given): the height above the ground reference below which
+low thrust and no vertical motion count as ground contact (PX4's land detector does not
+trust the absolute height either; its LNDMC_ALT_MAX is the same kind of bound)."""
+
 
 class LandDetector:
     """Tracks ground contact; ``update`` once per control step with the simulation time."""
@@ -38,22 +43,38 @@ class LandDetector:
         """Height above the ground (positive up)."""
         return self.ground_down_m - float(state.zeta_ned_m[2])
 
-    def update(self, t_s: float, state: VehicleState, horizontal_valid: bool = True) -> bool:
+    def update(self, t_s: float, state: VehicleState, horizontal_valid: bool = True,
+                low_thrust: bool | None = None) -> bool:
         """The verdict after this sample: True on the ground. Without a valid horizontal
-        velocity (a lost GPS), the vertical state alone decides."""
+        velocity (a lost GPS), the vertical state alone decides. ``low_thrust`` (flying an
+        estimate, whose height wanders with the receiver's): touching down is decided by
+        the collective thrust below hover with no vertical motion, within
+        :data:`ESTIMATED_GROUND_TOLERANCE_M` of the ground, as PX4's land detector does."""
         height = self.height_m(state)
         if self.on_ground:
             if height > AIRBORNE_HEIGHT_M:
                 self.on_ground = False
                 self._still_since_s = None
             return self.on_ground
-        if not self._resting(height, state, horizontal_valid):
+        if low_thrust is not None:
+            resting = (low_thrust and height <= ESTIMATED_GROUND_TOLERANCE_M
+                       and self._resting(-math.inf, state, horizontal_valid))
+        else:
+            resting = self._resting(height, state, horizontal_valid)
+        if not resting:
             self._still_since_s = None
         elif self._still_since_s is None:
             self._still_since_s = t_s
         elif t_s - self._still_since_s >= self.trigger_time_s:
             self.on_ground = True
         return self.on_ground
+
+    def hold_on_ground(self, state: VehicleState) -> None:
+        """On the ground (disarmed, flying an estimate): the ground is where the estimate
+        says the vehicle stands now, so that neither its wander nor its offset is taken for a
+        takeoff (PX4 reports landed while disarmed)."""
+        self.ground_down_m = float(state.zeta_ned_m[2])
+        self.on_ground, self._still_since_s = True, None
 
     @staticmethod
     def _resting(height_m: float, state: VehicleState, horizontal_valid: bool = True) -> bool:

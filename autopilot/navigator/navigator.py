@@ -144,11 +144,13 @@ class Navigator:
         return self._speed_m_s if self._speed_m_s is not None else self.config.cruise_speed_m_s
 
     # -- the control step ------------------------------------------------------------------
-    def step(self, t_s: float, state: VehicleState, armed: bool, valid: Validity = ALL_VALID) -> NavOutput:
+    def step(self, t_s: float, state: VehicleState, armed: bool, valid: Validity = ALL_VALID,
+             low_thrust: bool | None = None) -> NavOutput:
         """One control step; ``valid`` says which parts of ``state`` can be trusted (the rest
-        holds its last valid value)."""
+        holds its last valid value). ``low_thrust`` (the collective below hover, given when
+        ``state`` is an estimate): the land detector decides on it (:class:`LandDetector`)."""
         self._t_s, self._state, self._valid = t_s, state, valid
-        on_ground = self.detector.update(t_s, state, valid.horizontal_velocity)
+        on_ground = self.detector.update(t_s, state, valid.horizontal_velocity, low_thrust)
         if armed != self._armed:
             self._arming_changed(armed, state)
         if armed:

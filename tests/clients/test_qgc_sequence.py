@@ -123,6 +123,10 @@ def test_qgc_connect_sequence(qgc):
         values[p.param_index] = p
     assert total and sorted(values) == list(range(total))
     store = ParamStore(load_airframe("starmac"))
+    # what `python -m autopilot` sets at start: the estimator, the WMM declination at home
+    from mavkit.geomag import declination_deg
+    store.set("EST_SOURCE", 1)
+    store.set("EKF2_MAG_DECL", round(declination_deg(*PX4_SITL_HOME), 3))
     assert len(store) == total
     by_name = {p.param_id: p for p in values.values()}
     ints = [d for d in store.definitions if d.type is int]

@@ -39,3 +39,22 @@ def test_ground_down_is_the_reference():
     d.update(0.0, at(-10.0))
     assert d.update(1.0, at(-10.0))
     assert d.height_m(at(-12.0)) == 2.0
+
+
+def test_on_an_estimate_low_thrust_and_no_vertical_motion_land_it_wherever_the_height_says():
+    d = LandDetector(trigger_time_s=1.0, on_ground=False)
+    for k in range(50):                     # hovering 0.7 m "above" the ground: thrust at hover
+        assert not d.update(k * 0.02, at(-0.7), low_thrust=False)
+    for k in range(50, 100):
+        assert not d.update(k * 0.02, at(-0.7), low_thrust=True)
+    assert d.update(2.0, at(-0.7), low_thrust=True)
+    d = LandDetector(trigger_time_s=1.0, on_ground=False)
+    assert not any(d.update(k * 0.02, at(-3.0), low_thrust=True) for k in range(100))   # too high
+
+
+def test_held_on_the_ground_the_reference_follows_the_estimate():
+    d = LandDetector()
+    assert not d.update(0.0, at(-0.5))      # the estimate's wander alone looks like a takeoff
+    d.hold_on_ground(at(-0.5))
+    assert d.on_ground and d.update(0.02, at(-0.55))
+    assert not d.update(0.04, at(-0.65))    # 0.15 m above the new reference: airborne
