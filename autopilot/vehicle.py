@@ -46,9 +46,13 @@ RECOVERED_MARGIN = 0.95
 """A loop announced violated is announced recovered once its margin -k a is below this
 (hysteresis: a margin wandering about 1 would otherwise flood the ground station)."""
 FLYING = (LandedState.IN_AIR, LandedState.TAKEOFF, LandedState.LANDING)
-LOW_THRUST_FRACTION = 0.9
-"""Flying an estimate, the land detector takes a collective below this fraction of hover
-thrust, with no vertical motion, for ground contact (PX4: LNDMC_LOW_T_THR)."""
+ESTIMATE_LAND_MARGIN_M = 1.5
+"""Flying the estimate: the landing's floor lies this far below the ground estimated at
+arming (more than the estimate's height wanders in a flight, ESTIMATE_V_M in the tests)."""
+LOW_THRUST_SPEED_FRACTION = 0.5
+"""Flying an estimate, the land detector takes for ground contact a collective below hover by
+more than k_vI x this fraction of MPC_LAND_SPEED (the velocity loop asking to go down at half
+the landing speed, and the vehicle not moving), with no vertical motion (PX4: LNDMC_LOW_T_THR)."""
 _NOT_AFTER_DISARM = PREVENTS_ARMING | {FlightMode.TAKEOFF}
 """User modes not kept after a disarm (PX4: modes that prevent arming, and takeoff)."""
 
@@ -123,6 +127,7 @@ class Vehicle:
     def __init__(self, params: ParamStore, flight: Flight | None = None, sysid: int = 1,
                  home: tuple[float, float, float] = PX4_SITL_HOME):
         self.params, self.flight, self.sysid = params, flight, sysid
+        self._ground_down_m: float | None = None     # flying the estimate: the ground at arming
         self.config = params.controller_config()
         self.controller = FlightController(self.config)
         self.monitor = params.stability_monitor()
@@ -156,7 +161,19 @@ class Vehicle:
         self._controlled = False
 
     def _navigator_config(self) -> NavigatorConfig:
-        return replace(self.params.build(NavigatorConfig), velocity_tau_s=self.config.m_kg / self.config.k_vI)
+        config = replace(self.params.build(NavigatorConfig), velocity_tau_s=self.config.m_kg / self.config.k_vI)
+        if self.uses_estimator and self._ground_down_m is not None:
+            # the landing's floor below the ground as estimated at arming: the estimate's height
+            # wanders with the receiver's (docs/estimation.md), so a landing goes on down
+            # until the land detector says touchdown, as PX4's does
+            config = replace(config, ground_down_m=self._ground_down_m + ESTIMATE_LAND_MARGIN_M)
+        return config
+
+    def _latch_ground(self) -> None:
+        """Flying the estimate, arming: the ground is where the estimate stands now."""
+        self._ground_down_m = float(self.state.zeta_ned_m[2])
+        self.navigator.configure(self._navigator_config())
+        self.navigator.detector.ground_down_m = self._ground_down_m
 
     def _manual_config(self) -> ManualConfig:
         return replace(self.params.build(ManualConfig), collective_max_N=4.0 * self.config.Tmax_N)
@@ -216,7 +233,8 @@ class Vehicle:
             if not self.armed:          # disarmed is on the ground (the vehicle starts there)
                 self.navigator.detector.hold_on_ground(state)
             out = self.output if self.armed else None
-            low_thrust = out is not None and out.T_c_N < LOW_THRUST_FRACTION * self.config.hover_thrust_N
+            margin = LOW_THRUST_SPEED_FRACTION * self.config.k_vI * self.navigator.config.land_speed_m_s
+            low_thrust = out is not None and out.T_c_N < self.config.hover_thrust_N - margin
         nav = self.navigator.step(t_s, state, self.armed, self.valid, low_thrust)
         if flying_user_mode and self.navigator.mode is not self.user_mode:
             self._user_mode_changed()           # the navigator's own (takeoff done, mission RTL)
@@ -436,6 +454,8 @@ class Vehicle:
                        or self.navigator.arming_refusal((self.time_us or 0) * 1e-6))
             if refused:
                 return refused
+        if self.state is not None and self.uses_estimator and self.navigator.landed_state not in FLYING:
+            self._latch_ground()
         if self.state is not None:
             on_ground = self.navigator.landed_state not in FLYING
             self.controller.reset(self.state, rotor_thrust_N=0.0 if on_ground else self.config.hover_thrust_N / 4)
@@ -582,6 +602,8 @@ class Vehicle:
         self.controller.configure(self.config)
         self.monitor.configure(*self.params.monitor_settings())
         self.navigator.configure(self._navigator_config())
+        if self.uses_estimator and self._ground_down_m is not None:
+            self.navigator.detector.ground_down_m = self._ground_down_m
         self.geofence.configure(self.params.build(GeofenceConfig))
         self.navigator.configure_manual(self._manual_config())
         self.commander.configure(self.params.build(CommanderConfig))

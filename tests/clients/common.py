@@ -11,6 +11,15 @@ from pymavlink.dialects.v20 import all as M  # noqa: F401 (the tests import it f
 
 from tests.sitl.conftest import recv
 
+ESTIMATE_H_M = 0.9
+ESTIMATE_V_M = 1.2
+"""How far the estimate may be from the truth, horizontally and vertically, in the first 200 s
+of a SITL run with seed 0 (the fixtures' seed): the receiver's own error (``sim.sensors``
+u-blox M8 model: Gauss-Markov, 2.12 m / 4.24 m stationary sigma, 3600 s) reaches 0.89 m
+horizontally and 1.15 m vertically there, and the estimate follows the receiver
+(docs/estimation.md section 6). A true position asserted against a setpoint gets these
+added when the vehicle flies its estimate (the default)."""
+
 CLIENT_SPEED = "10"
 """Faster than real time but slow enough that a Python client keeps up with the telemetry."""
 

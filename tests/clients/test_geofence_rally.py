@@ -22,7 +22,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from .common import CLIENT_SPEED, M, listen, wait_until
+from .common import CLIENT_SPEED, ESTIMATE_H_M, M, listen, wait_until
 from .mavsdk_support import HOME, eventually, first, grpc_drone, native_system, offset_latlon, run
 from .test_mavsdk import native_wait_disarmed, native_wait_healthy, start, truth
 
@@ -262,7 +262,7 @@ def test_return_to_the_closest_rally_point_with_descend_alt_and_land_delay(start
     up = -up
     rn, re_ = RALLY_NE_M[0]
     last = rows[-1]
-    assert last["landed"] == 1.0 and math.hypot(last["north"] - rn, last["east"] - re_) < 0.5, last
+    assert last["landed"] == 1.0 and math.hypot(last["north"] - rn, last["east"] - re_) < 0.5 + ESTIMATE_H_M, last
     returning = t > t[np.argmax((np.abs(n - AWAY_NE_M[0]) < 1.0) & (np.abs(up - 10.0) < 0.5))]
     top = max(up[returning])                       # RTL_RETURN_ALT above the rally point (on the
     assert RETURN_ALT_M - 0.5 < top < RETURN_ALT_M + 2.0, top     # ground), the climb overshoots

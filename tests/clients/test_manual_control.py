@@ -23,7 +23,7 @@ import time
 
 from pymavlink import mavutil
 
-from .common import M
+from .common import ESTIMATE_H_M, ESTIMATE_V_M, M
 from .mavsdk_support import eventually, native_system, read_record, run
 
 SPEED = "4"
@@ -139,7 +139,8 @@ def test_mavsdk_manual_control_position_mode_moves_north_and_stops(start_sitl, t
     assert -push["down"] > 4.0, f"took off only to {-push['down']:.2f} m"
     assert release["vn"] > 1.5 and release["north"] - push["north"] > 2.0, release
     assert stopped["north"] - push["north"] > 6.0                 # 3 s at up to MPC_VEL_MANUAL
-    assert abs(stopped["east"] - push["east"]) < 0.2 and abs(stopped["down"] - push["down"]) < 0.5
+    assert (abs(stopped["east"] - push["east"]) < 0.2 + ESTIMATE_H_M
+            and abs(stopped["down"] - push["down"]) < 0.5 + ESTIMATE_V_M)
     assert math.hypot(stopped["vn"], stopped["ve"], stopped["vd"]) < 0.3, stopped
     assert math.dist([held[k] for k in ("north", "east", "down")],
                      [stopped[k] for k in ("north", "east", "down")]) < 0.5

@@ -20,6 +20,7 @@ import math
 
 import pytest
 
+from .common import ESTIMATE_H_M
 from .mavsdk_support import (HOME, eventually, first, grpc_drone, native_system, ned_offset_m,
                              offset_latlon, read_record, run)
 
@@ -83,7 +84,7 @@ async def native_wait_disarmed(telemetry, timeout_s: float = 30.0):
     await asyncio.wait_for(disarmed(), timeout_s)
 
 
-def assert_took_off_and_landed(rows, min_alt_m: float, horizontal_m: float = 0.5):
+def assert_took_off_and_landed(rows, min_alt_m: float, horizontal_m: float = 0.5 + ESTIMATE_H_M):
     top = max(-r["down"] for r in rows)
     assert top > min_alt_m, f"climbed only to {top:.2f} m"
     last = rows[-1]
@@ -408,7 +409,7 @@ def test_mission_grpc(start_sitl, tmp_path):
     rows = truth(sitl, record)
     assert_flew_waypoints(rows, MISSION_NE_M, MISSION_ALT_M)
     assert max(-r["down"] for r in rows) > 25.0, "RTL did not climb to RTL_RETURN_ALT (30 m)"
-    assert_took_off_and_landed(rows, MISSION_ALT_M, horizontal_m=0.5)
+    assert_took_off_and_landed(rows, MISSION_ALT_M)
 
 
 def test_mission_native_with_gimbal_and_camera_items(start_sitl, tmp_path):
@@ -477,7 +478,7 @@ def test_mission_native_with_gimbal_and_camera_items(start_sitl, tmp_path):
     assert progress and progress[-1] == (3, 3), progress
     rows = truth(sitl, record)
     assert_flew_waypoints(rows, MISSION_NE_M, MISSION_ALT_M)
-    assert_took_off_and_landed(rows, MISSION_ALT_M, horizontal_m=0.5)
+    assert_took_off_and_landed(rows, MISSION_ALT_M)
 
 
 # =========================================================================== offboard
@@ -647,7 +648,7 @@ def test_offboard_position_ned(start_sitl, tmp_path, generation):
     rows = offboard_flow(start_sitl, tmp_path, generation, "position")
     assert max(-r["down"] for r in rows) > 2.7
     last = rows[-1]
-    assert last["landed"] == 1.0 and math.dist((last["north"], last["east"]), SQUARE[-1][:2]) < 0.5, last
+    assert last["landed"] == 1.0 and math.dist((last["north"], last["east"]), SQUARE[-1][:2]) < 0.5 + ESTIMATE_H_M, last
 
 
 @pytest.mark.parametrize("generation", ["grpc", "native"])

@@ -22,7 +22,7 @@ import time
 import numpy as np
 import pytest
 
-from .common import M, listen, wait_until
+from .common import ESTIMATE_V_M, M, listen, wait_until
 from .mavsdk_support import HOME, eventually, first, grpc_drone, native_system, offset_latlon, run
 from .test_mavsdk import native_wait_disarmed, native_wait_healthy, start, truth
 
@@ -357,5 +357,5 @@ def test_local_frame_takeoff_then_the_telemetry_px4_scripts_request(start_sitl, 
         conn.mav.command_long_send(1, 1, M.MAV_CMD_REQUEST_MESSAGE, 0, msgid, 0, 0, 0, 0, 0, 0)
         wait_until(conn, kind, lambda m: True, 5, kind)
     rows = truth(sitl, record)
-    assert -rows[-1]["down"] == pytest.approx(LOCAL_TAKEOFF_M, abs=0.25), rows[-1]   # holding at -z
+    assert -rows[-1]["down"] == pytest.approx(LOCAL_TAKEOFF_M, abs=0.25 + ESTIMATE_V_M), rows[-1]   # at -z
     assert max(-r["down"] for r in rows) < LOCAL_TAKEOFF_M + 1.5     # STARMAC's vertical overshoot

@@ -6,6 +6,7 @@ from __future__ import annotations
 import math
 
 from mavkit.geo import ned_to_geodetic
+from tests.clients.common import ESTIMATE_H_M
 
 from .ground import HOME, assert_one_line_error, local_ned, sectorpilot, vehicle  # noqa: F401
 
@@ -65,7 +66,7 @@ def test_fly_takeoff_goto_hold_land_arm_disarm_rtl(vehicle):  # noqa: F811
     assert max(-r["down"] for r in rows) > 25.0          # RTL_RETURN_ALT 30 m
     assert any(math.dist((r["north"], r["east"], r["down"]), (4, -2, -5)) < 0.3 for r in rows)
     last = rows[-1]
-    assert last["landed"] == 1.0 and math.hypot(last["north"], last["east"]) < 0.5, last
+    assert last["landed"] == 1.0 and math.hypot(last["north"], last["east"]) < 0.5 + ESTIMATE_H_M, last
 
 
 def test_fly_times_out_with_one_line(vehicle):  # noqa: F811

@@ -14,6 +14,7 @@ import pytest
 
 from gcs_tools.fly_manual import Keyboard
 from gcs_tools.launcher import Sitl, SitlOptions, free_udp_port
+from tests.clients.common import ESTIMATE_H_M
 
 from .ground import SECTORPILOT, Listener, Vehicle, assert_one_line_error, sectorpilot
 
@@ -82,7 +83,7 @@ def test_fly_manual_script_takes_off_flies_north_and_holds(slow_vehicle, tmp_pat
     top = max(-r["down"] for r in rows)
     assert top > 5.0, top                                  # 3 s of full throttle
     assert max(r["north"] for r in rows) > 5.0 and max(r["vn"] for r in rows) > 1.5   # 3 s forward
-    assert max(abs(r["east"]) for r in rows) < 0.1
+    assert max(abs(r["east"]) for r in rows) < 0.1 + ESTIMATE_H_M
 
 
 STABILIZED_SCRIPT = """t,x,y,z,r
