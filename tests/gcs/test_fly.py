@@ -24,7 +24,7 @@ def test_fly_takeoff_goto_hold_land_arm_disarm_rtl(vehicle):  # noqa: F811
     assert p.returncode == 0, p.stderr
     assert "taking off to 3.00 m" in p.stderr
     n, e, d = local_ned(L)
-    assert abs(-d - 3.0) < 0.35 and math.hypot(n, e) < 0.3, (n, e, d)
+    assert abs(-d - 3.0) < 0.35 and math.hypot(n, e) < 0.3 + ESTIMATE_H_M, (n, e, d)   # from where it stood
     assert L.get("HEARTBEAT").base_mode & 128
 
     p = sectorpilot("fly", "goto", "4", "-2", "-5", "--yaw", "90", *c)
