@@ -232,7 +232,9 @@ def test_return_to_the_closest_rally_point_with_descend_alt_and_land_delay(start
     from mavsdk.asyncio.plugins.mission_raw import MissionItem
     from mavsdk.asyncio.plugins.telemetry import FlightMode
 
-    sitl, ep, record = start(start_sitl, tmp_path)
+    # ground truth: the hover's duration is measured inside a 0.8 m band of the true height,
+    # narrower than the estimate's vertical error (ESTIMATE_V_M)
+    sitl, ep, record = start(start_sitl, tmp_path, state_source="ground-truth")
 
     async def flow():
         async with native_vehicle(ep) as v:

@@ -29,9 +29,9 @@ TAKEOFF_ALT_M = 2.5          # MIS_TAKEOFF_ALT default
 FLOW_TIMEOUT_S = 90.0
 
 
-def start(start_sitl, tmp_path, speed: str = SPEED):
+def start(start_sitl, tmp_path, speed: str = SPEED, **options):
     record = tmp_path / "truth.csv"
-    sitl, ep = start_sitl(speed=speed, record=record)
+    sitl, ep = start_sitl(speed=speed, record=record, **options)
     return sitl, ep, record
 
 

@@ -111,9 +111,13 @@ def vehicle(tmp_path):
     listener = Listener(listen_port)
     record = tmp_path / "truth.csv"
     log_dir = tmp_path / "logs"
+    # ground truth: the ground tools' flows assert true positions to 0.25-0.5 m, and the
+    # Hummingbird flying its estimate diverged after a touchdown in three of them (open,
+    # estwire report); tests/clients and tests/sitl fly the estimator
     options = SitlOptions(airframe="hummingbird", speed=SPEED, log_dir=log_dir, record=record,
                           gcs=[f"127.0.0.1:{listen_port}"], hil_port=0, gcs_port=free_udp_port(),
-                          api_port=free_udp_port(), gcs_local_port=0, api_local_port=0)
+                          api_port=free_udp_port(), gcs_local_port=0, api_local_port=0,
+                          state_source="ground-truth")
     sitl = Sitl(options)
     try:
         ep = sitl.start()
