@@ -42,6 +42,12 @@ def _loop_json(result: VerificationResult, r: SectorReport) -> dict:
 
 
 def to_json(result: VerificationResult) -> dict:
+    """The document; ``estimation`` (None on the ground truth) is
+    :meth:`~verification.run.VerificationResult.estimation_errors`: ``align_s``,
+    ``takeoff_s``, per state (``position_ned_m``, ``velocity_ned_m_s``, ``euler_rad``) the
+    ``rms`` and ``max`` absolute error per axis, the norms (``position_m``,
+    ``velocity_m_s``: ``rms``, ``max``, ``horizontal_max``, ``vertical_max``) and the final
+    ``gyro_bias_error_rad_s``, ``accel_bias_error_m_s2`` (estimate minus truth)."""
     return {
         "airframe": result.airframe.name,
         "flight": result.flight.name,
@@ -50,8 +56,10 @@ def to_json(result: VerificationResult) -> dict:
         "sim_time_s": result.sim_time_s,
         "wall_time_s": result.wall_time_s,
         "stable": result.stable,
+        "state_source": result.state_source,
         "loops": {LOOP_NAMES[r.loop]: _loop_json(result, r) for r in result.reports},
         "tracking": result.tracking(),
+        "estimation": result.estimation_errors(),
     }
 
 

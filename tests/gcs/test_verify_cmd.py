@@ -93,3 +93,49 @@ def test_a_csv_flight_is_flown(tmp_path):
     doc = json.loads((tmp_path / "r.json").read_text())
     assert doc["flight"] == "flight" and doc["sim_time_s"] == pytest.approx(15.0, abs=0.02)
     assert doc["tracking"]["final_m"] < 0.05
+
+
+def test_verify_with_the_estimator_reports_the_estimation_error(tmp_path):
+    """--state-source estimator: alignment on the ground, take-off, then the flight on the
+    estimate; the JSON and the table carry the estimation error per state."""
+    csv = tmp_path / "flight.csv"
+    csv.write_text("t,north,east,down,yaw\n0,0,0,-1,0\n1,1,0,-1,0\n15,1,0,-1,0\n")
+    proc = sectorpilot("verify", "--airframe", "hummingbird", "--flight", str(csv),
+                       "--state-source", "estimator", "--seed", "3", "--json", str(tmp_path / "r.json"))
+    assert proc.returncode == 0, proc.stderr
+    doc = json.loads((tmp_path / "r.json").read_text())
+    assert doc["state_source"] == "estimator" and doc["stable"] is True
+    assert doc["sim_time_s"] == pytest.approx(15.0, abs=0.02)
+    e = doc["estimation"]
+    assert 10.0 < e["align_s"] < 11.0 and e["takeoff_s"] == pytest.approx(10.0)
+    for key in ("position_ned_m", "velocity_ned_m_s", "euler_rad"):
+        assert len(e[key]["rms"]) == len(e[key]["max"]) == 3
+        assert all(0 < r <= m for r, m in zip(e[key]["rms"], e[key]["max"]))
+    assert 0 < e["position_m"]["rms"] < 2.0 and 0 < e["velocity_m_s"]["max"] < 0.3
+    assert max(map(abs, e["gyro_bias_error_rad_s"])) < 2e-3
+    for text in ("state source: estimator", "estimation error", "position N, E, D", "roll, pitch, yaw",
+                 "final bias error", "alignment on the ground"):
+        assert text in proc.stdout
+    assert f"{e['position_ned_m']['max'][0]:.3f}" in proc.stdout
+
+
+def test_ground_truth_is_the_default_state_source(paper_run):
+    _, out = paper_run
+    doc = json.loads((out / "out.json").read_text())
+    assert doc["state_source"] == "ground-truth" and doc["estimation"] is None
+
+
+@pytest.mark.parametrize("args,message", [
+    (("--state-source", "ekf"), "--state-source 'ekf': must be one of ground-truth, estimator"),
+    (("--state-source", "estimator", "--effects", "noise,delay"),
+     "effects delay, noise act on the measured state"),
+    (("--param", "EKF2_HGT_REF=7"), "--param EKF2_HGT_REF=7: EKF2_HGT_REF: 7 is outside [0, 1]"),
+    (("--param", "NO_SUCH=1"), "unknown parameter 'NO_SUCH'"),
+    (("--param", "EKF2_HGT_REF"), "expected NAME=VALUE"),
+    (("--param", "EKF2_HGT_REF=x"), "expected a number, got 'x'"),
+])
+def test_bad_state_source_options_exit_2_with_one_line(args, message):
+    proc = sectorpilot("verify", *args)
+    assert proc.returncode == 2
+    assert message in proc.stderr and "Traceback" not in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1
