@@ -1,6 +1,17 @@
 """Speed of the in-process verification flight (run by hand, not a test).
 
     .venv/bin/python benchmarks/bench_verify.py [--repeat 5] [--effects all]
+    .venv/bin/python benchmarks/bench_verify.py --state-source estimator [--repeat 5]
+    .venv/bin/python benchmarks/bench_verify.py --errors 0-5          # estimator, per seed
+    .venv/bin/python benchmarks/bench_verify.py --sensitivity         # one real sensor at a time
+
+``--state-source estimator`` flies both airframes on the estimator and, in the same run
+(the machine's load varies), on the ground truth, and prints both rates (simulated seconds,
+the estimator's 20 s run-up included, per wall second). ``--errors`` prints, per airframe
+and seed, the estimation error and the Table II margins with the estimator in the loop
+(docs/estimation.md section 6, docs/verification.md). ``--sensitivity`` flies seed 0 with
+exact sensors and then with one sensor's real model at a time (docs/verification.md,
+"Which loops move").
 
 Flies the `paper` flight (201 s) for both airframes with physics at 1 kHz and
 prints simulated seconds per wall second (median of the repeats) and the
@@ -24,7 +35,8 @@ from autopilot.core import PositionSetpoint
 from autopilot.flights import load_flight
 from autopilot.params import ParamStore
 from sim import Simulator, parse_effects
-from verification.run import run_verification, vehicle_state
+from verification.run import ESTIMATOR, GROUND_TRUTH, run_verification, vehicle_state
+from verification.schema import LOOP_NAMES
 
 
 def split(name: str, effects: frozenset, steps: int = 5000) -> dict[str, float]:
@@ -51,11 +63,98 @@ def split(name: str, effects: frozenset, steps: int = 5000) -> dict[str, float]:
             "(measure+truth)": per_step(lambda: (sim.measure(), sim.truth()))}
 
 
+def seeds(text: str) -> list[int]:
+    first, _, last = text.partition("-")
+    return list(range(int(first), int(last or first) + 1))
+
+
+def margins(r) -> str:
+    return ", ".join(f"{LOOP_NAMES[x.loop]} {x.margin:.3g}{' VIOLATED' if x.status.key == 'violated' else ''}"
+                     for x in r.reports)
+
+
+def errors(seed_list: list[int]) -> None:
+    """The estimation error (max over the flight) and the margins, per airframe and seed."""
+    flight = load_flight("paper")
+    print("paper flight on the estimator (EKF2_HGT_REF 0), default sensors; max |error| over the flight;"
+          " 'own' = estimate - truth - the receiver's own position error")
+    for name in ("starmac", "hummingbird"):
+        af = load_airframe(name)
+        for seed in seed_list:
+            r = run_verification(af, flight, seed=seed, state_source=ESTIMATOR)
+            e = r.estimation_errors()
+            dp, dv, de = r.estimation.errors(np.array(r.trace.zeta_ned_m))
+            gps = np.array(r.estimation.gps_error_ned_m)
+            own = dp - gps
+            print(f"{af.name:12s} seed {seed}: position h {e['position_m']['horizontal_max']:.2f} m "
+                  f"(gps {np.hypot(gps[:, 0], gps[:, 1]).max():.2f}, own {np.hypot(own[:, 0], own[:, 1]).max():.2f}), "
+                  f"v {e['position_m']['vertical_max']:.2f} m; velocity h {e['velocity_m_s']['horizontal_max']:.3f} "
+                  f"v {e['velocity_m_s']['vertical_max']:.3f} m/s (rms {max(e['velocity_ned_m_s']['rms']):.3f}); "
+                  f"roll, pitch, yaw {', '.join(f'{v:.2f}' for v in np.degrees(e['euler_rad']['max']))} deg; "
+                  f"bias error gyro {np.abs(e['gyro_bias_error_rad_s']).max():.1e} rad/s, accel "
+                  f"{np.abs(e['accel_bias_error_m_s2']).max():.3f} m/s^2; landed {e['landed_s']:.2f} s; "
+                  f"margins: {margins(r)}", flush=True)
+
+
+def sensitivity() -> None:
+    """Seed 0 with exact sensors, then each sensor's real model alone; the margins."""
+    from dataclasses import replace
+
+    from sim.sensors import SensorParams
+    real, exact = SensorParams(), SensorParams.ideal()
+    exact = replace(exact, gyro=replace(exact.gyro, noise_density_rad_s_rthz=1e-9),   # not "stuck"
+                    accel=replace(exact.accel, noise_density_m_s2_rthz=1e-9))
+    variants = {"none (exact)": exact, **{unit: replace(exact, **{unit: getattr(real, unit)})
+                                          for unit in ("gyro", "accel", "gps", "baro", "mag")},
+                "all": real}
+    flight = load_flight("paper")
+    for name in ("starmac", "hummingbird"):
+        af = load_airframe(name)
+        for label, sensors in variants.items():
+            params = ParamStore(af)
+            params.set("EKF2_HGT_REF", 0)
+            if label not in ("gps", "all"):
+                params.set("EKF2_GPS_DELAY", 0.0)          # the exact receiver has no latency
+            r = run_verification(af, flight, seed=0, state_source=ESTIMATOR, sensors=sensors, params=params)
+            print(f"{af.name:12s} real sensor {label:13s} margins: {margins(r)}", flush=True)
+
+
+def rate(af, flight, effects, source: str, repeat: int) -> list[float]:
+    run_verification(af, flight, effects=effects, state_source=source)      # warm-up (numba cache)
+    return [run_verification(af, flight, effects=effects, state_source=source).real_time_ratio
+            for _ in range(repeat)]
+
+
+def compare(repeat: int, effects: frozenset) -> None:
+    """Estimator and ground truth in the same run, both airframes."""
+    import os
+    flight = load_flight("paper")
+    print(f"paper flight ({flight.duration_s:g} s; the estimator adds its 20 s run-up), physics 1 kHz, "
+          f"effects: {', '.join(sorted(effects)) or 'none'}; load average {os.getloadavg()[0]:.2f}")
+    for name in ("starmac", "hummingbird"):
+        af = load_airframe(name)
+        for source in (GROUND_TRUTH, ESTIMATOR):
+            ratios = rate(af, flight, effects, source, repeat)
+            print(f"{af.name:12s} {source:12s} {statistics.median(ratios):7.1f}x real time (median of "
+                  f"{repeat}; min {min(ratios):.1f}, max {max(ratios):.1f})", flush=True)
+    print(f"load average after: {os.getloadavg()[0]:.2f}")
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--repeat", type=int, default=5)
-    p.add_argument("--effects", default="all")
+    p.add_argument("--effects", default=None, help="default: all (ground truth), none (estimator)")
+    p.add_argument("--state-source", choices=(GROUND_TRUTH, ESTIMATOR), default=GROUND_TRUTH)
+    p.add_argument("--errors", metavar="SEEDS", help="e.g. 0-5: estimation error and margins per seed")
+    p.add_argument("--sensitivity", action="store_true", help="margins with one real sensor at a time")
     args = p.parse_args()
+    if args.errors:
+        return errors(seeds(args.errors))
+    if args.sensitivity:
+        return sensitivity()
+    if args.state_source == ESTIMATOR:
+        return compare(args.repeat, parse_effects(args.effects or "none"))
+    args.effects = args.effects or "all"
     effects = parse_effects(args.effects)
     flight = load_flight("paper")
     print(f"paper flight ({flight.duration_s:g} s), physics 1 kHz, effects: {args.effects}")
