@@ -1,4 +1,12 @@
-"""Read a sectorpilot ``.tlog`` into arrays: position, setpoint, attitude, mode, sector status.
+"""Read a sectorpilot ``.tlog`` into arrays: position, setpoint, attitude, mode, sector status,
+and, when the log holds them, the simulator's truth and the autopilot's estimate.
+
+The truth is HIL_STATE_QUATERNION (lat/lon degE7, alt mm AMSL, vx..vz cm/s NED,
+attitude_quaternion), put into the local NED frame of the log's first HOME_POSITION (or
+PX4 SITL's default home, the origin of both processes, when the log has none). The estimate
+is the autopilot's ODOMETRY (frame MAV_FRAME_LOCAL_NED, not the simulator's MOCAP-type
+state message; velocity NED, or FRD rotated by q when its child frame is BODY_FRD), else
+LOCAL_POSITION_NED with ATTITUDE.
 
 Times are the autopilot's ``time_boot_ms`` (simulation time since boot) where a
 message carries it, so a log of a ``--speed max`` run shows simulated seconds;
@@ -18,7 +26,7 @@ import numpy as np
 
 from autopilot.core.stability import Status
 from verification.plotting import SectorSeries
-from verification.schema import LOOP_NAMES
+from verification.schema import LOOP_NAMES, estimation_errors
 
 from .modes import mode_name
 from .progress import Progress
@@ -54,6 +62,17 @@ class LoopLog:
 
 
 @dataclass
+class StateSeries:
+    """A vehicle state over time (truth or estimate), local NED."""
+
+    source: str                         # the messages it came from
+    t_s: np.ndarray
+    position_ned_m: np.ndarray          # (n, 3)
+    velocity_ned_m_s: np.ndarray        # (n, 3)
+    euler_rad: np.ndarray               # (n, 3) roll, pitch, yaw
+
+
+@dataclass
 class FlightLog:
     path: Path
     position_t_s: np.ndarray
@@ -66,6 +85,38 @@ class FlightLog:
     modes: list[tuple[float, str, bool]]   # (t_s, mode, armed) at every change
     loops: dict[str, LoopLog]
     messages: int
+    truth: StateSeries | None = None
+    estimate: StateSeries | None = None
+    home_note: str = ""
+
+    def estimation_matched(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None:
+        """(t_s, position, velocity, Euler error) at the estimate's times, each estimate sample
+        against the truth sample nearest in time; None without both."""
+        if self.truth is None or self.estimate is None:
+            return None
+        est, truth = self.estimate, self.truth
+        i = nearest(truth.t_s, est.t_s)
+        return (est.t_s, est.position_ned_m - truth.position_ned_m[i],
+                est.velocity_ned_m_s - truth.velocity_ned_m_s[i], est.euler_rad - truth.euler_rad[i])
+
+    def estimation_error(self) -> dict | None:
+        """The estimation error per state (:func:`verification.schema.estimation_errors`) with
+        ``samples``, ``truth`` and ``estimate`` (their sources); None without both."""
+        m = self.estimation_matched()
+        if m is None:
+            return None
+        t, dp, dv, de = m
+        return {**estimation_errors(dp, dv, de), "samples": int(len(t)), "truth": self.truth.source,
+                "estimate": self.estimate.source}
+
+    def estimation_missing(self) -> str:
+        """Why there is no estimation error: one line ('' when there is one)."""
+        if self.truth is None:
+            return ("no ground truth in the log (no HIL_STATE_QUATERNION from the simulator): "
+                    "no estimation error")
+        if self.estimate is None:
+            return "no estimate in the log (no ODOMETRY or LOCAL_POSITION_NED with ATTITUDE): no estimation error"
+        return ""
 
     @property
     def gains(self) -> dict[str, float]:
@@ -128,6 +179,9 @@ def read_log(path: str | os.PathLike, progress: bool = True) -> FlightLog:
         raise LogError(f"{path}: cannot open as a tlog: {exc}") from None
 
     pos_t, pos, tgt_t, tgt, tgt_yaw, att_t, yaw = [], [], [], [], [], [], []
+    vel, roll_pitch = [], []
+    truth_rows, odometry_rows = [], []      # (t, lat, lon, alt, vn, ve, vd, q) / (t, x, y, z, vx, vy, vz, q, child)
+    home = None
     modes: list[tuple[float, str, bool]] = []
     loops = {name: LoopLog(name) for name in LOOP_NAMES}
     t0 = None
@@ -150,6 +204,7 @@ def read_log(path: str | os.PathLike, progress: bool = True) -> FlightLog:
             if kind == "LOCAL_POSITION_NED":
                 pos_t.append(m.time_boot_ms * 1e-3)
                 pos.append((m.x, m.y, m.z))
+                vel.append((m.vx, m.vy, m.vz))
             elif kind == "POSITION_TARGET_LOCAL_NED":
                 tgt_t.append(m.time_boot_ms * 1e-3)
                 tgt.append((m.x, m.y, m.z))
@@ -157,6 +212,16 @@ def read_log(path: str | os.PathLike, progress: bool = True) -> FlightLog:
             elif kind == "ATTITUDE":
                 att_t.append(m.time_boot_ms * 1e-3)
                 yaw.append(m.yaw)
+                roll_pitch.append((m.roll, m.pitch))
+            elif kind == "HIL_STATE_QUATERNION":
+                truth_rows.append((m.time_usec * 1e-6, m.lat * 1e-7, m.lon * 1e-7, m.alt * 1e-3,
+                                   m.vx * 1e-2, m.vy * 1e-2, m.vz * 1e-2, tuple(m.attitude_quaternion)))
+            elif kind == "ODOMETRY":
+                if m.frame_id == _FRAME_LOCAL_NED and m.estimator_type != _ESTIMATOR_MOCAP:
+                    odometry_rows.append((m.time_usec * 1e-6, m.x, m.y, m.z, m.vx, m.vy, m.vz, tuple(m.q),
+                                          m.child_frame_id))
+            elif kind == "HOME_POSITION" and home is None:
+                home = ((m.latitude * 1e-7, m.longitude * 1e-7, m.altitude * 1e-3), (m.x, m.y, m.z))
             elif kind == "SECTOR_STABILITY_STATUS":
                 if 0 <= m.loop < len(LOOP_NAMES) and m.status != Status.IDLE:   # idle: no new samples
                     loops[LOOP_NAMES[m.loop]].rows.append(
@@ -191,12 +256,69 @@ def read_log(path: str | os.PathLike, progress: bool = True) -> FlightLog:
         order = np.argsort(t, kind="stable")
         return (t[order], *(c[order] for c in cols))
 
-    pt, pp = sort(arr(pos_t), arr(pos, 3))
+    pt, pp, pv = sort(arr(pos_t), arr(pos, 3), arr(vel, 3))
     tt, tp, ty = sort(arr(tgt_t), arr(tgt, 3), arr(tgt_yaw))
-    at, ay = sort(arr(att_t), arr(yaw))
+    at, ay, arp = sort(arr(att_t), arr(yaw), arr(roll_pitch, 2))
+    truth, home_note = _truth(truth_rows, home)
+    if odometry_rows:
+        estimate = _odometry(odometry_rows)
+    elif len(pt) and len(at):
+        i = nearest(at, pt)
+        estimate = StateSeries("LOCAL_POSITION_NED + ATTITUDE", pt, pp, pv,
+                               np.column_stack([arp[i], ay[i]]))
+    else:
+        estimate = None
     return FlightLog(path=path, position_t_s=pt, position_ned_m=pp, target_t_s=tt, target_ned_m=tp,
                      target_yaw_rad=ty, attitude_t_s=at, yaw_rad=ay, modes=modes, loops=loops,
-                     messages=count)
+                     messages=count, truth=truth, estimate=estimate, home_note=home_note)
+
+
+_FRAME_LOCAL_NED = 1            # MAV_FRAME_LOCAL_NED
+_FRAME_BODY_FRD = 12            # MAV_FRAME_BODY_FRD
+_ESTIMATOR_MOCAP = 6            # MAV_ESTIMATOR_TYPE_MOCAP: the simulator's state message
+
+
+def _euler(q) -> np.ndarray:
+    """(n, 4) quaternions [w, x, y, z] -> (n, 3) roll, pitch, yaw (3-2-1)."""
+    w, x, y, z = np.asarray(q, float).T
+    return np.column_stack([np.arctan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y)),
+                            np.arcsin(np.clip(2 * (w * y - z * x), -1.0, 1.0)),
+                            np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))])
+
+
+def _rotate(q, v) -> np.ndarray:
+    """R(q) v per row: FRD vectors into NED."""
+    from scipy.spatial.transform import Rotation
+    q = np.asarray(q, float)
+    return Rotation.from_quat(q[:, [1, 2, 3, 0]]).apply(np.asarray(v, float))
+
+
+def _truth(rows: list, home) -> tuple[StateSeries | None, str]:
+    from mavkit.geo import PX4_SITL_HOME, geodetic_to_ned
+    if home is None:
+        origin, offset = PX4_SITL_HOME, (0.0, 0.0, 0.0)
+        note = "PX4 SITL's default home (no HOME_POSITION in the log)"
+    else:
+        origin, offset = home
+        note = "the log's HOME_POSITION"
+    if not rows:
+        return None, note
+    rows.sort(key=lambda r: r[0])
+    t = np.array([r[0] for r in rows])
+    ned = np.array([geodetic_to_ned(lat, lon, alt, origin) for _, lat, lon, alt, *_ in rows]) + np.array(offset)
+    vel = np.array([r[4:7] for r in rows])
+    return StateSeries("HIL_STATE_QUATERNION", t, ned, vel, _euler([r[7] for r in rows])), note
+
+
+def _odometry(rows: list) -> StateSeries:
+    rows.sort(key=lambda r: r[0])
+    t = np.array([r[0] for r in rows])
+    q = np.array([r[7] for r in rows])
+    vel = np.array([r[4:7] for r in rows])
+    body = np.array([r[8] == _FRAME_BODY_FRD for r in rows])
+    if body.any():
+        vel[body] = _rotate(q[body], vel[body])
+    return StateSeries("ODOMETRY", t, np.array([r[1:4] for r in rows]), vel, _euler(q))
 
 
 def write_figures(log: FlightLog, out_dir: Path, title: str | None = None, progress: bool = True):
@@ -225,5 +347,11 @@ def write_figures(log: FlightLog, out_dir: Path, title: str | None = None, progr
               "no trajectory figures", file=sys.stderr)
     figures.append(sector_figure(out_dir / "sector.png", title,
                                  {name: lg.series() for name, lg in log.loops.items()}))
+    if log.estimation_matched() is not None:
+        from verification.plotting import estimation_figure
+        t, dp, dv, de = log.estimation_matched()
+        i = nearest(log.truth.t_s, t)
+        figures.append(estimation_figure(out_dir / "estimation.png", title, t, log.truth.position_ned_m[i],
+                                         log.estimate.position_ned_m, dp, dv, de))
     bar.done(", ".join(f.path.name for f in figures))
     return figures

@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from airframes import BUILTIN, Airframe, AirframeError, load_airframe
-from verification.schema import LOOP_NAMES, LOOP_TITLES, PAPER_FIELDS, paper_a
+from verification.schema import ESTIMATION_STATES, LOOP_NAMES, LOOP_TITLES, PAPER_FIELDS, paper_a
 
 GAIN_FIELDS = {"angular_momentum": "k_yw", "attitude": "k_eta", "velocity": "k_vI", "position": "k_zeta"}
 STATUS_TEXT = {"satisfied": "satisfied", "violated": "VIOLATED",
@@ -70,6 +70,8 @@ class Report:
     airframe_note: str
     facts: list[tuple[str, str]] = field(default_factory=list)
     figures: list[Path] = field(default_factory=list)
+    estimation: dict | None = None              # verification.schema.estimation_errors (+ extras)
+    estimation_note: str = ""                   # why there is none (one line)
 
     @property
     def violated(self) -> list[str]:
@@ -133,9 +135,15 @@ def from_log(log, requested_airframe: str | None = None, figures: list[Path] | N
              ("airframe", note)]
     if log.modes:
         facts.append(("modes", " -> ".join(f"{m}{' (armed)' if armed else ''}" for _, m, armed in log.modes)))
+    estimation = log.estimation_error()
+    if estimation is not None:
+        facts.append(("estimation error", f"{estimation['estimate']} against {estimation['truth']} "
+                                          f"({estimation['samples']} samples; truth in the NED frame of "
+                                          f"{log.home_note})"))
     return Report(title=f"sectorpilot flight report: {log.path.name}", source=str(log.path), kind="tlog",
                   rows=rows, tracking=log.tracking(), airframe=airframe, airframe_note=note, facts=facts,
-                  figures=list(figures or []))
+                  figures=list(figures or []), estimation=estimation,
+                  estimation_note=log.estimation_missing())
 
 
 def load_verify_json(path: Path) -> dict:
@@ -172,11 +180,61 @@ def from_verify_json(doc: dict, source: str, requested_airframe: str | None = No
             facts.append((label, str(doc[key])))
     if "effects" in doc:
         facts.append(("effects", ", ".join(doc["effects"]) or "none"))
+    if "state_source" in doc:
+        facts.append(("state source", str(doc["state_source"])))
     tracking = doc.get("tracking") if isinstance(doc.get("tracking"), dict) else None
+    estimation = doc.get("estimation") if _is_estimation(doc.get("estimation")) else None
+    estimation_note = "" if estimation else (
+        "the verify run flew on the ground truth: no estimation error"
+        if doc.get("state_source", "ground-truth") == "ground-truth" else "no estimation error in the JSON")
     return Report(title=f"sectorpilot verification report: {doc.get('airframe', '?')}, "
                         f"flight '{doc.get('flight', '?')}'",
                   source=source, kind="verify-json", rows=rows, tracking=tracking, airframe=airframe,
-                  airframe_note=note, facts=facts)
+                  airframe_note=note, facts=facts, estimation=estimation, estimation_note=estimation_note)
+
+
+def _is_estimation(value) -> bool:
+    return isinstance(value, dict) and all(
+        isinstance(value.get(key), dict) and all(len(value[key].get(stat) or ()) == 3 for stat in ("rms", "max"))
+        for key, _, _ in ESTIMATION_STATES)
+
+
+ESTIMATION_HEAD = ("state", "RMS", "max |e|", "unit")
+
+
+def estimation_rows(report: Report) -> list[list[str]]:
+    """One row per state: RMS and max per axis (attitude in degrees)."""
+    rows = []
+    for key, title, unit in ESTIMATION_STATES:
+        scale, unit = (math.degrees(1.0), "deg") if unit == "rad" else (1.0, unit)
+        cells = [", ".join(format(v * scale, ".3f") for v in report.estimation[key][stat]) for stat in ("rms", "max")]
+        rows.append([title, *cells, unit])
+    return rows
+
+
+def _estimation_extra(report: Report) -> list[str]:
+    e, lines = report.estimation, []
+    if isinstance(e.get("position_m"), dict):
+        lines.append(f"|position error|: RMS {e['position_m']['rms']:.3f} m, max {e['position_m']['max']:.3f} m "
+                     f"(horizontal {e['position_m']['horizontal_max']:.3f}, vertical "
+                     f"{e['position_m']['vertical_max']:.3f})")
+    if e.get("gyro_bias_error_rad_s") and e.get("accel_bias_error_m_s2"):
+        lines.append("final bias error (estimate - truth): gyro "
+                     + ", ".join(f"{v:.1e}" for v in e["gyro_bias_error_rad_s"]) + " rad/s, accel "
+                     + ", ".join(f"{v:.3f}" for v in e["accel_bias_error_m_s2"]) + " m/s^2")
+    if "align_s" in e:
+        lines.append(f"alignment on the ground {e['align_s']:.2f} s, take-off {e.get('takeoff_s', 0):.2f} s "
+                     "before the flight's t = 0")
+    return lines
+
+
+def _estimation_markdown(report: Report) -> list[str]:
+    if not report.estimation:
+        return [report.estimation_note or "No estimation error."]
+    out = ["Estimate minus truth over the flight, per axis (N, E, D; roll, pitch, yaw).", "",
+           md_row(ESTIMATION_HEAD), md_row(["---"] * len(ESTIMATION_HEAD))]
+    out += [md_row(r) for r in estimation_rows(report)] + [""]
+    return out + [f"- {line}" for line in _estimation_extra(report)]
 
 
 def _paper(airframe: Airframe | None, loop: str) -> float | None:
@@ -233,6 +291,7 @@ def to_markdown(report: Report, figure_dir: Path | None = None) -> str:
     out += [row(TABLE_HEAD), row(["---"] * len(TABLE_HEAD))] + [row(r) for r in table_rows(report)] + [""]
     out += ["## Tracking", ""] + _tracking_lines(report) + [""]
     out += ["## Verdicts", ""] + _verdict_lines(report) + [""]
+    out += ["## Estimation error (estimate vs truth)", ""] + _estimation_markdown(report) + [""]
     if report.figures:
         out += ["## Figures", ""]
         for path in report.figures:
@@ -281,6 +340,15 @@ def to_html(report: Report) -> str:
     if report.violated:
         parts.append("<p>Corollary 1 is sufficient, not necessary: a violated loop does not mean the vehicle "
                      "was unstable.</p>")
+    parts.append("<h2>Estimation error (estimate vs truth)</h2>")
+    if report.estimation:
+        parts.append("<p>Estimate minus truth over the flight, per axis (N, E, D; roll, pitch, yaw).</p><table><tr>"
+                     + "".join(f"<th>{e(h)}</th>" for h in ESTIMATION_HEAD) + "</tr>")
+        parts += [f"<tr><td>{e(r[0])}</td>" + "".join(f'<td class="num">{e(c)}</td>' for c in r[1:3])
+                  + f"<td>{e(r[3])}</td></tr>" for r in estimation_rows(report)]
+        parts.append("</table><ul>" + "".join(f"<li>{e(line)}</li>" for line in _estimation_extra(report)) + "</ul>")
+    else:
+        parts.append(f"<p>{e(report.estimation_note or 'No estimation error.')}</p>")
     if report.figures:
         parts.append("<h2>Figures</h2>")
         parts += [figure_html(path) for path in report.figures]

@@ -149,3 +149,31 @@ def _save(fig, path: Path, plt, panels: Sequence[str]) -> Figure:
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return result
+
+
+def estimation_figure(path: Path, title: str, t_s, true_ned_m, estimate_ned_m, position_error_ned_m,
+                      velocity_error_ned_m_s, euler_error_rad) -> Figure:
+    """Estimate against truth: the position per axis (both), then the error per state (estimate
+    minus truth): position, velocity (m, m/s per NED axis) and attitude (deg, roll/pitch/yaw)."""
+    from .schema import wrap_rad
+    plt = pyplot()
+    t = np.asarray(t_s, float)
+    truth, est = np.asarray(true_ned_m, float).reshape(-1, 3), np.asarray(estimate_ned_m, float).reshape(-1, 3)
+    fig, axes = plt.subplots(6, 1, sharex=True, figsize=(8, 11))
+    for i, name in enumerate(AXES):
+        axes[i].plot(t, truth[:, i], label="truth")
+        axes[i].plot(t, est[:, i], "--", label="estimate")
+        axes[i].set_ylabel(f"{name} (m)")
+    errors = ((np.asarray(position_error_ned_m, float), AXES, "position error (m)", 1.0),
+              (np.asarray(velocity_error_ned_m_s, float), AXES, "velocity error (m/s)", 1.0),
+              (wrap_rad(euler_error_rad), ("roll", "pitch", "yaw"), "attitude error (deg)", 180.0 / np.pi))
+    for ax, (e, names, label, scale) in zip(axes[3:], errors):
+        for j, name in enumerate(names):
+            ax.plot(t, e.reshape(-1, 3)[:, j] * scale, label=name)
+        ax.set_ylabel(label)
+    for ax in axes:
+        ax.grid(alpha=0.3)
+        ax.legend(loc="upper right", fontsize="small")
+    axes[-1].set_xlabel("time (s)")
+    fig.suptitle(f"{title}: estimate vs truth")
+    return _save(fig, path, plt, [*AXES, "position error", "velocity error", "attitude error"])

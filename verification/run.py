@@ -29,6 +29,8 @@ from autopilot.params import ParamStore
 from sim import DigitalEffects, Simulator, Wind
 from sim.measurement import Y_BODY_RATE, Y_EULER, Y_POSITION, Y_VELOCITY
 
+from .schema import estimation_errors, wrap_rad
+
 if TYPE_CHECKING:
     from sim.sensors import SensorParams
 
@@ -91,10 +93,6 @@ class Trace:
     reports: list[tuple[SectorReport, ...]] = field(default_factory=list)
 
 
-def _wrap(a: np.ndarray) -> np.ndarray:
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
-
-
 @dataclass
 class EstimationTrace:
     """With the estimator: the estimate and the truth every control step of the flight (the
@@ -119,19 +117,12 @@ class EstimationTrace:
         n = len(self.zeta_hat_ned_m)
         return (np.array(self.zeta_hat_ned_m) - np.asarray(true_position)[:n],
                 np.array(self.v_hat_ned_m_s) - np.array(self.v_I_ned_m_s),
-                _wrap(np.array(self.eta_hat_rad) - np.array(self.eta_rad)))
+                wrap_rad(np.array(self.eta_hat_rad) - np.array(self.eta_rad)))
 
     def summary(self, true_position: np.ndarray) -> dict:
         """RMS and maximum absolute error per state and axis, the norms, and the final bias errors."""
-        dp, dv, de = self.errors(true_position)
-        out = {"align_s": self.align_s, "takeoff_s": self.takeoff_s, "landed_s": self.landed_s}
-        for name, e in (("position_ned_m", dp), ("velocity_ned_m_s", dv), ("euler_rad", de)):
-            out[name] = {"rms": np.sqrt(np.mean(e ** 2, axis=0)).tolist(),
-                         "max": np.abs(e).max(axis=0).tolist()}
-        for name, e in (("position_m", dp), ("velocity_m_s", dv)):
-            h, norm = np.hypot(e[:, 0], e[:, 1]), np.linalg.norm(e, axis=1)
-            out[name] = {"rms": float(np.sqrt(np.mean(norm ** 2))), "max": float(norm.max()),
-                         "horizontal_max": float(h.max()), "vertical_max": float(np.abs(e[:, 2]).max())}
+        out = {"align_s": self.align_s, "takeoff_s": self.takeoff_s, "landed_s": self.landed_s,
+               **estimation_errors(*self.errors(true_position))}
         out["gyro_bias_error_rad_s"] = list(self.gyro_bias_error_rad_s)
         out["accel_bias_error_m_s2"] = list(self.accel_bias_error_m_s2)
         return out

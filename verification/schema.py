@@ -10,8 +10,11 @@ controller nor the simulator: the loops are indexed by their MAVLink enum value
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 from typing import TYPE_CHECKING
+
+import numpy as np
 
 from airframes import Airframe
 
@@ -33,6 +36,33 @@ PAPER_FIELDS = {"angular_momentum": "a_yw", "attitude": "a_eta", "velocity": "a_
 def paper_a(airframe: Airframe, loop: int | str) -> float | None:
     """The paper's a of a loop (``Loop`` value or key), None if the airframe gives none."""
     return getattr(airframe.paper, PAPER_FIELDS[loop if isinstance(loop, str) else LOOP_NAMES[loop]])
+
+
+ESTIMATION_STATES = (("position_ned_m", "position N, E, D", "m"), ("velocity_ned_m_s", "velocity N, E, D", "m/s"),
+                     ("euler_rad", "roll, pitch, yaw", "rad"))
+"""The per-axis estimation error entries: key, title, unit."""
+
+
+def wrap_rad(a):
+    """Angles (or angle differences) wrapped into [-pi, pi)."""
+    return (np.asarray(a, float) + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def estimation_errors(dp, dv, de) -> dict:
+    """RMS and maximum absolute error per state and axis (``position_ned_m``,
+    ``velocity_ned_m_s``, ``euler_rad``: ``rms`` and ``max``, 3 each) and the norms
+    (``position_m``, ``velocity_m_s``: ``rms``, ``max``, ``horizontal_max``, ``vertical_max``)
+    from per-sample errors, estimate minus truth, (n, 3) each; the angles wrapped here. Shared
+    by ``sectorpilot verify`` (the run's trace) and ``sectorpilot report`` (a .tlog)."""
+    dp, dv, de = np.asarray(dp, float), np.asarray(dv, float), wrap_rad(de)
+    out = {}
+    for (name, _, _), e in zip(ESTIMATION_STATES, (dp, dv, de)):
+        out[name] = {"rms": np.sqrt(np.mean(e ** 2, axis=0)).tolist(), "max": np.abs(e).max(axis=0).tolist()}
+    for name, e in (("position_m", dp), ("velocity_m_s", dv)):
+        h, norm = np.hypot(e[:, 0], e[:, 1]), np.linalg.norm(e, axis=1)
+        out[name] = {"rms": float(np.sqrt(np.mean(norm ** 2))), "max": float(norm.max()),
+                     "horizontal_max": float(h.max()), "vertical_max": float(np.abs(e[:, 2]).max())}
+    return out
 
 
 def _loop_json(result: VerificationResult, r: SectorReport) -> dict:
