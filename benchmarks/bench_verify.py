@@ -125,6 +125,48 @@ def rate(af, flight, effects, source: str, repeat: int) -> list[float]:
             for _ in range(repeat)]
 
 
+def split_estimator(name: str, steps: int = 5000) -> dict[str, float]:
+    """Microseconds per control step of the sensors' sampling and of the estimator's step,
+    aligned and aided (on the ground), and of a full status."""
+    from dataclasses import replace
+
+    from autopilot.estimation import Estimator, EstimatorConfig
+    from sim.sensors import Sensors
+    af = load_airframe(name)
+    Ts = af.control.Ts_s
+    sim = Simulator(af, initial_position_ned_m=(0, 0, 0))
+    sensors = Sensors(seed=0, imu_period_s=Ts)
+    est = Estimator(replace(ParamStore(af).build(EstimatorConfig), mag_decl_deg=sensors.declination_deg))
+    y = sim.true_signals()[0]
+    t = [0.0]
+
+    def sample():
+        t[0] += Ts
+        return sensors.sample(t[0], y)
+
+    def step(r):
+        est.step(t[0], r.gyro_frd_rad_s, r.accel_frd_m_s2, r.mag_frd_gauss,
+                 None if r.baro is None else r.baro.pressure_alt_m, r.gps)
+    for _ in range(int(12.0 / Ts)):
+        step(sample())
+    assert est.ready, est.reason
+    readings = []
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        readings.append(sample())
+    sensors_us = (time.perf_counter() - t0) / steps * 1e6
+    t1 = time.perf_counter()
+    for r in readings:
+        t[0] = r.time_s
+        step(r)
+    estimator_us = (time.perf_counter() - t1) / steps * 1e6
+    t2 = time.perf_counter()
+    for _ in range(200):
+        est.status()
+    return {"sensors": sensors_us, "estimator": estimator_us,
+            "status": (time.perf_counter() - t2) / 200 * 1e6}
+
+
 def compare(repeat: int, effects: frozenset) -> None:
     """Estimator and ground truth in the same run, both airframes."""
     import os
@@ -136,7 +178,12 @@ def compare(repeat: int, effects: frozenset) -> None:
         for source in (GROUND_TRUTH, ESTIMATOR):
             ratios = rate(af, flight, effects, source, repeat)
             print(f"{af.name:12s} {source:12s} {statistics.median(ratios):7.1f}x real time (median of "
-                  f"{repeat}; min {min(ratios):.1f}, max {max(ratios):.1f})", flush=True)
+                  f"{repeat}; min {min(ratios):.1f}, max {max(ratios):.1f}); per control step "
+                  f"{1e6 * af.control.Ts_s / statistics.median(ratios):.0f} us", flush=True)
+        parts = split_estimator(name)
+        print(f"{'':12s} estimator parts per control step: sensors.sample {parts['sensors']:.1f} us, "
+              f"Estimator.step {parts['estimator']:.1f} us; a full status() {parts['status']:.0f} us "
+              f"(every {5 * 10} steps)", flush=True)
     print(f"load average after: {os.getloadavg()[0]:.2f}")
 
 

@@ -58,6 +58,10 @@ seeds) and the vehicle flying the estimate touches the ground (docs/verification
 ALIGN_TIMEOUT_S = 60.0
 """The estimator must be ready (aligned and GNSS-aided) on the ground within this time."""
 
+STATUS_EVERY_REPORTS = 5
+"""With the estimator, :class:`EstimationTrace` keeps the estimator's full status (about
+30 us to build) every this many reports: 0.5 s at 100 Hz with ``report_every`` 10."""
+
 TAKEOFF_S = 10.0
 """With the estimator: from alignment to the flight's t = 0, the controller on the estimate
 takes off from the ground below the start point and hovers there."""
@@ -106,10 +110,15 @@ class EstimationTrace:
     v_I_ned_m_s: list = field(default_factory=list)      # truth
     eta_rad: list = field(default_factory=list)          # truth
     gps_error_ned_m: list = field(default_factory=list)  # the receiver's own position error
-    statuses: list = field(default_factory=list)         # EstimatorStatus at each report time
+    status_t_s: list = field(default_factory=list)       # flight time of each status
+    statuses: list = field(default_factory=list)         # EstimatorStatus every few reports
     landed_s: float = 0.0                                # flight time spent on the ground
     gyro_bias_error_rad_s: tuple = (math.nan,) * 3       # estimate - truth at the end
     accel_bias_error_m_s2: tuple = (math.nan,) * 3
+
+    def status_at(self, t_s: float):
+        """The recorded EstimatorStatus nearest the flight time ``t_s``."""
+        return self.statuses[int(np.argmin(np.abs(np.array(self.status_t_s) - t_s)))]
 
     def errors(self, true_position: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Estimate minus truth per step: position (m), velocity (m/s), Euler angles (rad,
@@ -396,7 +405,9 @@ def _fly_on_estimator(airframe: Airframe, flight: Flight, effects: frozenset[str
         if k % report_every == 0 or k == steps - 1:
             trace.report_t_s.append(time_s)
             trace.reports.append(monitor.reports(gains))
-            etrace.statuses.append(est.status())
+            if k % (report_every * STATUS_EVERY_REPORTS) == 0 or k == steps - 1:
+                etrace.status_t_s.append(time_s)
+                etrace.statuses.append(est.status())
         if _diverged(position, y[_ROLL], y[_PITCH], out.zeta_d_ned_m):
             stable = False
             break

@@ -111,9 +111,8 @@ def test_a_10_s_gps_outage_in_hover_drifts_within_the_bound_and_recovers(flights
     assert np.abs(np.degrees(de[during])[:, :2]).max() < 3.0
     assert own[t >= stop + 1.0].max() < 0.6
 
-    def status(at_s):
-        return e.statuses[int(np.argmin(np.abs(np.array(r.trace.report_t_s) - at_s)))]
-    aided, dead, lost, back = (status(s) for s in (start - 0.5, start + 2.0, start + 6.0, stop + 1.0))
+    aided, dead, lost, back = (e.status_at(s) for s in (start - 0.5, start + 2.0, start + 6.0, stop + 1.0))
+    assert abs(back.time_s - dead.time_s - (stop + 1.0 - start - 2.0)) < 0.5
     assert aided.ready and not aided.dead_reckoning
     assert dead.dead_reckoning and dead.pos_horiz_valid and not dead.gps_fusion
     assert not lost.pos_horiz_valid and F.CONST_POS_MODE in lost.flags and lost.vertical_valid
