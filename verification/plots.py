@@ -10,13 +10,15 @@ from pathlib import Path
 
 import numpy as np
 
-from .plotting import SectorSeries, sector_figure, tracking_error_figure, trajectory_figure
+from .plotting import (SectorSeries, estimation_figure, sector_figure, tracking_error_figure,
+                       trajectory_figure)
 from .run import VerificationResult
 from .schema import LOOP_NAMES
 
 
 def write_plots(result: VerificationResult, out_dir: Path) -> list[Path]:
-    """Write setpoints.png, tracking_error.png and sector.png; return their paths."""
+    """Write setpoints.png, tracking_error.png and sector.png (and, on the estimator,
+    estimation.png: estimate vs truth); return their paths."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     tr = result.trace
@@ -29,6 +31,11 @@ def write_plots(result: VerificationResult, out_dir: Path) -> list[Path]:
         tracking_error_figure(out_dir / "tracking_error.png", title, t, zd - z).path,
         write_sector_plot(np.array(tr.report_t_s), tr.reports, title, out_dir / "sector.png"),
     ]
+    e = result.estimation
+    if e is not None:
+        dp, dv, de = e.errors(z)
+        paths.append(estimation_figure(out_dir / "estimation.png", f"{title}, on the estimator", t, z,
+                                       np.array(e.zeta_hat_ned_m), dp, dv, de).path)
     return paths
 
 

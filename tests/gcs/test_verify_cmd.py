@@ -101,7 +101,8 @@ def test_verify_with_the_estimator_reports_the_estimation_error(tmp_path):
     csv = tmp_path / "flight.csv"
     csv.write_text("t,north,east,down,yaw\n0,0,0,-1,0\n1,1,0,-1,0\n15,1,0,-1,0\n")
     proc = sectorpilot("verify", "--airframe", "hummingbird", "--flight", str(csv),
-                       "--state-source", "estimator", "--seed", "3", "--json", str(tmp_path / "r.json"))
+                       "--state-source", "estimator", "--seed", "3", "--json", str(tmp_path / "r.json"),
+                       "--plots", str(tmp_path / "plots"))
     assert proc.returncode == 0, proc.stderr
     doc = json.loads((tmp_path / "r.json").read_text())
     assert doc["state_source"] == "estimator" and doc["stable"] is True
@@ -117,6 +118,8 @@ def test_verify_with_the_estimator_reports_the_estimation_error(tmp_path):
                  "final bias error", "alignment on the ground"):
         assert text in proc.stdout
     assert f"{e['position_ned_m']['max'][0]:.3f}" in proc.stdout
+    png = (tmp_path / "plots" / "estimation.png").read_bytes()      # estimate vs truth
+    assert png.startswith(b"\x89PNG") and len(png) > 20_000
 
 
 def test_ground_truth_is_the_default_state_source(paper_run):
