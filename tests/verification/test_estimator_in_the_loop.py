@@ -181,3 +181,14 @@ def test_bad_estimator_inputs_are_refused_with_the_reason():
                          sensor_failures=[SensorFailure("lidar", FAILURE_OFF, 1.0, 2.0)])
     with pytest.raises(ValueError, match="need state_source='estimator'"):
         run_verification(starmac, PAPER, sensor_failures=[SensorFailure("gps", FAILURE_OFF, 1.0, 2.0)])
+
+
+def test_an_estimator_that_never_aligns_stops_the_flight_before_take_off_with_the_reason():
+    """Three satellites: no 3D fix, GNSS never fused, the estimator never ready; the flight
+    does not take off (ALIGN_TIMEOUT_S of simulated time on the ground) and says why."""
+    from verification.run import ALIGN_TIMEOUT_S, VerificationError
+    p = SensorParams()
+    poor = replace(p, gps=replace(p.gps, satellites_used=3))
+    with pytest.raises(VerificationError, match=rf"not ready after {ALIGN_TIMEOUT_S:g} s on the ground: "
+                                                r"estimator: GPS not fused: no 3D fix \(fix type 0\)"):
+        run_verification(load_airframe("hummingbird"), PAPER, state_source=ESTIMATOR, sensors=poor)
