@@ -100,7 +100,7 @@ class Trace:
 @dataclass
 class EstimationTrace:
     """With the estimator: the estimate and the truth every control step of the flight (the
-    times of :attr:`Trace.t_s`), the estimator's status at each report, and the run-up."""
+    times of :attr:`Trace.t_s`), the estimator's full status every few reports, and the run-up."""
 
     align_s: float                  # on the ground, from power-on until the estimator was ready
     takeoff_s: float                # from ready to the flight's t = 0 (take-off and hover)
