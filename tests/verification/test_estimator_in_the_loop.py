@@ -192,3 +192,14 @@ def test_an_estimator_that_never_aligns_stops_the_flight_before_take_off_with_th
     with pytest.raises(VerificationError, match=rf"not ready after {ALIGN_TIMEOUT_S:g} s on the ground: "
                                                 r"estimator: GPS not fused: no 3D fix \(fix type 0\)"):
         run_verification(load_airframe("hummingbird"), PAPER, state_source=ESTIMATOR, sensors=poor)
+
+
+def test_the_estimator_flight_is_deterministic_for_a_seed(tmp_path):
+    csv = tmp_path / "flight.csv"
+    csv.write_text("t,north,east,down,yaw\n0,0,0,-1,0\n1,1,0,-1,20\n6,1,0,-1,20\n")
+    flight, starmac = load_flight(csv), load_airframe("starmac")
+    a, b, other = (run_verification(starmac, flight, seed=s, state_source=ESTIMATOR) for s in (4, 4, 5))
+    assert np.array_equal(a.trace.zeta_ned_m, b.trace.zeta_ned_m)
+    assert np.array_equal(a.estimation.zeta_hat_ned_m, b.estimation.zeta_hat_ned_m)
+    assert [x.a for x in a.reports] == [x.a for x in b.reports]
+    assert not np.array_equal(a.estimation.zeta_hat_ned_m, other.estimation.zeta_hat_ned_m)
