@@ -4,6 +4,7 @@
     .venv/bin/python benchmarks/bench_verify.py --state-source estimator [--repeat 5]
     .venv/bin/python benchmarks/bench_verify.py --errors 0-5          # estimator, per seed
     .venv/bin/python benchmarks/bench_verify.py --sensitivity         # one real sensor at a time
+    .venv/bin/python benchmarks/bench_verify.py --outage 0-3          # GPS off 35-45 s, per seed
 
 ``--state-source estimator`` flies both airframes on the estimator and, in the same run
 (the machine's load varies), on the ground truth, and prints both rates (simulated seconds,
@@ -94,6 +95,31 @@ def errors(seed_list: list[int]) -> None:
                   f"bias error gyro {np.abs(e['gyro_bias_error_rad_s']).max():.1e} rad/s, accel "
                   f"{np.abs(e['accel_bias_error_m_s2']).max():.3f} m/s^2; landed {e['landed_s']:.2f} s; "
                   f"margins: {margins(r)}", flush=True)
+
+
+def outage(seed_list: list[int], start_s: float = 35.0, stop_s: float = 45.0) -> None:
+    """GPS off over ``start_s..stop_s`` of the paper flight's hover: the drift and the recovery."""
+    from sim.sensors import FAILURE_OFF
+    from verification.run import SensorFailure
+    flight = load_flight("paper")
+    print(f"paper flight on the estimator, GPS off {start_s:g}..{stop_s:g} s; 'own' = estimate - truth - "
+          "the receiver's own error, horizontal")
+    for name in ("starmac", "hummingbird"):
+        af = load_airframe(name)
+        for seed in seed_list:
+            r = run_verification(af, flight, seed=seed, state_source=ESTIMATOR,
+                                 sensor_failures=[SensorFailure("gps", FAILURE_OFF, start_s, stop_s)])
+            t = np.array(r.trace.t_s)
+            dp, dv, de = r.estimation.errors(np.array(r.trace.zeta_ned_m))
+            own = dp - np.array(r.estimation.gps_error_ned_m)
+            h = np.hypot(own[:, 0], own[:, 1])
+            during = (t >= start_s) & (t < stop_s)
+            late = np.nonzero((t >= stop_s) & (h >= 0.6))[0]
+            back = t[late[-1]] - stop_s + (t[1] - t[0]) if len(late) else 0.0
+            print(f"{af.name:12s} seed {seed}: own before {h[(t >= start_s - 10) & (t < start_s)].max():.2f} m, "
+                  f"during {h[during].max():.2f} m; velocity {np.hypot(dv[:, 0], dv[:, 1])[during].max():.2f} m/s; "
+                  f"tilt {np.degrees(np.abs(de[during][:, :2])).max():.2f} deg; under 0.6 m {back:.2f} s after "
+                  f"the fixes return", flush=True)
 
 
 def sensitivity() -> None:
@@ -194,7 +220,10 @@ def main() -> None:
     p.add_argument("--state-source", choices=(GROUND_TRUTH, ESTIMATOR), default=GROUND_TRUTH)
     p.add_argument("--errors", metavar="SEEDS", help="e.g. 0-5: estimation error and margins per seed")
     p.add_argument("--sensitivity", action="store_true", help="margins with one real sensor at a time")
+    p.add_argument("--outage", metavar="SEEDS", help="e.g. 0-3: a 10 s GPS outage in hover per seed")
     args = p.parse_args()
+    if args.outage:
+        return outage(seeds(args.outage))
     if args.errors:
         return errors(seeds(args.errors))
     if args.sensitivity:
