@@ -10,8 +10,11 @@ controller nor the simulator: the loops are indexed by their MAVLink enum value
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 from typing import TYPE_CHECKING
+
+import numpy as np
 
 from airframes import Airframe
 
@@ -35,6 +38,33 @@ def paper_a(airframe: Airframe, loop: int | str) -> float | None:
     return getattr(airframe.paper, PAPER_FIELDS[loop if isinstance(loop, str) else LOOP_NAMES[loop]])
 
 
+ESTIMATION_STATES = (("position_ned_m", "position N, E, D", "m"), ("velocity_ned_m_s", "velocity N, E, D", "m/s"),
+                     ("euler_rad", "roll, pitch, yaw", "rad"))
+"""The per-axis estimation error entries: key, title, unit."""
+
+
+def wrap_rad(a):
+    """Angles (or angle differences) wrapped into [-pi, pi)."""
+    return (np.asarray(a, float) + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def estimation_errors(dp, dv, de) -> dict:
+    """RMS and maximum absolute error per state and axis (``position_ned_m``,
+    ``velocity_ned_m_s``, ``euler_rad``: ``rms`` and ``max``, 3 each) and the norms
+    (``position_m``, ``velocity_m_s``: ``rms``, ``max``, ``horizontal_max``, ``vertical_max``)
+    from per-sample errors, estimate minus truth, (n, 3) each; the angles wrapped here. Shared
+    by ``sectorpilot verify`` (the run's trace) and ``sectorpilot report`` (a .tlog)."""
+    dp, dv, de = np.asarray(dp, float), np.asarray(dv, float), wrap_rad(de)
+    out = {}
+    for (name, _, _), e in zip(ESTIMATION_STATES, (dp, dv, de)):
+        out[name] = {"rms": np.sqrt(np.mean(e ** 2, axis=0)).tolist(), "max": np.abs(e).max(axis=0).tolist()}
+    for name, e in (("position_m", dp), ("velocity_m_s", dv)):
+        h, norm = np.hypot(e[:, 0], e[:, 1]), np.linalg.norm(e, axis=1)
+        out[name] = {"rms": float(np.sqrt(np.mean(norm ** 2))), "max": float(norm.max()),
+                     "horizontal_max": float(h.max()), "vertical_max": float(np.abs(e[:, 2]).max())}
+    return out
+
+
 def _loop_json(result: VerificationResult, r: SectorReport) -> dict:
     return {"k": r.k, "a": r.a, "a_paper": paper_a(result.airframe, r.loop), "bound": r.bound,
             "margin": r.margin, "a_windowed": r.a_windowed, "input_energy": r.input_energy,
@@ -42,6 +72,12 @@ def _loop_json(result: VerificationResult, r: SectorReport) -> dict:
 
 
 def to_json(result: VerificationResult) -> dict:
+    """The document; ``estimation`` (None on the ground truth) is
+    :meth:`~verification.run.VerificationResult.estimation_errors`: ``align_s``,
+    ``takeoff_s``, per state (``position_ned_m``, ``velocity_ned_m_s``, ``euler_rad``) the
+    ``rms`` and ``max`` absolute error per axis, the norms (``position_m``,
+    ``velocity_m_s``: ``rms``, ``max``, ``horizontal_max``, ``vertical_max``) and the final
+    ``gyro_bias_error_rad_s``, ``accel_bias_error_m_s2`` (estimate minus truth)."""
     return {
         "airframe": result.airframe.name,
         "flight": result.flight.name,
@@ -50,8 +86,10 @@ def to_json(result: VerificationResult) -> dict:
         "sim_time_s": result.sim_time_s,
         "wall_time_s": result.wall_time_s,
         "stable": result.stable,
+        "state_source": result.state_source,
         "loops": {LOOP_NAMES[r.loop]: _loop_json(result, r) for r in result.reports},
         "tracking": result.tracking(),
+        "estimation": result.estimation_errors(),
     }
 
 
