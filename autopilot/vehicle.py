@@ -17,6 +17,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from mavkit.geo import PX4_SITL_HOME
+from mavkit.reset import ResetPose
 
 from .commander import Action, BatteryReading, Commander, CommanderConfig, Failure, Verdict
 from .commander.failures import LOCAL_UNITS, TYPE_OFF, UNIT_MAVLINK_SIGNAL, UNIT_RC_SIGNAL
@@ -102,6 +103,7 @@ class Vehicle:
         self._mode_after_disarm = FlightMode.HOLD
         self._failsafe_action = Action.NONE     # the commander's action in the last step
         self._controlled = False
+        self.reset_pending: ResetPose | None = None     # asked of the simulator, not answered yet
 
     def _navigator_config(self) -> NavigatorConfig:
         return replace(self.params.build(NavigatorConfig), velocity_tau_s=self.config.m_kg / self.config.k_vI)
@@ -238,6 +240,54 @@ class Vehicle:
         self.events.append(Event(SEVERITY_WARNING, "Simulator restarted (time went backwards): disarmed"))
         self.push_sim_params()
 
+    # -- reset without restart (docs/sitl.md, Reset) ----------------------------------------
+    def request_reset(self, pose: ResetPose) -> str | None:
+        """MAV_CMD_SECTORPILOT_RESET: refused while armed; accepted, the pose is queued for
+        the simulator (:meth:`take_world_messages`) and :meth:`reset` follows its answer.
+        A repeated request while one is pending changes nothing."""
+        if self.armed:
+            return "Reset denied: armed (disarm first)"
+        if self.reset_pending is None:
+            self.reset_pending = pose
+            self.world_messages.append(pose)
+        return None
+
+    def reset(self) -> None:
+        """The simulator has reset the vehicle at :attr:`reset_pending`: every component starts
+        afresh, from this one place (controller, sector monitor, navigator with its mission,
+        rally points and home, geofence, commander with its failsafe state and injected
+        failures, the sector announcements). The parameters, the origin and the clock stay:
+        time goes on."""
+        pose, self.reset_pending = self.reset_pending, None
+        if pose is None:
+            return
+        self.armed = False
+        self.output = None
+        self._thrust_cmd_N = None
+        self._unfinished_dt_s = None
+        self._controlled = False
+        at_rest = VehicleState(np.array([pose.north_m, pose.east_m, pose.down_m]), np.zeros(3),
+                               np.array([0.0, 0.0, pose.yaw_rad]), np.zeros(3))
+        self.controller.reset(at_rest)
+        self.monitor.reset()
+        self._statuses = None
+        self._announced_violated = set()
+        self.navigator.reset()
+        self.mission_items = []
+        self.geofence.reset()
+        self.commander.reset()
+        self._failsafe_action = Action.NONE
+        self.user_mode, self._user_mode_updated = FlightMode.HOLD, False
+        self._mode_after_disarm = FlightMode.HOLD
+        self.valid = ALL_VALID
+        self.events.append(Event(SEVERITY_INFO, f"Reset: at rest at north {pose.north_m:g} m, "
+                                 f"east {pose.east_m:g} m, yaw {np.degrees(pose.yaw_rad):g} deg"))
+
+    def reset_failed(self, result: int) -> None:
+        """The simulator refused the reset (MAV_RESULT ``result``): nothing changed."""
+        self.reset_pending = None
+        self.events.append(Event(SEVERITY_WARNING, f"Reset failed: the simulator answered MAV_RESULT {result}"))
+
     def sensors_lost(self) -> None:
         """The adapter saw no sensor sample for too long (by its wall clock)."""
         if self.sensors_healthy:
@@ -336,6 +386,8 @@ class Vehicle:
     def arm(self, force: bool = False) -> str | None:
         if self.armed:
             return None
+        if self.reset_pending is not None:
+            return "Arming denied: reset in progress"
         if not force and not self.armable:
             return "Arming denied: sensors unhealthy (no simulator data)"
         if not force:
@@ -511,8 +563,9 @@ class Vehicle:
         return verdict
 
     def take_world_messages(self) -> list:
-        """What to send the simulator: :class:`~autopilot.commander.Failure` (COMMAND_LONG 420)
-        and ``(SIM_* name, value)`` (PARAM_SET), in order."""
+        """What to send the simulator: :class:`~autopilot.commander.Failure` (COMMAND_LONG 420),
+        ``(SIM_* name, value)`` (PARAM_SET) and :class:`~mavkit.reset.ResetPose`
+        (COMMAND_LONG MAV_CMD_SECTORPILOT_RESET), in order."""
         messages, self.world_messages = self.world_messages, []
         return messages
 

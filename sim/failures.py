@@ -253,6 +253,11 @@ class Failures:
     def _next_due_us(self) -> int | None:
         return round(self._schedule[0].time_s * 1e6) if self._schedule else None
 
+    def clear_schedule(self) -> None:
+        """Drop the scheduled failures not injected yet (a reset)."""
+        self._schedule.clear()
+        self.next_due_us = None
+
     def due(self, time_usec: int) -> None:
         """Inject the scheduled failures whose time has come at step ``time_usec``."""
         while self._schedule and round(self._schedule[0].time_s * 1e6) <= time_usec:

@@ -112,6 +112,26 @@ class Simulator:
         self._steps = 0
         self.state = self._initial_state()
 
+    def place(self, position_ned_m, yaw_rad: float) -> None:
+        """A reset without a restart (docs/hil-link.md, *Reset*): the vehicle at rest at
+        ``position_ned_m`` (on the ground when down is 0) and ``yaw_rad``, level, rotors
+        stopped; every rotor whole again, the mean wind back to :attr:`wind`'s and a new gust
+        drawn from its stationary distribution (from the wind stream, so a run repeats).
+        Time, the random streams and the initial conditions of :meth:`reset` go on."""
+        n, e, d = (float(c) for c in position_ned_m)
+        yaw = float(yaw_rad)
+        if not all(math.isfinite(c) for c in (n, e, d, yaw)) or d > 0.0:
+            raise ValueError(f"place: position must be finite and not below the ground (down <= 0), "
+                             f"yaw finite, got {position_ned_m}, {yaw_rad}")
+        self._motor_gain = None
+        for i, v in enumerate(self.wind.mean_ned_m_s):
+            self._p[P_WIND_N + i] = v
+        if self._wind_on:
+            draw = self._wind_noise.take(3).tolist()
+            self._gust[:] = [s * z for s, z in zip(self.wind.gust_std_ned_m_s, draw)]
+        self.state = State(position_ned_m=(n, e, d), quaternion_wxyz=quaternion_from_euler(0.0, 0.0, yaw),
+                           thrust_N=(0.0,) * N_ROTORS, landed=(d == 0.0))
+
     def _initial_state(self) -> State:
         n, e, d = self._position
         if not all(math.isfinite(c) for c in (n, e, d, self._yaw)):

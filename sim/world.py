@@ -25,6 +25,8 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from airframes import G_M_S2
 from mavkit.frames import MessageLayout
+from mavkit.failures import OK, SENSORS
+from mavkit.reset import MAV_CMD_SECTORPILOT_RESET, ResetPose, reset_pose
 from mavkit.sim_params import BY_NAME, SIM_PARAMS, decode, encode
 
 from .battery import Battery
@@ -130,7 +132,16 @@ class World:
     # ---- commands ------------------------------------------------------------------------
 
     def _command_long(self, msg) -> None:
-        if msg.command != mavlink.MAV_CMD_INJECT_FAILURE:
+        if msg.command == MAV_CMD_SECTORPILOT_RESET:
+            pose = reset_pose(msg.param1, msg.param2, msg.param3, msg.param4)
+            if isinstance(pose, str):
+                if self.log is not None:
+                    self.log(pose)
+                result = mavlink.MAV_RESULT_DENIED
+            else:
+                self.reset(pose)
+                result = mavlink.MAV_RESULT_ACCEPTED
+        elif msg.command != mavlink.MAV_CMD_INJECT_FAILURE:
             result = mavlink.MAV_RESULT_UNSUPPORTED
         elif not all(map(math.isfinite, (msg.param1, msg.param2, msg.param3))):
             result = mavlink.MAV_RESULT_DENIED
@@ -139,6 +150,25 @@ class World:
                                             round(msg.param3), self.time_usec)
             result = mavlink.MAV_RESULT_ACCEPTED if injected else mavlink.MAV_RESULT_UNSUPPORTED
         self._answers.append(self.encoder.command_ack(msg.command, result))
+
+    def reset(self, pose: ResetPose) -> None:
+        """MAV_CMD_SECTORPILOT_RESET: the vehicle at rest on the ground at ``pose``
+        (:meth:`sim.Simulator.place`: rotors stopped and whole, wind and gust afresh), every
+        injected failure cleared and the ``--fail`` failures still to come dropped, the
+        battery full. Time goes on; the SIM_* parameters stay as they are."""
+        self.sim.place((pose.north_m, pose.east_m, pose.down_m), pose.yaw_rad)
+        failures = self.failures
+        failures.motor_gain = [1.0] * len(failures.motor_gain)
+        failures.battery.failure = OK
+        for unit in SENSORS:
+            failures.sensors.set(unit, OK)
+        failures.clear_schedule()
+        self.battery.soc = 1.0
+        self.battery.power = self.battery.relative_power(self.sim.rotor_thrust_N)
+        self._battery_slot = -1                      # the full battery in the next datagram
+        if self.log is not None:
+            self.log(f"reset at north {pose.north_m:g} m, east {pose.east_m:g} m, "
+                     f"yaw {pose.yaw_rad:.3f} rad, t = {self.time_usec * 1e-6:.3f} s")
 
     def _param_set(self, msg) -> None:
         name = msg.param_id

@@ -365,3 +365,10 @@ def test_stock_cli_tool_via_module_runner(tmp_path):
     assert run.returncode == 0, run.stderr
     assert "SECTOR_STABILITY_STATUS {time_boot_ms : 123457, loop : 1," in run.stdout
     assert "UNKNOWN_62000" not in run.stdout
+
+
+def test_the_reset_command_of_the_dialect_is_the_one_both_ends_of_the_hil_link_use():
+    from autopilot.mavlink.dialect import mavlink as dialect
+    from mavkit.reset import MAV_CMD_SECTORPILOT_RESET
+    assert dialect.MAV_CMD_SECTORPILOT_RESET == MAV_CMD_SECTORPILOT_RESET == 62000
+    assert dialect.enums["MAV_CMD"][62000].name == "MAV_CMD_SECTORPILOT_RESET"

@@ -175,3 +175,43 @@ def test_arming_again_right_after_an_auto_disarm_is_a_new_arming(vehicle):
         t += 20_000
         vehicle.on_sensors(t, state())
     assert t - armed_at == pytest.approx(10_000_000, abs=40_000)   # a whole new COM_DISARM_PRFLT
+
+
+def test_a_reset_clears_every_component_from_one_place_and_keeps_the_parameters_and_the_clock(vehicle):
+    from autopilot.commander import Failure
+    from autopilot.commander.failures import TYPE_OFF, UNIT_RC_SIGNAL
+    from mavkit.reset import ResetPose
+    from tests.geofence.test_geofence import box
+    from tests.navigator.test_rtl import rally
+    vehicle.on_sensors(0, state())
+    vehicle.params.set("SYS_FAILURE_EN", 1)
+    vehicle.on_param_change("SYS_FAILURE_EN", 1)
+    assert vehicle.set_fence(box(-50, -50, 50, 50)) is None
+    assert vehicle.set_rally_points([rally(40, 0)]) is None
+    assert vehicle.set_home((47.0, 8.0, 500.0)) is None
+    assert vehicle.arm() is None and vehicle.takeoff(2.0) is None
+    for k in range(1, 50):
+        vehicle.on_sensors(k * 20_000, state(z=-0.02 * k))
+    vehicle.inject_failure(Failure(UNIT_RC_SIGNAL, TYPE_OFF, 0))    # the autopilot's own failure
+    assert vehicle.monitor.loops[0].samples > 0
+    assert vehicle.commander.failures.active(UNIT_RC_SIGNAL) == TYPE_OFF
+    pose = ResetPose(5.0, -3.0, 0.0, 1.0)
+    assert vehicle.request_reset(pose) == "Reset denied: armed (disarm first)"
+    vehicle.disarm(force=True)
+    vehicle.take_world_messages()
+    assert vehicle.request_reset(pose) is None and vehicle.request_reset(pose) is None
+    assert vehicle.take_world_messages() == [pose]                  # once, for the simulator
+    assert vehicle.arm() == "Arming denied: reset in progress"
+    vehicle.reset()
+    assert vehicle.reset_pending is None and not vehicle.armed
+    assert all(e.samples == 0 and e.xx == 0.0 for e in vehicle.monitor.loops.values())
+    assert vehicle.mission_items == [] and vehicle.navigator.mission.total == 0
+    assert vehicle.geofence.items == [] and vehicle.navigator.rally_points == []
+    np.testing.assert_array_equal(vehicle.navigator.home.ned_m, [0.0, 0.0, 0.0])
+    assert vehicle.commander.failures.active(UNIT_RC_SIGNAL) == 0 and not vehicle.in_failsafe
+    np.testing.assert_allclose(vehicle.controller.conditioner.rate_limiter.value, [5.0, -3.0, 0.0])
+    assert vehicle.params.get("SYS_FAILURE_EN") == 1                # parameters stay
+    assert vehicle.events[-1].text == "Reset: at rest at north 5 m, east -3 m, yaw 57.2958 deg"
+    at_pose = VehicleState(np.array([5.0, -3.0, 0.0]), np.zeros(3), np.array([0.0, 0.0, 1.0]), np.zeros(3))
+    vehicle.on_sensors(50 * 20_000, at_pose)                        # the clock goes on
+    assert vehicle.time_us == 1_000_000 and vehicle.arm() is None

@@ -56,6 +56,11 @@ class Geofence:
     def configure(self, config: GeofenceConfig) -> None:
         self.config = config
 
+    def reset(self) -> None:
+        """No fence and no breach (a vehicle reset); the configuration stays."""
+        self.items, self.areas = [], ()
+        self._breached = False
+
     def set_items(self, items: Sequence[MissionItem], home_ned_m,
                   position_ned_m=None) -> str | None:
         """Store a complete fence ([] clears it), or return why not (nothing changes).

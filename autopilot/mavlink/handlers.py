@@ -15,6 +15,8 @@ import math
 from dataclasses import dataclass, field
 from typing import Callable
 
+from mavkit.reset import reset_pose
+
 from ..commander import Verdict
 from ..commander import failures as injection
 from ..navigator.modes import FlightMode, mode_from_custom_mode, mode_from_px4, mode_from_standard
@@ -35,6 +37,7 @@ THROTTLE_IGNORE, ATTITUDE_IGNORE = 64, 128
 
 ACCEPTED, DENIED, UNSUPPORTED, FAILED = (mav.MAV_RESULT_ACCEPTED, mav.MAV_RESULT_DENIED,
                                          mav.MAV_RESULT_UNSUPPORTED, mav.MAV_RESULT_FAILED)
+IN_PROGRESS = mav.MAV_RESULT_IN_PROGRESS
 
 
 @dataclass
@@ -83,7 +86,9 @@ class GcsHandlers:
             mav.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: self._autopilot_capabilities,
             mav.MAV_CMD_GET_HOME_POSITION: lambda c: self._reply(c, self.telemetry.home_position()),
             mav.MAV_CMD_INJECT_FAILURE: self._inject_failure,
+            mav.MAV_CMD_SECTORPILOT_RESET: self._reset,
         }
+        self._reset_requesters: list[tuple[int, int]] = []     # who waits for the reset's final ACK
 
     # -- dispatch ---------------------------------------------------------------------------
     def handle(self, msg) -> list:
@@ -123,6 +128,10 @@ class GcsHandlers:
             self.vehicle.refuse(f"{_command_name(cmd.command)} denied: invalid parameters")
         ack = mav.MAVLink_command_ack_message(cmd.command, result, 0, 0, msg.get_srcSystem(),
                                               msg.get_srcComponent())
+        if result == IN_PROGRESS and cmd.command == mav.MAV_CMD_SECTORPILOT_RESET:
+            requester = (msg.get_srcSystem(), msg.get_srcComponent())
+            if requester not in self._reset_requesters:
+                self._reset_requesters.append(requester)
         return [ack] + (cmd.replies if result == ACCEPTED else [])
 
     def _result(self, refused: str | None) -> int:
@@ -291,6 +300,24 @@ class GcsHandlers:
             return DENIED
         verdict = self.vehicle.inject_failure(failure)
         return {Verdict.ACCEPTED: ACCEPTED, Verdict.DENIED: DENIED}.get(verdict, UNSUPPORTED)
+
+    def _reset(self, c: Command) -> int:
+        """MAV_CMD_SECTORPILOT_RESET (the dialect's; docs/sitl.md, Reset): DENIED while armed or
+        for a pose off the ground; else IN_PROGRESS now and, once the simulator has reset,
+        the final ACK (:meth:`reset_done`)."""
+        pose = reset_pose(c.p(1), c.p(2), c.p(3), c.p(4))
+        if isinstance(pose, str):
+            return self._deny(pose)
+        refused = self.vehicle.request_reset(pose)
+        return self._deny(refused) if refused else IN_PROGRESS
+
+    def reset_done(self, result: int) -> list:
+        """The final COMMAND_ACK of the reset (ACCEPTED, or FAILED if the simulator refused it)
+        to every ground station that asked for it."""
+        requesters, self._reset_requesters = self._reset_requesters, []
+        final = ACCEPTED if result == ACCEPTED else FAILED
+        return [mav.MAVLink_command_ack_message(mav.MAV_CMD_SECTORPILOT_RESET, final, 100, 0, *who)
+                for who in requesters]
 
     def _autopilot_capabilities(self, c: Command) -> int:
         if c.p(1) != 1.0:

@@ -17,6 +17,7 @@ meanwhile, and to flush the log.
 
 from __future__ import annotations
 
+import math
 import select
 import socket
 import time
@@ -27,6 +28,7 @@ from pathlib import Path
 from mavkit import sim_params
 from mavkit.frames import FrameDecoder, FrameEncoder
 from mavkit.geo import PX4_SITL_HOME
+from mavkit.reset import MAV_CMD_SECTORPILOT_RESET, ResetPose
 
 from ..commander import Failure
 from ..commander.failures import UNIT_MAVLINK_SIGNAL
@@ -47,6 +49,9 @@ LOCKSTEP_FLAG = 1
 SIM_SYSID, SIM_COMPID = 1, mav.MAV_COMP_ID_SYSTEM_CONTROL
 SENSOR_TIMEOUT_S = 1.0
 FALLBACK_PERIOD_S = 1.0
+RESET_RESEND_S = 0.5
+"""Wall time after which a reset the simulator has not answered is sent to it again (the
+HIL link is UDP; a repeated reset at the same pose changes nothing more)."""
 GCS_POLL_S = 0.005
 """While busy polling the simulator: wall time between looks at the ground-station sockets
 and sends of the queued telemetry (in full datagrams meanwhile). Each datagram wakes a
@@ -102,6 +107,12 @@ class HilLink:
         self.send(mav.MAVLink_command_long_message(SIM_SYSID, SIM_COMPID, mav.MAV_CMD_INJECT_FAILURE, 0,
                                                    failure.unit, failure.type, failure.instance,
                                                    0, 0, 0, 0))
+
+    def send_reset(self, pose: ResetPose) -> None:
+        """MAV_CMD_SECTORPILOT_RESET to the simulator (docs/hil-link.md, Reset); yaw in degrees."""
+        self.send(mav.MAVLink_command_long_message(SIM_SYSID, SIM_COMPID, MAV_CMD_SECTORPILOT_RESET, 0,
+                                                   pose.north_m, pose.east_m, pose.down_m,
+                                                   math.degrees(pose.yaw_rad), 0, 0, 0))
 
     def send_param(self, name: str, value: float | int) -> None:
         """PARAM_SET of a simulator parameter, target 0/0, its value as the simulator reads
@@ -183,6 +194,7 @@ class AutopilotNode:
         self._Tmax_N = vehicle.config.Tmax_N
         self._battery_frames = 0
         self._failsafe_version = 0
+        self._reset_sent_wall: float | None = None
 
     def _scheduler(self) -> Scheduler:
         builders = self.telemetry.builders()
@@ -264,6 +276,22 @@ class AutopilotNode:
                 self._control_step(msg.time_usec, self.source.from_hil_state_quaternion(msg, self.config.home))
             elif kind == "COMMAND_ACK" and msg.command == mav.MAV_CMD_INJECT_FAILURE and msg.result:
                 self.vehicle.refuse(f"Simulator refused the failure injection (MAV_RESULT {msg.result})")
+            elif kind == "COMMAND_ACK" and msg.command == MAV_CMD_SECTORPILOT_RESET:
+                self._reset_answered(msg.result)
+
+    def _reset_answered(self, result: int) -> None:
+        """The simulator's answer to a reset: the vehicle resets (:meth:`Vehicle.reset`), every
+        stream is sent afresh at the next step, the requesters get their final ACK."""
+        if self.vehicle.reset_pending is None:
+            return                              # the answer to a re-send
+        self._reset_sent_wall = None
+        if result == mav.MAV_RESULT_ACCEPTED:
+            self.vehicle.reset()
+            self.scheduler.reset()
+        else:
+            self.vehicle.reset_failed(result)
+        self.send(self.handlers.reset_done(result))
+        self._send_events()
 
     def _control_step(self, time_us: int, estimate) -> None:
         """One lockstep step; always answered, whatever the state source could trust."""
@@ -299,6 +327,9 @@ class AutopilotNode:
         for item in self.vehicle.take_world_messages():
             if isinstance(item, Failure):
                 self.hil.send_failure(item)
+            elif isinstance(item, ResetPose):
+                self.hil.send_reset(item)
+                self._reset_sent_wall = time.monotonic()
             else:
                 self.hil.send_param(*item)
 
@@ -329,6 +360,10 @@ class AutopilotNode:
                 self.hil.heartbeat()
                 self.send(self.telemetry.heartbeat() + self.telemetry.sys_status())
             self._send_events()
+        pending = self.vehicle.reset_pending
+        if pending is not None and self._reset_sent_wall is not None and now - self._reset_sent_wall >= RESET_RESEND_S:
+            self.hil.send_reset(pending)
+            self._reset_sent_wall = now
         self.send(self.handlers.poll())
         self.signing.tick(now)
         self.send(self.signing.report(now, self.telemetry.time_boot_ms))

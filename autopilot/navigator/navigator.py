@@ -112,6 +112,14 @@ class Navigator:
         self._descend: Descend | None = None
         self._manual_step_s: float | None = None
 
+    def reset(self) -> None:
+        """Everything as at boot (a vehicle reset): Hold, no mission, no rally points, no
+        offboard or stick input, home back under the origin, the land detector on the ground.
+        The configuration and the origin stay."""
+        config, manual_config, origin = self.config, self.manual_config, self.home.origin
+        self.__init__(config, origin)
+        self.configure_manual(manual_config)
+
     def configure(self, config: NavigatorConfig) -> None:
         """New constants (a parameter changed), in force for the next command and step."""
         self.config = config

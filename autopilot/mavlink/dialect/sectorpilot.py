@@ -502,37 +502,6 @@ enums["FAILSAFE_CONDITION"][2048] = EnumEntry("FAILSAFE_CONDITION_SECTOR_VIOLATE
 FAILSAFE_CONDITION_ENUM_END = 2049
 enums["FAILSAFE_CONDITION"][2049] = EnumEntry("FAILSAFE_CONDITION_ENUM_END", """""")
 
-# RADIO_RC_CHANNELS_FLAGS
-enums["RADIO_RC_CHANNELS_FLAGS"] = Enum()
-enums["RADIO_RC_CHANNELS_FLAGS"].bitmask = True
-RADIO_RC_CHANNELS_FLAGS_FAILSAFE = 1
-enums["RADIO_RC_CHANNELS_FLAGS"][1] = EnumEntry("RADIO_RC_CHANNELS_FLAGS_FAILSAFE", """Failsafe is active. The content of the RC channels data in the RADIO_RC_CHANNELS message is implementation dependent.""")
-RADIO_RC_CHANNELS_FLAGS_OUTDATED = 2
-enums["RADIO_RC_CHANNELS_FLAGS"][2] = EnumEntry("RADIO_RC_CHANNELS_FLAGS_OUTDATED", """Channel data may be out of date. This is set when the receiver is unable to validate incoming data from the transmitter and has therefore resent the last valid data it received.""")
-RADIO_RC_CHANNELS_FLAGS_ENUM_END = 3
-enums["RADIO_RC_CHANNELS_FLAGS"][3] = EnumEntry("RADIO_RC_CHANNELS_FLAGS_ENUM_END", """""")
-
-# MAV_MODE_PROPERTY
-enums["MAV_MODE_PROPERTY"] = Enum()
-enums["MAV_MODE_PROPERTY"].bitmask = True
-MAV_MODE_PROPERTY_ADVANCED = 1
-enums["MAV_MODE_PROPERTY"][1] = EnumEntry(
-    "MAV_MODE_PROPERTY_ADVANCED",
-    """If set, this mode is an advanced mode.
-          For example a rate-controlled manual mode might be advanced, whereas a position-controlled manual mode is not.
-          A GCS can optionally use this flag to configure the UI for its intended users.
-        """,
-)
-MAV_MODE_PROPERTY_NOT_USER_SELECTABLE = 2
-enums["MAV_MODE_PROPERTY"][2] = EnumEntry(
-    "MAV_MODE_PROPERTY_NOT_USER_SELECTABLE",
-    """If set, this mode should not be added to the list of selectable modes.
-          The mode might still be selected by the FC directly (for example as part of a failsafe).
-        """,
-)
-MAV_MODE_PROPERTY_ENUM_END = 3
-enums["MAV_MODE_PROPERTY"][3] = EnumEntry("MAV_MODE_PROPERTY_ENUM_END", """""")
-
 # MAV_CMD
 enums["MAV_CMD"] = Enum()
 enums["MAV_CMD"].bitmask = False
@@ -2896,8 +2865,52 @@ enums["MAV_CMD"][43004].label[4] = """Direction accuracy"""
 enums["MAV_CMD"][43004].param[5] = """Reserved (default:0)"""
 enums["MAV_CMD"][43004].param[6] = """Reserved (default:0)"""
 enums["MAV_CMD"][43004].param[7] = """Reserved (default:0)"""
-MAV_CMD_ENUM_END = 43005
-enums["MAV_CMD"][43005] = EnumEntry("MAV_CMD_ENUM_END", """""")
+MAV_CMD_SECTORPILOT_RESET = 62000
+enums["MAV_CMD"][62000] = EnumEntry("MAV_CMD_SECTORPILOT_RESET", """Reset the simulated vehicle without restarting it (docs/sitl.md, Reset): a disarmed vehicle is put at rest on the ground at the pose (rotors stopped, wind and gust afresh, injected failures cleared, battery full) and the autopilot clears its controller, sector monitor, navigator, mission, geofence, rally points, failsafe state and home. Parameters stay. Simulation time goes on (never backwards). Refused (DENIED, with a STATUSTEXT) while armed. Answered MAV_RESULT_IN_PROGRESS at once, then ACCEPTED once the simulator has reset (or FAILED), followed by the STATUSTEXT "Reset: ...".""")
+enums["MAV_CMD"][62000].param[1] = """North of the local NED origin (NaN: 0)."""
+enums["MAV_CMD"][62000].label[1] = """North"""
+enums["MAV_CMD"][62000].param[2] = """East of the local NED origin (NaN: 0)."""
+enums["MAV_CMD"][62000].label[2] = """East"""
+enums["MAV_CMD"][62000].param[3] = """Down: must be 0 (the ground; NaN: 0)."""
+enums["MAV_CMD"][62000].label[3] = """Down"""
+enums["MAV_CMD"][62000].param[4] = """Heading, clockwise from north (NaN: 0)."""
+enums["MAV_CMD"][62000].label[4] = """Yaw"""
+enums["MAV_CMD"][62000].param[5] = """Reserved (default:0)"""
+enums["MAV_CMD"][62000].param[6] = """Reserved (default:0)"""
+enums["MAV_CMD"][62000].param[7] = """Reserved (default:0)"""
+MAV_CMD_ENUM_END = 62001
+enums["MAV_CMD"][62001] = EnumEntry("MAV_CMD_ENUM_END", """""")
+
+# RADIO_RC_CHANNELS_FLAGS
+enums["RADIO_RC_CHANNELS_FLAGS"] = Enum()
+enums["RADIO_RC_CHANNELS_FLAGS"].bitmask = True
+RADIO_RC_CHANNELS_FLAGS_FAILSAFE = 1
+enums["RADIO_RC_CHANNELS_FLAGS"][1] = EnumEntry("RADIO_RC_CHANNELS_FLAGS_FAILSAFE", """Failsafe is active. The content of the RC channels data in the RADIO_RC_CHANNELS message is implementation dependent.""")
+RADIO_RC_CHANNELS_FLAGS_OUTDATED = 2
+enums["RADIO_RC_CHANNELS_FLAGS"][2] = EnumEntry("RADIO_RC_CHANNELS_FLAGS_OUTDATED", """Channel data may be out of date. This is set when the receiver is unable to validate incoming data from the transmitter and has therefore resent the last valid data it received.""")
+RADIO_RC_CHANNELS_FLAGS_ENUM_END = 3
+enums["RADIO_RC_CHANNELS_FLAGS"][3] = EnumEntry("RADIO_RC_CHANNELS_FLAGS_ENUM_END", """""")
+
+# MAV_MODE_PROPERTY
+enums["MAV_MODE_PROPERTY"] = Enum()
+enums["MAV_MODE_PROPERTY"].bitmask = True
+MAV_MODE_PROPERTY_ADVANCED = 1
+enums["MAV_MODE_PROPERTY"][1] = EnumEntry(
+    "MAV_MODE_PROPERTY_ADVANCED",
+    """If set, this mode is an advanced mode.
+          For example a rate-controlled manual mode might be advanced, whereas a position-controlled manual mode is not.
+          A GCS can optionally use this flag to configure the UI for its intended users.
+        """,
+)
+MAV_MODE_PROPERTY_NOT_USER_SELECTABLE = 2
+enums["MAV_MODE_PROPERTY"][2] = EnumEntry(
+    "MAV_MODE_PROPERTY_NOT_USER_SELECTABLE",
+    """If set, this mode should not be added to the list of selectable modes.
+          The mode might still be selected by the FC directly (for example as part of a failsafe).
+        """,
+)
+MAV_MODE_PROPERTY_ENUM_END = 3
+enums["MAV_MODE_PROPERTY"][3] = EnumEntry("MAV_MODE_PROPERTY_ENUM_END", """""")
 
 # GPS_SYSTEM_ERROR_FLAGS
 enums["GPS_SYSTEM_ERROR_FLAGS"] = Enum()

@@ -118,6 +118,19 @@
       <entry value="1024" name="FAILSAFE_CONDITION_ATTITUDE_INVALID"><description>Attitude or body rates invalid.</description></entry>
       <entry value="2048" name="FAILSAFE_CONDITION_SECTOR_VIOLATED"><description>A loop violated Corollary 1 on its windowed coefficient for SEC_FS_T.</description></entry>
     </enum>
+    <enum name="MAV_CMD">
+      <description>Commands of the sectorpilot dialect (ids 62000-62099, reserved like the message ids; command ids are a separate space).</description>
+      <entry value="62000" name="MAV_CMD_SECTORPILOT_RESET" hasLocation="false" isDestination="false">
+        <description>Reset the simulated vehicle without restarting it (docs/sitl.md, Reset): a disarmed vehicle is put at rest on the ground at the pose (rotors stopped, wind and gust afresh, injected failures cleared, battery full) and the autopilot clears its controller, sector monitor, navigator, mission, geofence, rally points, failsafe state and home. Parameters stay. Simulation time goes on (never backwards). Refused (DENIED, with a STATUSTEXT) while armed. Answered MAV_RESULT_IN_PROGRESS at once, then ACCEPTED once the simulator has reset (or FAILED), followed by the STATUSTEXT "Reset: ...".</description>
+        <param index="1" label="North" units="m">North of the local NED origin (NaN: 0).</param>
+        <param index="2" label="East" units="m">East of the local NED origin (NaN: 0).</param>
+        <param index="3" label="Down" units="m">Down: must be 0 (the ground; NaN: 0).</param>
+        <param index="4" label="Yaw" units="deg">Heading, clockwise from north (NaN: 0).</param>
+        <param index="5" reserved="true" default="0"/>
+        <param index="6" reserved="true" default="0"/>
+        <param index="7" reserved="true" default="0"/>
+      </entry>
+    </enum>
   </enums>
   <messages>
     <message id="62000" name="SECTOR_STABILITY_STATUS">
