@@ -104,6 +104,8 @@ class Vehicle:
         self._failsafe_action = Action.NONE     # the commander's action in the last step
         self._controlled = False
         self.reset_pending: ResetPose | None = None     # asked of the simulator, not answered yet
+        self._reset_params = False                      # ... with the parameters back to their start values
+        self._start_params = {d.name: params.get(d.name) for d in params.definitions}
 
     def _navigator_config(self) -> NavigatorConfig:
         return replace(self.params.build(NavigatorConfig), velocity_tau_s=self.config.m_kg / self.config.k_vI)
@@ -241,26 +243,31 @@ class Vehicle:
         self.push_sim_params()
 
     # -- reset without restart (docs/sitl.md, Reset) ----------------------------------------
-    def request_reset(self, pose: ResetPose) -> str | None:
+    def request_reset(self, pose: ResetPose, restore_params: bool = False) -> str | None:
         """MAV_CMD_SECTORPILOT_RESET: refused while armed; accepted, the pose is queued for
-        the simulator (:meth:`take_world_messages`) and :meth:`reset` follows its answer.
-        A repeated request while one is pending changes nothing."""
+        the simulator (:meth:`take_world_messages`) and :meth:`reset` follows its answer;
+        ``restore_params``: the parameters go back to their values at start too. A repeated
+        request while one is pending changes nothing (but may add ``restore_params``)."""
         if self.armed:
             return "Reset denied: armed (disarm first)"
+        self._reset_params = self._reset_params or restore_params
         if self.reset_pending is None:
             self.reset_pending = pose
             self.world_messages.append(pose)
         return None
 
-    def reset(self) -> None:
+    def reset(self) -> list[str]:
         """The simulator has reset the vehicle at :attr:`reset_pending`: every component starts
         afresh, from this one place (controller, sector monitor, navigator with its mission,
         rally points and home, geofence, commander with its failsafe state and injected
-        failures, the sector announcements). The parameters, the origin and the clock stay:
-        time goes on."""
+        failures, the sector announcements), and, if asked, the parameters take their values
+        at start again (defaults and ``--param``; SIM_* ones queue for the simulator). The
+        origin and the clock stay: time goes on. Returns the parameters that changed."""
         pose, self.reset_pending = self.reset_pending, None
         if pose is None:
-            return
+            return []
+        changed = self._restore_params() if self._reset_params else []
+        self._reset_params = False
         self.armed = False
         self.output = None
         self._thrust_cmd_N = None
@@ -281,11 +288,25 @@ class Vehicle:
         self._mode_after_disarm = FlightMode.HOLD
         self.valid = ALL_VALID
         self.events.append(Event(SEVERITY_INFO, f"Reset: at rest at north {pose.north_m:g} m, "
-                                 f"east {pose.east_m:g} m, yaw {np.degrees(pose.yaw_rad):g} deg"))
+                                 f"east {pose.east_m:g} m, yaw {np.degrees(pose.yaw_rad):g} deg"
+                                 + (f", {len(changed)} parameters restored" if changed else "")))
+        return changed
+
+    def _restore_params(self) -> list[str]:
+        """Every parameter back to its value at start; the names that changed (each put in
+        force as a PARAM_SET would, :meth:`on_param_change`)."""
+        changed = []
+        for name, value in self._start_params.items():
+            if self.params.get(name) != value:
+                self.params.set(name, value)
+                changed.append(name)
+        for name in changed:
+            self.on_param_change(name, self.params.get(name))
+        return changed
 
     def reset_failed(self, result: int) -> None:
         """The simulator refused the reset (MAV_RESULT ``result``): nothing changed."""
-        self.reset_pending = None
+        self.reset_pending, self._reset_params = None, False
         self.events.append(Event(SEVERITY_WARNING, f"Reset failed: the simulator answered MAV_RESULT {result}"))
 
     def sensors_lost(self) -> None:

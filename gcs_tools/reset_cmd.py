@@ -21,6 +21,7 @@ MAV_STATE_STANDBY = 3
 MAV_MODE_FLAG_SAFETY_ARMED = 128
 MAV_LANDED_STATE_ON_GROUND = 1
 MAV_SYS_STATUS_PREARM_CHECK = 0x10000000
+MAV_CMD_COMPONENT_ARM_DISARM, KILL_MAGIC = 400, 21196
 
 
 class ResetError(Exception):
@@ -38,6 +39,10 @@ def add_parser(sub) -> None:
     p.add_argument("--north", type=float, default=0.0, metavar="M", help="north of the origin, m (default 0)")
     p.add_argument("--east", type=float, default=0.0, metavar="M", help="east of the origin, m (default 0)")
     p.add_argument("--yaw", type=float, default=0.0, metavar="DEG", help="heading, deg (default 0)")
+    p.add_argument("--force", action="store_true",
+                   help="disarm first, even in the air (PX4's kill: the motors stop)")
+    p.add_argument("--restore-params", action="store_true",
+                   help="the parameters back to their values at start too (defaults and --param)")
     p.add_argument("--connect", default=DEFAULT_URL, metavar="URL",
                    help=f"pymavlink connection string (default: {DEFAULT_URL}, the GCS port)")
     p.add_argument("--timeout", type=float, default=DEFAULT_TIMEOUT_S, metavar="S",
@@ -57,7 +62,8 @@ def run(args: argparse.Namespace) -> int:
         sysid = wait_heartbeat(conn, args.timeout)
         if sysid is None:
             raise UsageError(f"no vehicle heartbeat on {args.connect} within {args.timeout:g} s")
-        reset_vehicle(conn, sysid, args.north, args.east, args.yaw, args.timeout)
+        reset_vehicle(conn, sysid, args.north, args.east, args.yaw, args.timeout, force=args.force,
+                      restore_params=args.restore_params)
     except ResetError as exc:
         print(f"sectorpilot reset: {exc}", flush=True)
         return 1
@@ -90,24 +96,29 @@ def wait_heartbeat(conn, timeout_s: float) -> int | None:
 
 
 def reset_vehicle(conn, sysid: int, north_m: float = 0.0, east_m: float = 0.0, yaw_deg: float = 0.0,
-                  timeout_s: float = DEFAULT_TIMEOUT_S) -> None:
-    """Reset vehicle ``sysid`` on the pymavlink connection ``conn`` and return once it is
-    disarmed, on the ground and ready to arm; :class:`ResetError` with the vehicle's reason
-    (its STATUSTEXT) if it refuses, or if it is not ready within ``timeout_s``. The command
-    goes again every second without an answer (COMMAND_LONG confirmation counts up)."""
+                  timeout_s: float = DEFAULT_TIMEOUT_S, *, force: bool = False,
+                  restore_params: bool = False) -> float:
+    """Reset vehicle ``sysid`` on the pymavlink connection ``conn`` and return, once it is
+    disarmed, on the ground and ready to arm, its simulation time (s, from ATTITUDE) then;
+    :class:`ResetError` with the vehicle's reason (its STATUSTEXT) if it refuses, or if it is
+    not ready within ``timeout_s``. ``force``: disarm first, even in the air (the kill
+    switch); ``restore_params``: the parameters go back to their values at start (param5).
+    The command goes again every second without an answer."""
     deadline = time.monotonic() + timeout_s
+    if force:
+        _kill(conn, sysid, deadline)
     reason = None
     accepted = in_progress = False
     sent_s, confirmation = -math.inf, 0
-    armed = landed = ready = None
+    armed = landed = ready = time_s = None
     while time.monotonic() < deadline:
         now = time.monotonic()
         if not (accepted or in_progress) and now - sent_s >= 1.0:
             conn.mav.command_long_send(sysid, 1, MAV_CMD_SECTORPILOT_RESET, confirmation,
-                                       north_m, east_m, 0.0, yaw_deg, 0, 0, 0)
+                                       north_m, east_m, 0.0, yaw_deg, float(restore_params), 0, 0)
             sent_s, confirmation = now, min(confirmation + 1, 255)
         msg = conn.recv_match(type=["COMMAND_ACK", "STATUSTEXT", "HEARTBEAT", "EXTENDED_SYS_STATE",
-                                    "SYS_STATUS"], blocking=True, timeout=0.1)
+                                    "SYS_STATUS", "ATTITUDE"], blocking=True, timeout=0.1)
         if msg is None or msg.get_srcSystem() != sysid or msg.get_srcComponent() != 1:
             continue
         kind = msg.get_type()
@@ -129,11 +140,27 @@ def reset_vehicle(conn, sysid: int, north_m: float = 0.0, east_m: float = 0.0, y
             landed = msg.landed_state == MAV_LANDED_STATE_ON_GROUND
         elif kind == "SYS_STATUS":
             ready = bool(msg.onboard_control_sensors_health & MAV_SYS_STATUS_PREARM_CHECK)
-        if accepted and armed is False and landed and ready:
-            return
+        elif kind == "ATTITUDE":
+            time_s = msg.time_boot_ms * 1e-3
+        if accepted and armed is False and landed and ready and time_s is not None:
+            return time_s
     state = ("no final answer" if not accepted else
              f"armed {armed}, on the ground {landed}, pre-arm checks {'pass' if ready else 'fail'}")
     raise ResetError(f"vehicle {sysid} not reset and ready within {timeout_s:g} s ({state})")
+
+
+def _kill(conn, sysid: int, deadline: float) -> None:
+    """Disarm with PX4's force (kill) magic, wherever the vehicle is."""
+    sent_s = -math.inf
+    while time.monotonic() < deadline:
+        if time.monotonic() - sent_s >= 1.0:
+            conn.mav.command_long_send(sysid, 1, MAV_CMD_COMPONENT_ARM_DISARM, 0, 0, KILL_MAGIC, 0, 0, 0, 0, 0)
+            sent_s = time.monotonic()
+        msg = conn.recv_match(type="COMMAND_ACK", blocking=True, timeout=0.1)
+        if (msg is not None and msg.get_srcSystem() == sysid and msg.command == MAV_CMD_COMPONENT_ARM_DISARM
+                and msg.result == MAV_RESULT_ACCEPTED):
+            return
+    raise ResetError(f"vehicle {sysid} did not accept the forced disarm")
 
 
 def _refusal(conn, sysid: int, reason: str | None, result: int) -> str:

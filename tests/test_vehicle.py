@@ -202,7 +202,7 @@ def test_a_reset_clears_every_component_from_one_place_and_keeps_the_parameters_
     assert vehicle.request_reset(pose) is None and vehicle.request_reset(pose) is None
     assert vehicle.take_world_messages() == [pose]                  # once, for the simulator
     assert vehicle.arm() == "Arming denied: reset in progress"
-    vehicle.reset()
+    assert vehicle.reset() == []
     assert vehicle.reset_pending is None and not vehicle.armed
     assert all(e.samples == 0 and e.xx == 0.0 for e in vehicle.monitor.loops.values())
     assert vehicle.mission_items == [] and vehicle.navigator.mission.total == 0
@@ -215,3 +215,13 @@ def test_a_reset_clears_every_component_from_one_place_and_keeps_the_parameters_
     at_pose = VehicleState(np.array([5.0, -3.0, 0.0]), np.zeros(3), np.array([0.0, 0.0, 1.0]), np.zeros(3))
     vehicle.on_sensors(50 * 20_000, at_pose)                        # the clock goes on
     assert vehicle.time_us == 1_000_000 and vehicle.arm() is None
+    # the parameters back to their start values too, put in force; SIM_* ones for the simulator
+    vehicle.disarm()
+    vehicle.params.set("SIM_BAT_DRAIN", 10.0)
+    vehicle.on_param_change("SIM_BAT_DRAIN", 10.0)
+    vehicle.take_world_messages()
+    assert vehicle.request_reset(pose, restore_params=True) is None
+    assert sorted(vehicle.reset()) == ["SIM_BAT_DRAIN", "SYS_FAILURE_EN"]
+    assert vehicle.params.get("SYS_FAILURE_EN") == 0 and not vehicle.commander.config.failure_injection
+    assert ("SIM_BAT_DRAIN", 60.0) in vehicle.take_world_messages()
+    assert vehicle.events[-1].text.endswith(", 2 parameters restored")

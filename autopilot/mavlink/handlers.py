@@ -303,12 +303,16 @@ class GcsHandlers:
 
     def _reset(self, c: Command) -> int:
         """MAV_CMD_SECTORPILOT_RESET (the dialect's; docs/sitl.md, Reset): DENIED while armed or
-        for a pose off the ground; else IN_PROGRESS now and, once the simulator has reset,
+        for a pose off the ground; param5 1: the parameters back to their start values too;
+        else IN_PROGRESS now and, once the simulator has reset,
         the final ACK (:meth:`reset_done`)."""
         pose = reset_pose(c.p(1), c.p(2), c.p(3), c.p(4))
         if isinstance(pose, str):
             return self._deny(pose)
-        refused = self.vehicle.request_reset(pose)
+        restore = c.p(5)
+        if not (math.isnan(restore) or restore in (0.0, 1.0)):
+            return self._deny(f"Reset denied: param5 {restore:g} is not 0 or 1 (restore the parameters)")
+        refused = self.vehicle.request_reset(pose, restore_params=restore == 1.0)
         return self._deny(refused) if refused else IN_PROGRESS
 
     def reset_done(self, result: int) -> list:

@@ -213,6 +213,13 @@ class AutopilotNode:
             stream = self.scheduler.streams["SECTOR_STABILITY_STATUS"]
             stream.default_us = stream.interval_us = int(round(1e6 / value)) if value > 0 else 0
 
+    def _param_changed_by_reset(self, name: str) -> None:
+        """A parameter the reset put back (the vehicle has it in force already)."""
+        if name == "SEC_RATE_HZ":
+            value = self.vehicle.params.get(name)
+            stream = self.scheduler.streams["SECTOR_STABILITY_STATUS"]
+            stream.default_us = stream.interval_us = int(round(1e6 / value)) if value > 0 else 0
+
     def _open_tlog(self) -> TlogWriter | None:
         if self.config.log_dir is None:
             return None
@@ -286,8 +293,11 @@ class AutopilotNode:
             return                              # the answer to a re-send
         self._reset_sent_wall = None
         if result == mav.MAV_RESULT_ACCEPTED:
-            self.vehicle.reset()
-            self.scheduler.reset()
+            changed = self.vehicle.reset()
+            for name in changed:                # restored parameters: in force, and announced
+                self._param_changed_by_reset(name)
+            self.scheduler.restore_defaults()   # every stream at its boot rate, sent afresh
+            self.send([self.handlers.params.param_value(name) for name in changed])
         else:
             self.vehicle.reset_failed(result)
         self.send(self.handlers.reset_done(result))

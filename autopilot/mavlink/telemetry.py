@@ -90,6 +90,13 @@ class Scheduler:
         for stream in self.streams.values():
             stream.next_us = 0
 
+    def restore_defaults(self) -> None:
+        """Every stream back at its default interval (SET_MESSAGE_INTERVAL forgotten, the
+        requested streams off), due at once (a vehicle reset: as at boot)."""
+        for stream in self.streams.values():
+            stream.interval_us = stream.default_us
+        self.reset()
+
     def due(self, now_us: int) -> list:
         messages = []
         for stream in self.streams.values():

@@ -37,6 +37,41 @@ USER_TEST = textwrap.dedent('''
         assert hb is not None and hb.get_signed() and len(sitl.signing_key) == 32
         conn.mav.command_long_send(sitl.sysid, 1, 520, 0, 1, 0, 0, 0, 0, 0, 0)   # capabilities
         assert conn.recv_match(type="AUTOPILOT_VERSION", blocking=True, timeout=10) is not None
+
+    SHARED = dict(shared=True, airframe="hummingbird", speed="10", record=True)
+    vehicles = []
+
+    @pytest.mark.sitl(**SHARED)
+    def test_shared_first_flies_and_leaves_the_vehicle_in_the_air(sitl):
+        vehicles.append(sitl)
+        conn = mavutil.mavlink_connection(sitl.gcs_url, source_system=255)
+        conn.wait_heartbeat(timeout=30)
+        conn.mav.param_set_send(sitl.sysid, 1, b"MIS_TAKEOFF_ALT", 4.0, 9)
+        assert conn.recv_match(type="PARAM_VALUE", blocking=True, timeout=10).param_value == 4.0
+        conn.mav.command_long_send(sitl.sysid, 1, 400, 0, 1, 0, 0, 0, 0, 0, 0)      # arm
+        conn.mav.command_long_send(sitl.sysid, 1, 22, 0, 0, 0, 0, float("nan"), 0, 0, float("nan"))
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline:
+            pos = conn.recv_match(type="LOCAL_POSITION_NED", blocking=True, timeout=1)
+            if pos is not None and pos.z < -3.7:
+                break
+        else:
+            raise AssertionError("never climbed")
+        assert max(-r["down"] for r in sitl.truth()) > 3.7
+
+    @pytest.mark.sitl(**SHARED)
+    def test_shared_second_gets_the_same_vehicle_reset_on_the_ground(sitl):
+        assert sitl is vehicles[0]                          # no new processes
+        rows = sitl.truth()                                 # since the reset: on the ground
+        assert rows and all(r["landed"] == 1.0 and r["down"] == 0.0 for r in rows)
+        conn = mavutil.mavlink_connection(sitl.gcs_url, source_system=255)
+        conn.wait_heartbeat(timeout=30)
+        conn.mav.param_request_read_send(sitl.sysid, 1, b"MIS_TAKEOFF_ALT", -1)
+        assert conn.recv_match(type="PARAM_VALUE", blocking=True, timeout=10).param_value == 2.5
+        t = sitl.reset(north=2.0, yaw_deg=90.0)
+        assert t == sitl.reset_time_s and sitl.time_s() >= t
+        last = sitl.truth()[-1]
+        assert (last["north"], last["east"], last["landed"]) == (2.0, 0.0, 1.0)
 ''')
 
 
@@ -47,8 +82,8 @@ def test_the_sitl_fixture_works_from_a_test_outside_the_project(tmp_path):
                            f"--basetemp={basetemp}", str(tmp_path / "test_user.py")],
                           cwd=tmp_path, capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stdout + proc.stderr
-    assert "3 passed" in proc.stdout
+    assert "5 passed" in proc.stdout
     # the fixture's logs are there, and every vehicle was stopped: no child is left
-    assert len(list(basetemp.glob("sitl-logs[0-9]*/*.tlog"))) == 3      # one per test
+    assert len(list(basetemp.glob("sitl-logs[0-9]*/*.tlog"))) == 4      # one per vehicle
     leftover = subprocess.run(["pgrep", "-f", f"--log-dir {basetemp}"], capture_output=True, text=True)
     assert leftover.stdout.strip() == ""
