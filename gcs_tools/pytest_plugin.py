@@ -44,6 +44,10 @@ import pytest
 
 from .launcher import Endpoints, Sitl, SitlOptions, free_udp_port
 
+POOL_SIZE = 2
+"""Shared vehicles kept running at once (the least recently used one stops beyond this): an
+idle vehicle still simulates at its speed, so each one alive costs CPU."""
+
 RESET_TIMEOUT_S = 60.0
 """Wall time a reset may take (a loaded machine; the vehicle answers within a few steps)."""
 
@@ -52,7 +56,7 @@ RESET_TIMEOUT_S = 60.0
 class SitlHandle:
     api_url: str            # MAVSDK: udpin://0.0.0.0:PORT
     gcs_url: str            # pymavlink / MAVProxy: udpin:127.0.0.1:PORT
-    log_dir: Path           # where the autopilot writes its .tlog
+    log_dir: Path | None    # where the autopilot writes its .tlog (marker log_dir=None: no log)
     endpoints: Endpoints
     sitl: Sitl
     signing_key: bytes | None = None    # the vehicle's key (marker signing_key=True or a file)
@@ -156,7 +160,8 @@ def pytest_configure(config) -> None:
 def start_sitl_handle(chosen: dict, config, tmp_path_factory) -> SitlHandle:
     """Start a SITL with the marker's options (``chosen``, consumed) and a control link."""
     opt = config.getoption
-    log_dir = Path(chosen.pop("log_dir", tmp_path_factory.mktemp("sitl-logs")))
+    log_dir = chosen.pop("log_dir", None) if "log_dir" in chosen else tmp_path_factory.mktemp("sitl-logs")
+    log_dir = Path(log_dir) if log_dir else None
     key_file = chosen.pop("signing_key", None)
     if key_file is True:
         from autopilot.mavlink.signing import KEY_BYTES, write_key
@@ -192,16 +197,19 @@ def sitl_pool(request, tmp_path_factory):
     """The session's shared vehicles, one per set of options (``shared=True``); all stopped at
     the end. ``sitl_pool(**options)`` is a vehicle with those options, reset (forced disarm,
     parameters restored) and ready to arm; one whose processes died is started again."""
-    handles: dict[tuple, SitlHandle] = {}
+    handles: dict[tuple, SitlHandle] = {}           # least recently used first
 
     def get(**options) -> SitlHandle:
         key = tuple(sorted((k, repr(v)) for k, v in options.items()))
-        handle = handles.get(key)
+        handle = handles.pop(key, None)
         if handle is not None and handle.sitl.poll() is not None:
             handle.sitl.stop()
             handle = None
         if handle is None:
-            handle = handles[key] = start_sitl_handle(dict(options), request.config, tmp_path_factory)
+            while len(handles) >= POOL_SIZE:            # an idle vehicle still simulates: few alive
+                handles.pop(next(iter(handles))).sitl.stop()
+            handle = start_sitl_handle(dict(options), request.config, tmp_path_factory)
+        handles[key] = handle
         handle.reset(force=True, restore_params=True)
         return handle
     yield get

@@ -14,6 +14,11 @@ from tests.sitl.conftest import recv
 CLIENT_SPEED = "10"
 """Faster than real time but slow enough that a Python client keeps up with the telemetry."""
 
+SHARED_SPEED = "8"
+"""The speed of the session's shared STARMAC vehicle (``shared_sitl``): the MAVSDK flows'
+(their offboard setpoints and sleeps are wall-clock) and the pymavlink clients' alike, so
+that they all share one vehicle."""
+
 
 def listen(port: int, source_system: int = 255, source_component: int = 0):
     """A pymavlink client on a port the vehicle sends to, after the vehicle's first heartbeat."""

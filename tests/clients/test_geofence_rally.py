@@ -22,7 +22,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from .common import CLIENT_SPEED, M, listen, wait_until
+from .common import SHARED_SPEED, M, listen, wait_until
 from .mavsdk_support import HOME, eventually, first, grpc_drone, native_system, offset_latlon, run
 from .test_mavsdk import native_wait_disarmed, native_wait_healthy, start, truth
 
@@ -77,10 +77,10 @@ def north_m(position) -> float:
 
 # =========================================================================== Geofence plugin
 
-def test_geofence_plugin_grpc_uploads_downloads_and_clears(start_sitl, tmp_path):
+def test_geofence_plugin_grpc_uploads_downloads_and_clears(shared_sitl):
     from mavsdk_grpc.geofence import Circle, FenceType, GeofenceData, Point, Polygon
 
-    sitl, ep, record = start(start_sitl, tmp_path)
+    sitl, ep = start(shared_sitl)
     corners, circle_ll = fence_corners(), offset_latlon(*EXCLUSION_NE_M)
 
     async def flow():
@@ -100,12 +100,12 @@ def test_geofence_plugin_grpc_uploads_downloads_and_clears(start_sitl, tmp_path)
     run(flow(), FLOW_TIMEOUT_S)
 
 
-def test_geofence_plugin_native_fence_is_breached_by_a_goto_past_it(start_sitl, tmp_path):
+def test_geofence_plugin_native_fence_is_breached_by_a_goto_past_it(shared_sitl):
     """The vehicle's breach STATUSTEXT arrives when its reported position crosses the fence
     line, not before, and once (GF_ACTION 1: warn, keep flying)."""
     from mavsdk.asyncio.plugins.geofence import Circle, FenceType, GeofenceData, Point, Polygon
 
-    sitl, ep, record = start(start_sitl, tmp_path, speed="4")
+    sitl, ep = start(shared_sitl, speed="4")
     corners, circle_ll = fence_corners(), offset_latlon(*EXCLUSION_NE_M)
     texts: list[tuple[float, str]] = []
     norths: list[tuple[float, float]] = []
@@ -156,16 +156,16 @@ def test_geofence_plugin_native_fence_is_breached_by_a_goto_past_it(start_sitl, 
                 task.cancel()
 
     run(flow(), FLOW_TIMEOUT_S)
-    rows = truth(sitl, record)
+    rows = truth(sitl)
     assert max(r["north"] for r in rows) > FENCE_HALF_M                # it did fly past
 
 
-def test_goto_past_the_fence_triggers_gf_action_return(start_sitl, tmp_path):
+def test_goto_past_the_fence_triggers_gf_action_return(shared_sitl):
     """GF_ACTION 3: the breach ends in Return (after COM_FAIL_ACT_T), home, landed, disarmed."""
     from mavsdk.asyncio.plugins.geofence import FenceType, GeofenceData, Point, Polygon
     from mavsdk.asyncio.plugins.telemetry import FlightMode
 
-    sitl, ep, record = start(start_sitl, tmp_path)
+    sitl, ep = start(shared_sitl)
 
     async def flow():
         async with native_vehicle(ep) as v:
@@ -181,7 +181,7 @@ def test_goto_past_the_fence_triggers_gf_action_return(start_sitl, tmp_path):
             await native_wait_disarmed(v.telemetry, 90.0)
 
     run(flow(), FLOW_TIMEOUT_S)
-    rows = truth(sitl, record)
+    rows = truth(sitl)
     assert max(r["north"] for r in rows) < FENCE_HALF_M + 15.0, "flew on past the fence"
     last = rows[-1]
     assert last["landed"] == 1.0 and math.hypot(last["north"], last["east"]) < 1.0, last
@@ -210,10 +210,10 @@ def raw_fields(item):
             item.x, item.y, item.z, item.mission_type)
 
 
-def test_mission_raw_grpc_rally_points_round_trip(start_sitl, tmp_path):
+def test_mission_raw_grpc_rally_points_round_trip(shared_sitl):
     from mavsdk_grpc.mission_raw import MissionItem
 
-    sitl, ep, record = start(start_sitl, tmp_path)
+    sitl, ep = start(shared_sitl)
 
     async def flow():
         async with grpc_drone(ep.api_url) as drone:
@@ -228,11 +228,11 @@ def test_mission_raw_grpc_rally_points_round_trip(start_sitl, tmp_path):
     run(flow(), FLOW_TIMEOUT_S)
 
 
-def test_return_to_the_closest_rally_point_with_descend_alt_and_land_delay(start_sitl, tmp_path):
+def test_return_to_the_closest_rally_point_with_descend_alt_and_land_delay(shared_sitl):
     from mavsdk.asyncio.plugins.mission_raw import MissionItem
     from mavsdk.asyncio.plugins.telemetry import FlightMode
 
-    sitl, ep, record = start(start_sitl, tmp_path)
+    sitl, ep = start(shared_sitl)
 
     async def flow():
         async with native_vehicle(ep) as v:
@@ -256,7 +256,7 @@ def test_return_to_the_closest_rally_point_with_descend_alt_and_land_delay(start
             await native_wait_disarmed(v.telemetry, 120.0)
 
     run(flow(), FLOW_TIMEOUT_S)
-    rows = truth(sitl, record)
+    rows = truth(sitl)
     t = np.array([r["t"] for r in rows])
     n, e, up = (np.array([r[k] for r in rows]) for k in ("north", "east", "down"))
     up = -up
@@ -325,8 +325,8 @@ def as_sent(items):
             for f, c, p1, p2, lat, lon, z in items]
 
 
-def test_qgc_uploads_and_downloads_fence_and_rally_and_gets_px4s_errors(start_sitl):
-    _, ep = start_sitl(speed=CLIENT_SPEED)
+def test_qgc_uploads_and_downloads_fence_and_rally_and_gets_px4s_errors(shared_sitl):
+    ep = shared_sitl(speed=SHARED_SPEED).endpoints
     conn = listen(ep.gcs_remote[1], source_component=M.MAV_COMP_ID_MISSIONPLANNER)
     poly = M.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION
     fence = ([(M.MAV_FRAME_GLOBAL, poly, 4, 0, lat, lon, 0.0) for lat, lon in fence_corners()]

@@ -32,16 +32,23 @@ FLOW_TIMEOUT_S = 240.0
 
 
 def start(start_sitl, tmp_path, **options):
+    """A vehicle of its own (for a test that reads its .tlog): (sitl, endpoints, record)."""
     record = tmp_path / "truth.csv"
     sitl, ep = start_sitl(speed=SPEED, record=record, **options)
     return sitl, ep, record
 
 
+def start_shared(shared_sitl):
+    """The session's shared vehicle at SPEED, reset: (handle, endpoints)."""
+    sitl = shared_sitl(speed=SPEED)
+    return sitl, sitl.endpoints
+
+
 class Truth:
     """The simulator's record, looked up by simulation time."""
 
-    def __init__(self, path):
-        self.rows = read_record(path)
+    def __init__(self, rows):
+        self.rows = rows
         self.t = [r["t"] for r in self.rows]
 
     def at(self, t_s: float) -> dict:
@@ -134,7 +141,7 @@ def test_mavsdk_manual_control_position_mode_moves_north_and_stops(start_sitl, t
 
     run(flow(), FLOW_TIMEOUT_S)
     sitl.stop()
-    truth = Truth(record)
+    truth = Truth(read_record(record))
     push, release, stopped, held = (truth.at(marks[k]) for k in ("push", "release", "stopped", "held"))
     assert -push["down"] > 4.0, f"took off only to {-push['down']:.2f} m"
     assert release["vn"] > 1.5 and release["north"] - push["north"] > 2.0, release
@@ -242,8 +249,8 @@ class VirtualJoystick:
 ALTCTL, POSCTL, STABILIZED, HOLD, RTL = 0x00020000, 0x00030000, 0x00070000, 0x03040000, 0x05040000
 
 
-def test_qgc_virtual_joystick_altitude_stabilized_and_stick_loss(start_sitl, tmp_path):
-    sitl, ep, record = start(start_sitl, tmp_path)
+def test_qgc_virtual_joystick_altitude_stabilized_and_stick_loss(shared_sitl):
+    sitl, ep = start_shared(shared_sitl)
     qgc = VirtualJoystick(ep.gcs_remote[1])
     qgc.set_param("COM_RC_LOSS_T", RC_LOSS_T_S)
 
@@ -291,9 +298,8 @@ def test_qgc_virtual_joystick_altitude_stabilized_and_stick_loss(start_sitl, tmp
     qgc.mode_is(RTL, 30)
     returned_at = qgc.t_s
     assert "Manual control loss: switching to RTL in 5 seconds" in qgc.texts
-    sitl.stop()
 
-    truth = Truth(record)
+    truth = Truth(sitl.truth())
     expected_climb = expo_deadzone(0.6) * 3.0                   # MPC_Z_VEL_MAX_UP 3 m/s
     climbing = truth.between(climb_from, climb_to)
     assert all(abs(-r["vd"] - expected_climb) < 0.1 for r in climbing), (expected_climb, climbing[::25])
@@ -303,8 +309,8 @@ def test_qgc_virtual_joystick_altitude_stabilized_and_stick_loss(start_sitl, tmp
     assert RC_LOSS_T_S + 5.0 - 0.5 < returned_at - lost_at < RC_LOSS_T_S + 5.0 + 2.0
 
 
-def test_qgc_virtual_joystick_position_mode_moves_north_and_stops(start_sitl, tmp_path):
-    sitl, ep, record = start(start_sitl, tmp_path)
+def test_qgc_virtual_joystick_position_mode_moves_north_and_stops(shared_sitl):
+    sitl, ep = start_shared(shared_sitl)
     qgc = VirtualJoystick(ep.gcs_remote[1])
     qgc.set_param("COM_RC_LOSS_T", RC_LOSS_T_S)
     qgc.sticks = (0, 0, 500, 0)
@@ -321,8 +327,7 @@ def test_qgc_virtual_joystick_position_mode_moves_north_and_stops(start_sitl, tm
     qgc.sticks = (0, 0, 500, 0)
     stopped = qgc.wait_sim(25.0)
     held = qgc.wait_sim(5.0)
-    sitl.stop()
-    truth = Truth(record)
+    truth = Truth(sitl.truth())
     p0, p1, p2, p3 = (truth.at(t) for t in (push, release, stopped, held))
     assert -p0["down"] > 4.0 and p1["vn"] > 1.5
     assert p2["north"] - p0["north"] > 6.0 and abs(p2["east"] - p0["east"]) < 0.2
@@ -332,8 +337,8 @@ def test_qgc_virtual_joystick_position_mode_moves_north_and_stops(start_sitl, tm
 
 # =========================================================================== attitude offboard
 
-def test_mavsdk_attitude_offboard_holds_a_commanded_tilt_and_yaw_rate(start_sitl, tmp_path):
-    sitl, ep, record = start(start_sitl, tmp_path)
+def test_mavsdk_attitude_offboard_holds_a_commanded_tilt_and_yaw_rate(shared_sitl):
+    sitl, ep = start_shared(shared_sitl)
     marks = {}
 
     async def flow():
@@ -377,8 +382,7 @@ def test_mavsdk_attitude_offboard_holds_a_commanded_tilt_and_yaw_rate(start_sitl
             await eventually(holding, 5.0, "Hold after offboard")
 
     run(flow(), FLOW_TIMEOUT_S)
-    sitl.stop()
-    truth = Truth(record)
+    truth = Truth(sitl.truth())
     tilted = truth.between(marks["tilt"], marks["tilt_end"])
     assert tilted and all(abs(math.degrees(r["roll"]) - 10.0) < 1.0 for r in tilted), tilted[::25]
     assert all(abs(math.degrees(r["pitch"])) < 1.0 for r in tilted)

@@ -1,6 +1,6 @@
 """The official MAVSDK-Python examples' flows against the SITL, with both client generations.
 
-Each test starts a fresh SITL on free ports (``start_sitl``), runs the example's calls in the
+Each test gets the session's shared SITL reset at rest at the origin (``shared_sitl``), runs the example's calls in the
 example's order (connect, health loop, arm, ...) and checks where the vehicle went, with the
 client's own telemetry and the simulator's true trajectory (``record`` CSV).
 
@@ -20,24 +20,24 @@ import math
 
 import pytest
 
+from .common import SHARED_SPEED
 from .mavsdk_support import (HOME, eventually, first, grpc_drone, native_system, ned_offset_m,
-                             offset_latlon, read_record, run)
+                             offset_latlon, run)
 
-SPEED = "8"
+SPEED = SHARED_SPEED
 TAKEOFF_ALT_M = 2.5          # MIS_TAKEOFF_ALT default
 FLOW_TIMEOUT_S = 90.0
 
 
-def start(start_sitl, tmp_path, speed: str = SPEED):
-    record = tmp_path / "truth.csv"
-    sitl, ep = start_sitl(speed=speed, record=record)
-    return sitl, ep, record
+def start(shared_sitl, speed: str = SPEED):
+    """The shared vehicle, reset: (handle, endpoints)."""
+    handle = shared_sitl(speed=speed)
+    return handle, handle.endpoints
 
 
-def truth(sitl, record):
-    """Stop the SITL (flushes the record) and return the true trajectory."""
-    sitl.stop()
-    return read_record(record)
+def truth(handle):
+    """The true trajectory since the reset, up to now."""
+    return handle.truth()
 
 
 # --------------------------------------------------------------------------- gRPC helpers
@@ -93,8 +93,8 @@ def assert_took_off_and_landed(rows, min_alt_m: float, horizontal_m: float = 0.5
 
 # =========================================================================== takeoff_and_land
 
-def test_takeoff_and_land_grpc(start_sitl, tmp_path):
-    sitl, ep, record = start(start_sitl, tmp_path)
+def test_takeoff_and_land_grpc(shared_sitl):
+    sitl, ep = start(shared_sitl)
     texts = []
 
     async def print_status_text(drone):
@@ -124,14 +124,14 @@ def test_takeoff_and_land_grpc(start_sitl, tmp_path):
             assert texts, "no STATUSTEXT during the flight"
 
     run(flow(), FLOW_TIMEOUT_S)
-    assert_took_off_and_landed(truth(sitl, record), TAKEOFF_ALT_M - 0.2)
+    assert_took_off_and_landed(truth(sitl), TAKEOFF_ALT_M - 0.2)
 
 
-def test_takeoff_and_land_native(start_sitl, tmp_path):
+def test_takeoff_and_land_native(shared_sitl):
     from mavsdk.asyncio.plugins.action import ActionAsync
     from mavsdk.asyncio.plugins.telemetry import TelemetryAsync
 
-    sitl, ep, record = start(start_sitl, tmp_path)
+    sitl, ep = start(shared_sitl)
 
     async def flow():
         async with native_system(ep.api_url) as system:
@@ -156,7 +156,7 @@ def test_takeoff_and_land_native(start_sitl, tmp_path):
             assert not await telemetry.in_air()
 
     run(flow(), FLOW_TIMEOUT_S)
-    assert_took_off_and_landed(truth(sitl, record), TAKEOFF_ALT_M - 0.2)
+    assert_took_off_and_landed(truth(sitl), TAKEOFF_ALT_M - 0.2)
 
 
 # =========================================================================== goto
@@ -171,8 +171,8 @@ def assert_holding_at(rows, north, east, alt, tol_m=1.0):
     assert err < tol_m, f"true position {last} is {err:.2f} m from the goto target"
 
 
-def test_goto_grpc(start_sitl, tmp_path):
-    sitl, ep, record = start(start_sitl, tmp_path)
+def test_goto_grpc(shared_sitl):
+    sitl, ep = start(shared_sitl)
     target_lat, target_lon = offset_latlon(*GOTO_NE_M)
 
     async def flow():
@@ -203,14 +203,14 @@ def test_goto_grpc(start_sitl, tmp_path):
             assert await first(drone.telemetry.in_air())
 
     run(flow(), FLOW_TIMEOUT_S)
-    assert_holding_at(truth(sitl, record), *GOTO_NE_M, GOTO_CLIMB_M)
+    assert_holding_at(truth(sitl), *GOTO_NE_M, GOTO_CLIMB_M)
 
 
-def test_goto_native(start_sitl, tmp_path):
+def test_goto_native(shared_sitl):
     from mavsdk.asyncio.plugins.action import ActionAsync
     from mavsdk.asyncio.plugins.telemetry import FlightMode, TelemetryAsync
 
-    sitl, ep, record = start(start_sitl, tmp_path)
+    sitl, ep = start(shared_sitl)
     target_lat, target_lon = offset_latlon(*GOTO_NE_M)
 
     async def flow():
@@ -242,7 +242,7 @@ def test_goto_native(start_sitl, tmp_path):
             assert await telemetry.in_air()
 
     run(flow(), FLOW_TIMEOUT_S)
-    assert_holding_at(truth(sitl, record), *GOTO_NE_M, GOTO_CLIMB_M)
+    assert_holding_at(truth(sitl), *GOTO_NE_M, GOTO_CLIMB_M)
 
 
 # =========================================================================== telemetry
@@ -260,8 +260,8 @@ def check_telemetry_sample(position, euler, battery, gps_info, mode_name, in_air
     assert in_air is True and armed is True
 
 
-def test_telemetry_grpc(start_sitl, tmp_path):
-    sitl, ep, record = start(start_sitl, tmp_path)
+def test_telemetry_grpc(shared_sitl):
+    sitl, ep = start(shared_sitl)
 
     async def flow():
         async with grpc_drone(ep.api_url) as drone:
@@ -287,14 +287,14 @@ def test_telemetry_grpc(start_sitl, tmp_path):
             await grpc_wait_disarmed(drone)
 
     run(flow(), FLOW_TIMEOUT_S)
-    assert_took_off_and_landed(truth(sitl, record), TAKEOFF_ALT_M - 0.2)
+    assert_took_off_and_landed(truth(sitl), TAKEOFF_ALT_M - 0.2)
 
 
-def test_telemetry_native(start_sitl, tmp_path):
+def test_telemetry_native(shared_sitl):
     from mavsdk.asyncio.plugins.action import ActionAsync
     from mavsdk.asyncio.plugins.telemetry import FlightMode, TelemetryAsync
 
-    sitl, ep, record = start(start_sitl, tmp_path)
+    sitl, ep = start(shared_sitl)
 
     async def flow():
         async with native_system(ep.api_url) as system:
@@ -322,7 +322,7 @@ def test_telemetry_native(start_sitl, tmp_path):
             await native_wait_disarmed(telemetry)
 
     run(flow(), FLOW_TIMEOUT_S)
-    assert_took_off_and_landed(truth(sitl, record), TAKEOFF_ALT_M - 0.2)
+    assert_took_off_and_landed(truth(sitl), TAKEOFF_ALT_M - 0.2)
 
 
 # =========================================================================== mission
@@ -340,12 +340,12 @@ def assert_flew_waypoints(rows, waypoints_ne, alt_m):
         assert closest < WAYPOINT_PASS_M, f"never within {WAYPOINT_PASS_M} m of waypoint {(n, e, alt_m)}: {closest:.2f} m"
 
 
-def test_mission_grpc(start_sitl, tmp_path):
+def test_mission_grpc(shared_sitl):
     import mavsdk_grpc as mavsdk
     from mavsdk_grpc.mission import MissionItem, MissionPlan
 
     assert mavsdk.System
-    sitl, ep, record = start(start_sitl, tmp_path)
+    sitl, ep = start(shared_sitl)
     progress = []
 
     async def print_mission_progress(drone):
@@ -405,18 +405,18 @@ def test_mission_grpc(start_sitl, tmp_path):
 
     run(flow(), FLOW_TIMEOUT_S)
     assert progress and progress[-1] == (3, 3), progress
-    rows = truth(sitl, record)
+    rows = truth(sitl)
     assert_flew_waypoints(rows, MISSION_NE_M, MISSION_ALT_M)
     assert max(-r["down"] for r in rows) > 25.0, "RTL did not climb to RTL_RETURN_ALT (30 m)"
     assert_took_off_and_landed(rows, MISSION_ALT_M, horizontal_m=0.5)
 
 
-def test_mission_native_with_gimbal_and_camera_items(start_sitl, tmp_path):
+def test_mission_native_with_gimbal_and_camera_items(shared_sitl):
     from mavsdk.asyncio.plugins.action import ActionAsync
     from mavsdk.asyncio.plugins.mission import MissionAsync, MissionItem, MissionPlan
     from mavsdk.asyncio.plugins.telemetry import TelemetryAsync
 
-    sitl, ep, record = start(start_sitl, tmp_path)
+    sitl, ep = start(shared_sitl)
     progress = []
     cameras = [MissionItem.CameraAction.TAKE_PHOTO, MissionItem.CameraAction.START_VIDEO,
                MissionItem.CameraAction.STOP_VIDEO]
@@ -475,7 +475,7 @@ def test_mission_native_with_gimbal_and_camera_items(start_sitl, tmp_path):
 
     run(flow(), FLOW_TIMEOUT_S)
     assert progress and progress[-1] == (3, 3), progress
-    rows = truth(sitl, record)
+    rows = truth(sitl)
     assert_flew_waypoints(rows, MISSION_NE_M, MISSION_ALT_M)
     assert_took_off_and_landed(rows, MISSION_ALT_M, horizontal_m=0.5)
 
@@ -616,10 +616,10 @@ async def fly_offboard(client, legs, reached, settle_s: float, then_hold: bool):
     await client.land_and_wait_disarmed()
 
 
-def offboard_flow(start_sitl, tmp_path, generation: str, kind: str):
+def offboard_flow(shared_sitl, generation: str, kind: str):
     """Fly ``kind`` ("position" or "velocity") offboard with ``generation`` ("grpc" or
     "native"); the true trajectory."""
-    sitl, ep, record = start(start_sitl, tmp_path)
+    sitl, ep = start(shared_sitl)
     position = kind == "position"
     legs, reached = (SQUARE, at_position) if position else (VELOCITY_LEGS, at_velocity)
     settle_s = 0.3 if position else 0.1
@@ -639,19 +639,19 @@ def offboard_flow(start_sitl, tmp_path, generation: str, kind: str):
                 await fly_offboard(client, legs, reached, settle_s, then_hold=position)
 
     run(flow(), FLOW_TIMEOUT_S)
-    return truth(sitl, record)
+    return truth(sitl)
 
 
 @pytest.mark.parametrize("generation", ["grpc", "native"])
-def test_offboard_position_ned(start_sitl, tmp_path, generation):
-    rows = offboard_flow(start_sitl, tmp_path, generation, "position")
+def test_offboard_position_ned(shared_sitl, generation):
+    rows = offboard_flow(shared_sitl, generation, "position")
     assert max(-r["down"] for r in rows) > 2.7
     last = rows[-1]
     assert last["landed"] == 1.0 and math.dist((last["north"], last["east"]), SQUARE[-1][:2]) < 0.5, last
 
 
 @pytest.mark.parametrize("generation", ["grpc", "native"])
-def test_offboard_velocity_ned(start_sitl, tmp_path, generation):
-    rows = offboard_flow(start_sitl, tmp_path, generation, "velocity")
+def test_offboard_velocity_ned(shared_sitl, generation):
+    rows = offboard_flow(shared_sitl, generation, "velocity")
     assert max(-r["down"] for r in rows) > 1.0
     assert rows[-1]["landed"] == 1.0

@@ -99,8 +99,8 @@ async def check_param_flow(param):
 
 
 @pytest.mark.parametrize("generation", ["native", "grpc"])
-def test_parameters_px4_scripts_set_are_answered_at_once(start_sitl, tmp_path, generation):
-    sitl, ep, record = start(start_sitl, tmp_path)
+def test_parameters_px4_scripts_set_are_answered_at_once(shared_sitl, generation):
+    sitl, ep = start(shared_sitl)
 
     async def flow():
         if generation == "native":
@@ -175,8 +175,8 @@ async def mission_raw_vehicle(ep, body):
         return progress
 
 
-def test_do_jump_repeats_the_leg_and_missionraw_progress_follows(start_sitl, tmp_path):
-    sitl, ep, record = start(start_sitl, tmp_path)
+def test_do_jump_repeats_the_leg_and_missionraw_progress_follows(shared_sitl):
+    sitl, ep = start(shared_sitl)
     repeat = 2
     reached = Reached(ep.gcs_remote[1])
 
@@ -195,13 +195,13 @@ def test_do_jump_repeats_the_leg_and_missionraw_progress_follows(start_sitl, tmp
     back_to_a = sum(1 for a, b in zip(currents, currents[1:]) if b == 1 and a > 1)
     assert back_to_a == repeat, currents                        # progress goes back to the target
     assert progress[-1] == (6, 6), progress
-    north, east = rows_array(truth(sitl, record), "north", "east")
+    north, east = rows_array(truth(sitl), "north", "east")
     assert visits(north, east, B_NE_M) == repeat + 1            # the leg flown repeat + 1 times
     assert visits(north, east, A_NE_M) == repeat + 1
 
 
-def test_set_current_onto_a_do_jump_follows_it_without_counting_a_repetition(start_sitl, tmp_path):
-    sitl, ep, record = start(start_sitl, tmp_path)
+def test_set_current_onto_a_do_jump_follows_it_without_counting_a_repetition(shared_sitl):
+    sitl, ep = start(shared_sitl)
 
     async def body(mission, action, telemetry, MissionItem, progress):
         await mission.upload_mission(jump_mission(MissionItem, 1))
@@ -218,7 +218,7 @@ def test_set_current_onto_a_do_jump_follows_it_without_counting_a_repetition(sta
     # A; the set-current onto the DO_JUMP goes back to A without counting; A, B; the jump's
     # one repetition: A, B; then home and land. (Counted, the jump would be used up: 0 1 1 2 4 5.)
     assert reached.stop() == [0, 1, 1, 2, 1, 2, 4, 5]
-    north, east = rows_array(truth(sitl, record), "north", "east")
+    north, east = rows_array(truth(sitl), "north", "east")
     assert visits(north, east, B_NE_M) == 2
 
 
@@ -234,10 +234,9 @@ speed depends on where the window falls in the oscillation (tests/navigator/test
 checks both airframes over longer legs)."""
 
 
-def start_hummingbird(start_sitl, tmp_path):
-    record = tmp_path / "truth.csv"
-    sitl, ep = start_sitl(speed="8", record=record, airframe="hummingbird")
-    return sitl, ep, record
+def start_hummingbird(shared_sitl):
+    sitl = shared_sitl(speed="8", airframe="hummingbird")
+    return sitl, sitl.endpoints
 
 
 def mean_speed_over(rows, window=SPEED_WINDOW_M) -> float:
@@ -247,13 +246,13 @@ def mean_speed_over(rows, window=SPEED_WINDOW_M) -> float:
     return float(np.hypot(vn, ve)[inside].mean())
 
 
-def test_a_mission_item_at_5_m_s_is_flown_at_5_m_s(start_sitl, tmp_path):
+def test_a_mission_item_at_5_m_s_is_flown_at_5_m_s(shared_sitl):
     from mavsdk.asyncio.plugins.action import ActionAsync
     from mavsdk.asyncio.plugins.mission import MissionAsync, MissionItem, MissionPlan
     from mavsdk.asyncio.plugins.param import ParamAsync
     from mavsdk.asyncio.plugins.telemetry import TelemetryAsync
 
-    sitl, ep, record = start_hummingbird(start_sitl, tmp_path)
+    sitl, ep = start_hummingbird(shared_sitl)
 
     async def flow():
         async with native_system(ep.api_url) as system:
@@ -274,11 +273,11 @@ def test_a_mission_item_at_5_m_s_is_flown_at_5_m_s(start_sitl, tmp_path):
             await asyncio.sleep(1.0)
 
     run(flow(), FLOW_TIMEOUT_S)
-    assert mean_speed_over(truth(sitl, record)) == pytest.approx(5.0, rel=SPEED_TOL)
+    assert mean_speed_over(truth(sitl)) == pytest.approx(5.0, rel=SPEED_TOL)
 
 
-def test_do_change_speed_is_flown_grpc(start_sitl, tmp_path):
-    sitl, ep, record = start_hummingbird(start_sitl, tmp_path)
+def test_do_change_speed_is_flown_grpc(shared_sitl):
+    sitl, ep = start_hummingbird(shared_sitl)
     target = offset_latlon(LEG_N_M, 0.0)
 
     async def flow():
@@ -299,7 +298,7 @@ def test_do_change_speed_is_flown_grpc(start_sitl, tmp_path):
             await eventually(arrived, 60.0, "arrival")
 
     run(flow(), FLOW_TIMEOUT_S)
-    assert mean_speed_over(truth(sitl, record)) == pytest.approx(7.0, rel=SPEED_TOL)
+    assert mean_speed_over(truth(sitl)) == pytest.approx(7.0, rel=SPEED_TOL)
 
 
 # =========================================================================== telemetry
@@ -307,10 +306,10 @@ def test_do_change_speed_is_flown_grpc(start_sitl, tmp_path):
 LOCAL_TAKEOFF_M = 4.0
 
 
-def test_local_frame_takeoff_then_the_telemetry_px4_scripts_request(start_sitl, tmp_path):
+def test_local_frame_takeoff_then_the_telemetry_px4_scripts_request(shared_sitl):
     from mavsdk.asyncio.plugins.telemetry import TelemetryAsync, TelemetryError
 
-    sitl, ep, record = start(start_sitl, tmp_path)
+    sitl, ep = start(shared_sitl)
     conn = listen(ep.gcs_remote[1], source_component=190)
     hover = (1.8263 * 9.81 / 4) / 9.8                            # STARMAC: m g / 4 / Tmax
 
@@ -356,6 +355,6 @@ def test_local_frame_takeoff_then_the_telemetry_px4_scripts_request(start_sitl, 
                         (M.MAVLINK_MSG_ID_ACTUATOR_OUTPUT_STATUS, "ACTUATOR_OUTPUT_STATUS")):
         conn.mav.command_long_send(1, 1, M.MAV_CMD_REQUEST_MESSAGE, 0, msgid, 0, 0, 0, 0, 0, 0)
         wait_until(conn, kind, lambda m: True, 5, kind)
-    rows = truth(sitl, record)
+    rows = truth(sitl)
     assert -rows[-1]["down"] == pytest.approx(LOCAL_TAKEOFF_M, abs=0.25), rows[-1]   # holding at -z
     assert max(-r["down"] for r in rows) < LOCAL_TAKEOFF_M + 1.5     # STARMAC's vertical overshoot

@@ -8,7 +8,7 @@ import time
 import numpy as np
 from pymavlink import mavutil
 
-from .common import CLIENT_SPEED, M, angle_error, command, wait_until
+from .common import SHARED_SPEED, M, angle_error, command, wait_until
 
 POSITION_YAW = 0b100111111000           # type_mask: x, y, z and yaw used
 TARGET = np.array([3.0, -2.0, -4.0])    # NED, m
@@ -20,8 +20,8 @@ def setpoint(conn, target, yaw):
                                                 *target, 0, 0, 0, 0, 0, 0, yaw, 0)
 
 
-def test_pymavlink_script_arms_takes_off_flies_offboard_and_lands(start_sitl):
-    _, ep = start_sitl(speed=CLIENT_SPEED)
+def test_pymavlink_script_arms_takes_off_flies_offboard_and_lands(shared_sitl):
+    ep = shared_sitl(speed=SHARED_SPEED).endpoints
     conn = mavutil.mavlink_connection(ep.gcs_url, source_system=255)
     hb = conn.wait_heartbeat(timeout=20)
     assert hb is not None and conn.target_system == 1

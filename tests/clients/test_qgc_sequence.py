@@ -16,7 +16,7 @@ from airframes import load_airframe
 from autopilot.params import ParamStore
 from mavkit.geo import PX4_SITL_HOME
 
-from .common import CLIENT_SPEED, M
+from .common import SHARED_SPEED, M
 
 PX4_MODES = {"Hold": 0x03040000, "Mission": 0x04040000, "Return": 0x05040000,
              "Land": 0x06040000, "Takeoff": 0x02040000}
@@ -55,8 +55,8 @@ class Qgc:
 
 
 @pytest.fixture
-def qgc(start_sitl):
-    _, ep = start_sitl(speed=CLIENT_SPEED)
+def qgc(shared_sitl):
+    ep = shared_sitl(speed=SHARED_SPEED).endpoints
     return Qgc(ep.gcs_remote[1])
 
 
