@@ -78,6 +78,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--autopilot", choices=("px4", "generic"), default="px4",
                    help="identity announced in HEARTBEAT (default px4, what MAVSDK and QGC expect)")
     p.add_argument("--log-dir", type=Path, help="write a .tlog of the ground-station links here")
+    p.add_argument("--telemetry-clock", choices=("sim", "wall", "auto"), default="auto",  # telemetry.TELEMETRY_CLOCKS
+                   help="stream rates in simulation time (sim, as PX4), also capped in wall time so "
+                        "that clients keep up (wall), or wall while the simulation runs faster than "
+                        "20x real time (auto, the default); docs/sitl.md")
     p.add_argument("--busy-poll-us", type=microseconds, default=0, metavar="US",
                    help="poll the simulator this long before blocking; for --speed max with the "
                         "simulator on another core (default 0)")
@@ -170,7 +174,8 @@ def main(argv: list[str] | None = None) -> int:
     config = NodeConfig(hil_address=args.hil or ("127.0.0.1", 4560 + i), links=links, sysid=sysid,
                         compid=args.compid, home=args.home, log_dir=args.log_dir, instance=i,
                         identity=args.autopilot, busy_poll_s=args.busy_poll_us * 1e-6,
-                        signing_key=args.signing_key, signing=signing_policies(args))
+                        signing_key=args.signing_key, signing=signing_policies(args),
+                        telemetry_clock=args.telemetry_clock)
     try:
         node = AutopilotNode(Vehicle(params, flight, sysid, args.home), config)
     except SigningError as exc:

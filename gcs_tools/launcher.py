@@ -67,6 +67,7 @@ class SitlOptions:
     gcs_signing: str | None = None                      # require | accept | off (autopilot defaults)
     api_signing: str | None = None
     link_signing: str | None = None
+    telemetry_clock: str = "auto"                       # sim | wall | auto (docs/sitl.md)
 
     def port(self, explicit: int | None, base: int) -> int:
         return base + self.instance if explicit is None else explicit
@@ -245,6 +246,7 @@ class Sitl:
             if o.flight:
                 ap_argv += ["--flight", o.flight]
             ap_argv += _security_args(o)
+            ap_argv += ["--telemetry-clock", o.telemetry_clock]
             # the autopilot's table holds the SIM_* values it pushes at the first sample
             ap_argv += [a for value in o.sim_params for a in ("--param", value)]
             self.autopilot = _Child("autopilot", ap_argv, self.echo)

@@ -14,7 +14,7 @@ The fixture starts ``python -m sim`` and ``python -m autopilot`` on free ports
 (never the well-known 14540/14550/4560), yields a :class:`SitlHandle`, and
 always stops both processes, whatever the test does. Options, in order of
 precedence: the ``sitl`` marker's keywords, then ``--sitl-airframe``,
-``--sitl-speed`` and ``--sitl-instance`` on the pytest command line.
+``--sitl-speed``, ``--sitl-instance`` and ``--sitl-telemetry-clock`` on the pytest command line.
 
 With ``@pytest.mark.sitl(signing_key=True)`` the vehicle gets a fresh MAVLink 2
 signing key (the GCS link then requires signing, the API link accepts MAVSDK
@@ -150,6 +150,8 @@ def pytest_addoption(parser) -> None:
     group.addoption("--sitl-airframe", default="starmac", help="airframe of the sitl fixture")
     group.addoption("--sitl-speed", default="10", help="simulation speed of the sitl fixture (N or max)")
     group.addoption("--sitl-instance", type=int, default=0, help="instance (system id 1 + I)")
+    group.addoption("--sitl-telemetry-clock", default="auto", choices=("sim", "wall", "auto"),
+                    help="telemetry clock of the sitl fixture (docs/sitl.md, Telemetry clock)")
 
 
 def pytest_configure(config) -> None:
@@ -175,6 +177,7 @@ def start_sitl_handle(chosen: dict, config, tmp_path_factory) -> SitlHandle:
         airframe=chosen.pop("airframe", opt("--sitl-airframe")),
         speed=str(chosen.pop("speed", opt("--sitl-speed"))),
         instance=chosen.pop("instance", opt("--sitl-instance")),
+        telemetry_clock=chosen.pop("telemetry_clock", opt("--sitl-telemetry-clock")),
         log_dir=log_dir, hil_port=0, gcs_port=free_udp_port(), api_port=free_udp_port(),
         gcs_local_port=0, api_local_port=0, signing_key=key_file, record=record,
         **{**chosen, "gcs": [*chosen.get("gcs", []), f"127.0.0.1:{control}"]})

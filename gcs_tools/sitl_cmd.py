@@ -26,6 +26,10 @@ def add_parser(sub) -> None:
                    help="another ground station to send to (repeatable)")
     p.add_argument("--log-dir", type=Path, default=Path("logs"), metavar="DIR",
                    help="where the autopilot writes its .tlog (default ./logs)")
+    p.add_argument("--telemetry-clock", choices=("sim", "wall", "auto"), default="auto",
+                   help="stream rates in simulation time (sim, as PX4) or also capped in wall time, "
+                        "so that clients keep up at --speed max (wall); auto (default): wall while "
+                        "the simulation runs faster than 20x real time (docs/sitl.md)")
     g = p.add_argument_group("simulation")
     g.add_argument("--effects", default="none", metavar="all|none|LIST")
     g.add_argument("--seed", type=int, default=0)
@@ -112,7 +116,7 @@ def run(args: argparse.Namespace) -> int:
         hil_port=args.hil_port, gcs_port=args.gcs_port, api_port=args.api_port,
         gcs_local_port=args.gcs_local_port, api_local_port=args.api_local_port, bind=args.bind,
         signing_key=args.signing_key, gcs_signing=args.gcs_signing, api_signing=args.api_signing,
-        link_signing=args.link_signing)
+        link_signing=args.link_signing, telemetry_clock=args.telemetry_clock)
     sitl = Sitl(options, echo=True)
     stopping = []
     signal.signal(signal.SIGTERM, lambda *_: stopping.append("SIGTERM"))

@@ -74,6 +74,7 @@ class NodeConfig:
     busy_poll_s: float = 0.0                             # poll the simulator socket this long before select
     signing_key: Path | None = None                      # key file (docs/security.md)
     signing: dict[str, str] = field(default_factory=dict)   # link name -> require | accept | off (default)
+    telemetry_clock: str = "sim"                         # sim | wall | auto (docs/sitl.md, Telemetry clock)
 
     @property
     def autopilot_type(self) -> int:
@@ -170,6 +171,9 @@ class AutopilotNode:
             name, config.signing.get(name, "off"), local[0], config.sysid, config.compid))
             for name, local, remote in config.links]
         self.packer = mav.MAVLink(None, srcSystem=config.sysid, srcComponent=config.compid)
+        # the frames the wall cap keeps off the links go to the .tlog with a sequence of their
+        # own, so that the links' sequence has no gaps (clients count gaps as lost frames)
+        self.log_packer = mav.MAVLink(None, srcSystem=config.sysid, srcComponent=config.compid)
         self.telemetry = VehicleTelemetry(vehicle, config.autopilot_type, self.hil.decoder.latest,
                                           logging=config.log_dir is not None)
         self.scheduler = self._scheduler()
@@ -198,7 +202,7 @@ class AutopilotNode:
 
     def _scheduler(self) -> Scheduler:
         builders = self.telemetry.builders()
-        s = Scheduler()
+        s = Scheduler(self.config.telemetry_clock, log_capped=self.config.log_dir is not None)
         for name, rate_hz in self.config.telemetry_rates_hz.items():
             s.add(name, rate_hz, builders[name])
         s.add("SECTOR_STABILITY_STATUS", self.vehicle.params.by_target("sector_rate_hz"), builders[
@@ -251,6 +255,16 @@ class AutopilotNode:
                 link.send(signing.sign(frame, msg.crc_extra) if signing.signs else frame)
             if self.tlog:
                 self.tlog.write(self._timestamp_us(), frame)
+
+    def _log_only(self, messages: list) -> None:
+        """Streamed messages the wall cap held back: to the .tlog only (full simulation-time
+        rates in the log), unless the links are silenced (MAVLINK_SIGNAL OFF)."""
+        if self.tlog is None or self.vehicle.mavlink_signal_lost:
+            return
+        packer, stamp = self.log_packer, self._timestamp_us()
+        for msg in messages:
+            self.tlog.write(stamp, msg.pack(packer))
+            packer.seq = (packer.seq + 1) & 0xFF
 
     def _send_events(self) -> None:
         """STATUSTEXT for the vehicle's events; the navigator's events as the messages that
@@ -323,7 +337,10 @@ class AutopilotNode:
         self.vehicle.finish_step()
         if restarted:
             self.scheduler.reset()
-        self.send(self.scheduler.due(time_us))
+        send, logged = self.scheduler.due_split(time_us)
+        self.send(send)
+        if logged:
+            self._log_only(logged)
         version = self.vehicle.commander.version
         if version != self._failsafe_version:
             self._failsafe_version = version

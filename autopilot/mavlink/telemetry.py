@@ -2,13 +2,17 @@
 
 Streams run on the autopilot's clock (simulation time) at PX4-like default
 rates (gcs-expectations.md §3, mavsdk-contract.md §6); SET_MESSAGE_INTERVAL
-changes them. Every builder turns the vehicle's current state into messages
-and can also be called once, for REQUEST_MESSAGE.
+changes them. With the wall telemetry clock (:data:`TELEMETRY_CLOCKS`, docs/sitl.md
+*Telemetry clock*) each stream is also capped at its rate in wall time, so that a
+client decoding every frame keeps up however fast the simulation runs; what the cap
+holds back still goes to the .tlog. Every builder turns the vehicle's current state
+into messages and can also be called once, for REQUEST_MESSAGE.
 """
 
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass
 from typing import Callable
 
@@ -63,19 +67,43 @@ CAPABILITIES = (mav.MAV_PROTOCOL_CAPABILITY_MISSION_INT | mav.MAV_PROTOCOL_CAPAB
                 | mav.MAV_PROTOCOL_CAPABILITY_SET_ATTITUDE_TARGET)
 
 
+TELEMETRY_CLOCKS = ("sim", "wall", "auto")
+"""``--telemetry-clock``: stream rates in simulation time (PX4's), capped in wall time too,
+or the cap while the simulation runs faster than :data:`AUTO_WALL_ABOVE` times real time."""
+
+AUTO_WALL_ABOVE, AUTO_SIM_BELOW = 20.0, 15.0
+"""``auto``: the wall cap goes on once the simulation has run faster than 20x real time over
+a :data:`AUTO_WINDOW_S` window, and off again below 15x (hysteresis). --speed N up to 15 is
+paced below both (sim rates, as PX4); --speed max runs far above (wall)."""
+
+AUTO_WINDOW_S = 1.0
+
+
 @dataclass
 class Stream:
     interval_us: int                        # 0 = off
     default_us: int
     build: Callable[[], list]
     next_us: int = 0
+    next_wall_s: float = 0.0                # the wall cap's next slot
 
 
 class Scheduler:
-    """Which streams are due at a simulation time."""
+    """Which streams are due at a simulation time, and, under the wall clock, which of those
+    may go to the links now (:meth:`due_split`).
 
-    def __init__(self):
+    ``clock`` is one of :data:`TELEMETRY_CLOCKS`; ``wall_s`` the wall clock (seconds,
+    monotonic; injected by tests); ``log_capped``: build what the cap holds back too, for
+    the .tlog."""
+
+    def __init__(self, clock: str = "sim", wall_s: Callable[[], float] = time.monotonic,
+                 log_capped: bool = False):
+        if clock not in TELEMETRY_CLOCKS:
+            raise ValueError(f"telemetry clock must be one of {', '.join(TELEMETRY_CLOCKS)}, got {clock!r}")
         self.streams: dict[str, Stream] = {}
+        self.clock, self.wall_s, self.log_capped = clock, wall_s, log_capped
+        self.capped = clock == "wall"       # the wall cap is on now
+        self._window: tuple[float, int] | None = None    # (wall s, sim us) where the auto window began
 
     def add(self, name: str, rate_hz: float, build: Callable[[], list]) -> None:
         interval = _interval_us(rate_hz)
@@ -105,6 +133,48 @@ class Scheduler:
                 stream.next_us = max(stream.next_us + stream.interval_us, now_us)
                 messages.extend(stream.build())
         return messages
+
+    def due_split(self, now_us: int) -> tuple[list, list]:
+        """(for the links, for the .tlog only): the streams due at ``now_us`` of simulation
+        time; under the wall cap a due stream goes to the links only if its interval has
+        passed in wall time since its last slot there, half an interval of jitter allowed (so
+        at most one message per interval of wall time on average, exactly the rate when the
+        simulation is faster, and every one at real time or slower),
+        else, with ``log_capped``, to the .tlog only."""
+        if self.clock == "auto":
+            self._judge(now_us)
+        if not self.capped:
+            return self.due(now_us), []
+        send: list = []
+        logged: list = []
+        wall = None
+        for stream in self.streams.values():
+            if stream.interval_us and now_us >= stream.next_us:
+                stream.next_us = max(stream.next_us + stream.interval_us, now_us)
+                if wall is None:
+                    wall = self.wall_s()
+                interval_s = stream.interval_us * 1e-6
+                # half an interval early is on time: at real time, wall-clock jitter must not
+                # hold a frame back (the cadence still averages the rate at most)
+                if wall >= stream.next_wall_s - 0.5 * interval_s:
+                    stream.next_wall_s = max(stream.next_wall_s + interval_s, wall)
+                    send.extend(stream.build())
+                elif self.log_capped:
+                    logged.extend(stream.build())
+        return send, logged
+
+    def _judge(self, now_us: int) -> None:
+        """``auto``: the simulation's speed over the last window turns the cap on or off."""
+        wall = self.wall_s()
+        if self._window is None or now_us < self._window[1]:
+            self._window = (wall, now_us)
+            return
+        elapsed = wall - self._window[0]
+        if elapsed < AUTO_WINDOW_S:
+            return
+        speed = (now_us - self._window[1]) * 1e-6 / elapsed
+        self.capped = speed > (AUTO_SIM_BELOW if self.capped else AUTO_WALL_ABOVE)
+        self._window = (wall, now_us)
 
 
 def _interval_us(rate_hz: float) -> int:
