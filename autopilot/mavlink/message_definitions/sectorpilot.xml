@@ -121,12 +121,12 @@
     <enum name="MAV_CMD">
       <description>Commands of the sectorpilot dialect (ids 62000-62099, reserved like the message ids; command ids are a separate space).</description>
       <entry value="62000" name="MAV_CMD_SECTORPILOT_RESET" hasLocation="false" isDestination="false">
-        <description>Reset the simulated vehicle without restarting it (docs/sitl.md, Reset): a disarmed vehicle is put at rest on the ground at the pose (rotors stopped, wind and gust afresh, injected failures cleared, battery full) and the autopilot clears its controller, sector monitor, navigator, mission, geofence, rally points, failsafe state and home. Parameters stay. Simulation time goes on (never backwards). Refused (DENIED, with a STATUSTEXT) while armed. Answered MAV_RESULT_IN_PROGRESS at once, then ACCEPTED once the simulator has reset (or FAILED), followed by the STATUSTEXT "Reset: ...".</description>
+        <description>Reset the simulated vehicle without restarting it (docs/sitl.md, Reset): a disarmed vehicle is put at rest on the ground at the pose (rotors stopped, wind and gust afresh, injected failures cleared, battery full) and the autopilot clears its controller, sector monitor, navigator, mission, geofence, rally points, failsafe state and home, and sends every telemetry stream at its boot rate again. Parameters stay unless param5 is 1. Simulation time goes on (never backwards). Refused (DENIED, with a STATUSTEXT) while armed. Answered MAV_RESULT_IN_PROGRESS at once, then ACCEPTED once the simulator has reset (or FAILED), followed by the STATUSTEXT "Reset: ...".</description>
         <param index="1" label="North" units="m">North of the local NED origin (NaN: 0).</param>
         <param index="2" label="East" units="m">East of the local NED origin (NaN: 0).</param>
         <param index="3" label="Down" units="m">Down: must be 0 (the ground; NaN: 0).</param>
         <param index="4" label="Yaw" units="deg">Heading, clockwise from north (NaN: 0).</param>
-        <param index="5" reserved="true" default="0"/>
+        <param index="5" label="Restore parameters" minValue="0" maxValue="1" increment="1">1: every parameter back to its value at start as well (the defaults and the command line's); 0 or NaN: the parameters stay. The autopilot's only (the simulator ignores it).</param>
         <param index="6" reserved="true" default="0"/>
         <param index="7" reserved="true" default="0"/>
       </entry>
