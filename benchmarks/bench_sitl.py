@@ -1,7 +1,9 @@
 """Two-process lockstep speed at --speed max (run by hand, not a test).
 
     .venv/bin/python benchmarks/bench_sitl.py [--repeat 3] [--effects all] [--pin-cpu auto|none|N|A,B]
-                                              [--record]
+                                              [--record] [--clients none|pymavlink]
+                                              [--telemetry-clock sim|wall|auto] [--tlog]
+                                              [--airframe starmac|hummingbird]
 
 Flies the `paper` flight (201 s) through `python -m sim` and `python -m autopilot`
 over UDP for both airframes, with both ground-station links received by this
@@ -14,6 +16,13 @@ processes run: physics (``Simulator.advance``), the simulator's MAVLink side
 autopilot's MAVLink side (``FrameDecoder`` on the datagram, ODOMETRY to
 VehicleState, ``FrameEncoder`` packing HIL_ACTUATOR_CONTROLS), control (controller + monitor),
 and the remainder (transport, scheduling, telemetry) by difference.
+
+``--clients pymavlink``: instead of receiving only, each of the two links (GCS and API) is
+read by a pymavlink client in a process of its own that decodes every frame (mavutil,
+sectorpilot dialect), as a Python ground station or test script would; the speed is taken
+from the API client's latest ATTITUDE, and each client's frames per wall second and the
+frames it lost (gaps in the link's MAVLink sequence: datagrams the kernel dropped because
+the client fell behind) are printed. ``--tlog``: the autopilot writes its .tlog too.
 """
 
 from __future__ import annotations
@@ -21,11 +30,15 @@ from __future__ import annotations
 import argparse
 import collections
 import socket
+import subprocess
+import sys
 import threading
 import statistics
 import tempfile
 import time
 from pathlib import Path
+
+import math
 
 import numpy as np
 
@@ -75,14 +88,82 @@ class Sink:
         self.sock.close()
 
 
-def lockstep_ratio(name: str, effects: str, pin: str, record: bool) -> float:
-    """Simulated seconds per wall second from t = 5 s to 195 s of the paper flight."""
-    sinks = [Sink(), Sink()]
+CLIENT_REPORT_S = 0.1
+
+
+def client_main(port: int) -> None:
+    """``--client PORT`` (internal): a pymavlink ground station decoding every frame of a link;
+    every CLIENT_REPORT_S prints ``latest ATTITUDE time_boot_ms, frames decoded, frames lost``."""
+    from pymavlink import mavutil
+
+    from autopilot.mavlink.dialect import use_dialect
+    use_dialect(make_current=False)
+    conn = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}", source_system=255, dialect="sectorpilot")
+    t_ms, frames, last = 0, 0, time.monotonic()
+    print("ready", flush=True)
+    while True:
+        msg = conn.recv_msg()
+        if msg is None:
+            conn.select(0.05)
+        else:
+            frames += 1
+            if msg.get_type() == "ATTITUDE":
+                t_ms = msg.time_boot_ms
+        now = time.monotonic()
+        if now - last >= CLIENT_REPORT_S:
+            last = now
+            print(t_ms, frames, conn.mav_loss, flush=True)
+
+
+class Client:
+    """A ``client_main`` process on a free port; its latest report."""
+
+    def __init__(self):
+        probe = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        probe.bind(("127.0.0.1", 0))
+        self.port = probe.getsockname()[1]
+        probe.close()
+        self.proc = subprocess.Popen([sys.executable, __file__, "--client", str(self.port)],
+                                     stdout=subprocess.PIPE, text=True, bufsize=1)
+        assert self.proc.stdout.readline().strip() == "ready"
+        self.report = (0, 0, 0)
+        self.reports: list[tuple[float, int, int, int]] = []
+        threading.Thread(target=self._read, daemon=True).start()
+
+    def _read(self):
+        for line in self.proc.stdout:
+            t_ms, frames, lost = map(int, line.split())
+            self.report = (t_ms, frames, lost)
+            self.reports.append((time.perf_counter(), t_ms, frames, lost))
+
+    def sim_time_s(self) -> float:
+        return self.report[0] * 1e-3
+
+    def between(self, w0: float, w1: float) -> tuple[float, float]:
+        """(frames decoded per wall second, fraction lost) between two wall times."""
+        inside = [r for r in self.reports if w0 <= r[0] <= w1]
+        if len(inside) < 2:
+            return math.nan, math.nan
+        (a, _, f0, l0), (b, _, f1, l1) = inside[0], inside[-1]
+        frames, lost = f1 - f0, l1 - l0
+        return frames / (b - a), lost / max(frames + lost, 1)
+
+    def close(self):
+        self.proc.kill()
+        self.proc.wait()
+
+
+def lockstep_ratio(name: str, effects: str, pin: str, record: bool, clients: str = "none",
+                   clock: str = "auto", tlog: bool = False) -> tuple[float, list]:
+    """Simulated seconds per wall second from t = 5 s to 195 s of the paper flight; with
+    pymavlink clients, also each one's (frames per wall second, fraction lost)."""
+    sinks = [Client(), Client()] if clients == "pymavlink" else [Sink(), Sink()]
     with tempfile.TemporaryDirectory() as tmp:
         options = SitlOptions(airframe=name, speed="max", flight="paper", effects=effects,
-                              record=Path(tmp) / "t.csv" if record else None, log_dir=None,
+                              record=Path(tmp) / "t.csv" if record else None,
+                              log_dir=Path(tmp) if tlog else None,
                               hil_port=0, gcs_port=sinks[0].port, api_port=sinks[1].port,
-                              gcs_local_port=0, api_local_port=0, pin_cpu=pin)
+                              gcs_local_port=0, api_local_port=0, pin_cpu=pin, telemetry_clock=clock)
         try:
             with Sitl(options):
                 def reach(t_s: float) -> tuple[float, float]:
@@ -90,7 +171,8 @@ def lockstep_ratio(name: str, effects: str, pin: str, record: bool) -> float:
                         time.sleep(0.05)
                     return time.perf_counter(), s
                 (w0, s0), (w1, s1) = reach(5.0), reach(FLIGHT_S - 6)
-                return (s1 - s0) / (w1 - w0)
+                stats = [sink.between(w0, w1) for sink in sinks] if clients == "pymavlink" else []
+                return (s1 - s0) / (w1 - w0), stats
         finally:
             for sink in sinks:
                 sink.close()
@@ -145,12 +227,30 @@ def main() -> None:
     p.add_argument("--effects", default="none")
     p.add_argument("--pin-cpu", default="auto")
     p.add_argument("--record", action="store_true", help="the simulator also writes its --record CSV")
+    p.add_argument("--clients", choices=("none", "pymavlink"), default="none",
+                   help="none: the links are received only; pymavlink: a client decoding every frame on each")
+    p.add_argument("--telemetry-clock", choices=("sim", "wall", "auto"), default="auto")
+    p.add_argument("--tlog", action="store_true", help="the autopilot writes its .tlog too")
+    p.add_argument("--airframe", choices=("starmac", "hummingbird"), action="append",
+                   help="only this airframe (repeatable; default both)")
+    p.add_argument("--client", type=int, help=argparse.SUPPRESS)
     args = p.parse_args()
+    if args.client is not None:
+        client_main(args.client)
+        return
     print(f"two-process lockstep, paper flight, --speed max, effects {args.effects}, pin {args.pin_cpu}, "
-          f"record {'on' if args.record else 'off'}, two ground-station links read on this machine")
-    for name in ("starmac", "hummingbird"):
-        ratios = [lockstep_ratio(name, args.effects, args.pin_cpu, args.record) for _ in range(args.repeat)]
+          f"record {'on' if args.record else 'off'}, telemetry clock {args.telemetry_clock}, "
+          f"tlog {'on' if args.tlog else 'off'}, two ground-station links "
+          + ("each decoded by a pymavlink client" if args.clients == "pymavlink" else "read on this machine"))
+    for name in args.airframe or ("starmac", "hummingbird"):
+        runs = [lockstep_ratio(name, args.effects, args.pin_cpu, args.record, args.clients,
+                               args.telemetry_clock, args.tlog) for _ in range(args.repeat)]
+        ratios = [r for r, _ in runs]
         ratio = statistics.median(ratios)
+        for k, (_, stats) in enumerate(runs):
+            if stats:
+                print(f"  run {k + 1}: " + ", ".join(f"{link} client {fps:.0f} frames/s, {lost:.1%} lost"
+                                                   for link, (fps, lost) in zip(("GCS", "API"), stats)))
         Ts = load_airframe(name).control.Ts_s
         step_us = Ts * 1e6 / ratio
         parts = split(name, parse_effects(args.effects))
