@@ -5,8 +5,9 @@ simulator drives one control step (lockstep: the autopilot's clock *is* the
 simulation time in the datagram): the answer goes out first, always (a state the
 state source cannot trust in part still gets an answer), then the telemetry due at
 that time, queued per link and sent together when the loop turns. What the vehicle
-has for the simulator (injected failures, SIM_* parameters) goes out on the HIL link
-after the step or message that queued it. With
+has for the simulator (injected failures, SIM_* parameters, a reset) goes out on the HIL
+link after the step or message that queued it; the simulator's answer to a reset resets
+the vehicle (docs/sitl.md, Reset without restart). With
 ``busy_poll_s`` the simulator socket is polled between steps instead (the
 simulator on another core answers within microseconds at ``--speed max``), and
 the ground-station sockets are read and the queued telemetry sent every
