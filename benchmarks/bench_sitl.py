@@ -2,6 +2,8 @@
 
     .venv/bin/python benchmarks/bench_sitl.py [--repeat 3] [--effects all] [--pin-cpu auto|none|N|A,B]
                                               [--record] [--state-source ground-truth|estimator]
+                                              [--clients none|pymavlink]
+                                              [--telemetry-clock sim|wall|auto] [--tlog]
                                               [--airframe starmac|hummingbird]
 
 With ``--state-source ground-truth`` (the default here) flies the `paper` flight (201 s)
@@ -21,16 +23,26 @@ also ``Sensors.sample`` and the truth), the autopilot's MAVLink side (``FrameDec
 the datagram, ODOMETRY to VehicleState, or with the estimator ``EstimatorSource.step``
 on the HIL_SENSOR, ``FrameEncoder`` packing HIL_ACTUATOR_CONTROLS), control (controller + monitor),
 and the remainder (transport, scheduling, telemetry) by difference.
+
+``--clients pymavlink``: instead of receiving only, each of the two links (GCS and API) is
+read by a pymavlink client in a process of its own that decodes every frame (mavutil,
+sectorpilot dialect), as a Python ground station or test script would; the speed is taken
+from the API client's latest ATTITUDE, and each client's frames per wall second and the
+frames it lost (gaps in the link's MAVLink sequence: datagrams the kernel dropped because
+the client fell behind) are printed. ``--tlog``: the autopilot writes its .tlog too.
 """
 
 from __future__ import annotations
 
 import argparse
 import collections
+import math
 import socket
-import threading
 import statistics
+import subprocess
+import sys
 import tempfile
+import threading
 import time
 from pathlib import Path
 
@@ -38,14 +50,14 @@ import numpy as np
 
 from airframes import load_airframe
 from autopilot.core import FlightController, PositionSetpoint, VehicleState
+from autopilot.estimation import Estimator
 from autopilot.mavlink.dialect import mavlink as mav
 from autopilot.mavlink.translate import actuator_controls
-from autopilot.estimation import Estimator
-from autopilot.state_source import EstimatorSource, GroundTruthSource
-from mavkit.geo import PX4_SITL_HOME
 from autopilot.params import ParamStore
+from autopilot.state_source import EstimatorSource, GroundTruthSource
 from gcs_tools.launcher import Sitl, SitlOptions
 from mavkit.frames import FrameDecoder, FrameEncoder
+from mavkit.geo import PX4_SITL_HOME
 from sim import Simulator, parse_effects
 from sim.hil_messages import HilEncoder, clamp_controls, decode_datagram
 from sim.sensors import SensorParams, Sensors
@@ -85,6 +97,71 @@ class Sink:
         self.sock.close()
 
 
+CLIENT_REPORT_S = 0.1
+
+
+def client_main(port: int) -> None:
+    """``--client PORT`` (internal): a pymavlink ground station decoding every frame of a link;
+    every CLIENT_REPORT_S prints ``latest ATTITUDE time_boot_ms, frames decoded, frames lost``."""
+    from pymavlink import mavutil
+
+    from autopilot.mavlink.dialect import use_dialect
+    use_dialect(make_current=False)
+    conn = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}", source_system=255, dialect="sectorpilot")
+    t_ms, frames, last = 0, 0, time.monotonic()
+    print("ready", flush=True)
+    while True:
+        msg = conn.recv_msg()
+        if msg is None:
+            conn.select(0.05)
+        else:
+            frames += 1
+            if msg.get_type() == "ATTITUDE":
+                t_ms = msg.time_boot_ms
+        now = time.monotonic()
+        if now - last >= CLIENT_REPORT_S:
+            last = now
+            print(t_ms, frames, conn.mav_loss, flush=True)
+
+
+class Client:
+    """A ``client_main`` process on a free port; its latest report."""
+
+    def __init__(self):
+        probe = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        probe.bind(("127.0.0.1", 0))
+        self.port = probe.getsockname()[1]
+        probe.close()
+        self.proc = subprocess.Popen([sys.executable, __file__, "--client", str(self.port)],
+                                     stdout=subprocess.PIPE, text=True, bufsize=1)
+        assert self.proc.stdout.readline().strip() == "ready"
+        self.report = (0, 0, 0)
+        self.reports: list[tuple[float, int, int, int]] = []
+        threading.Thread(target=self._read, daemon=True).start()
+
+    def _read(self):
+        for line in self.proc.stdout:
+            t_ms, frames, lost = map(int, line.split())
+            self.report = (t_ms, frames, lost)
+            self.reports.append((time.perf_counter(), t_ms, frames, lost))
+
+    def sim_time_s(self) -> float:
+        return self.report[0] * 1e-3
+
+    def between(self, w0: float, w1: float) -> tuple[float, float]:
+        """(frames decoded per wall second, fraction lost) between two wall times."""
+        inside = [r for r in self.reports if w0 <= r[0] <= w1]
+        if len(inside) < 2:
+            return math.nan, math.nan
+        (a, _, f0, l0), (b, _, f1, l1) = inside[0], inside[-1]
+        frames, lost = f1 - f0, l1 - l0
+        return frames / (b - a), lost / max(frames + lost, 1)
+
+    def close(self):
+        self.proc.kill()
+        self.proc.wait()
+
+
 def rss_mb(pid: int) -> float:
     """Resident memory of a process, MB (VmRSS of /proc)."""
     for line in Path(f"/proc/{pid}/status").read_text().splitlines():
@@ -94,17 +171,20 @@ def rss_mb(pid: int) -> float:
 
 
 def lockstep_ratio(name: str, effects: str, pin: str, record: bool,
-                   source: str = "ground-truth") -> tuple[float, float]:
-    """(simulated seconds per wall second over 190 s of flight, the autopilot's RSS in MB)."""
-    sinks = [Sink(), Sink()]
+                   source: str = "ground-truth", clients: str = "none", clock: str = "auto",
+                   tlog: bool = False) -> tuple[float, float, list]:
+    """(simulated seconds per wall second over 190 s of flight, the autopilot's RSS in MB,
+    with pymavlink clients each one's (frames per wall second, fraction lost))."""
+    sinks = [Client(), Client()] if clients == "pymavlink" else [Sink(), Sink()]
     estimator = source == "estimator"
     with tempfile.TemporaryDirectory() as tmp:
         options = SitlOptions(airframe=name, speed="max", flight=None if estimator else "paper",
                               effects=effects, state_source=source,
                               sensors="realistic" if estimator else "measured",
-                              record=Path(tmp) / "t.csv" if record else None, log_dir=None,
+                              record=Path(tmp) / "t.csv" if record else None,
+                              log_dir=Path(tmp) if tlog else None,
                               hil_port=0, gcs_port=sinks[0].port, api_port=sinks[1].port,
-                              gcs_local_port=0, api_local_port=0, pin_cpu=pin)
+                              gcs_local_port=0, api_local_port=0, pin_cpu=pin, telemetry_clock=clock)
         runner = Sitl(options)
         try:
             with runner as ep:
@@ -115,14 +195,17 @@ def lockstep_ratio(name: str, effects: str, pin: str, record: bool,
                 start_s = 0.0
                 if estimator:                   # ready (aligned): take off to 5 m, then Hold
                     client = mav.MAVLink(None, srcSystem=255, srcComponent=190)
-                    for msg in (mav.MAVLink_command_long_message(1, 1, mav.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0,
-                                                                 float("nan"), float("nan"), float("nan"), 5.0),
-                                mav.MAVLink_command_long_message(1, 1, mav.MAV_CMD_COMPONENT_ARM_DISARM, 0,
-                                                                 1, 0, 0, 0, 0, 0, 0)):
-                        sinks[0].sock.sendto(msg.pack(client), ep.gcs_local)
+                    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as sock:
+                        for msg in (mav.MAVLink_command_long_message(
+                                        1, 1, mav.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, float("nan"),
+                                        float("nan"), float("nan"), 5.0),
+                                    mav.MAVLink_command_long_message(
+                                        1, 1, mav.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, 0, 0, 0, 0, 0, 0)):
+                            sock.sendto(msg.pack(client), ep.gcs_local)
                     start_s = reach(0.0)[1]
                 (w0, s0), (w1, s1) = reach(start_s + 5.0), reach(start_s + FLIGHT_S - 6)
-                return (s1 - s0) / (w1 - w0), rss_mb(runner.autopilot.proc.pid)
+                stats = [sink.between(w0, w1) for sink in sinks] if clients == "pymavlink" else []
+                return (s1 - s0) / (w1 - w0), rss_mb(runner.autopilot.proc.pid), stats
         finally:
             for sink in sinks:
                 sink.close()
@@ -193,17 +276,33 @@ def main() -> None:
     p.add_argument("--pin-cpu", default="auto")
     p.add_argument("--record", action="store_true", help="the simulator also writes its --record CSV")
     p.add_argument("--state-source", choices=("ground-truth", "estimator"), default="ground-truth")
-    p.add_argument("--airframe", choices=("starmac", "hummingbird"), action="append")
+    p.add_argument("--clients", choices=("none", "pymavlink"), default="none",
+                   help="none: the links are received only; pymavlink: a client decoding every frame on each")
+    p.add_argument("--telemetry-clock", choices=("sim", "wall", "auto"), default="auto")
+    p.add_argument("--tlog", action="store_true", help="the autopilot writes its .tlog too")
+    p.add_argument("--airframe", choices=("starmac", "hummingbird"), action="append",
+                   help="only this airframe (repeatable; default both)")
+    p.add_argument("--client", type=int, help=argparse.SUPPRESS)
     args = p.parse_args()
+    if args.client is not None:
+        client_main(args.client)
+        return
     flown = "takeoff and hover on the estimate" if args.state_source == "estimator" else "paper flight"
     print(f"two-process lockstep, {flown}, --speed max, effects {args.effects}, pin {args.pin_cpu}, "
-          f"record {'on' if args.record else 'off'}, two ground-station links read on this machine")
+          f"record {'on' if args.record else 'off'}, telemetry clock {args.telemetry_clock}, "
+          f"tlog {'on' if args.tlog else 'off'}, two ground-station links "
+          + ("each decoded by a pymavlink client" if args.clients == "pymavlink" else "read on this machine"))
     for name in args.airframe or ("starmac", "hummingbird"):
-        runs = [lockstep_ratio(name, args.effects, args.pin_cpu, args.record, args.state_source)
+        runs = [lockstep_ratio(name, args.effects, args.pin_cpu, args.record, args.state_source,
+                               args.clients, args.telemetry_clock, args.tlog)
                 for _ in range(args.repeat)]
-        ratios = [r for r, _ in runs]
+        ratios = [r for r, _, _ in runs]
         ratio = statistics.median(ratios)
-        print(f"{name:12s} autopilot RSS {statistics.median(m for _, m in runs):.0f} MB")
+        print(f"{name:12s} autopilot RSS {statistics.median(m for _, m, _ in runs):.0f} MB")
+        for k, (_, _, stats) in enumerate(runs):
+            if stats:
+                print(f"  run {k + 1}: " + ", ".join(f"{link} client {fps:.0f} frames/s, {lost:.1%} lost"
+                                                   for link, (fps, lost) in zip(("GCS", "API"), stats)))
         Ts = load_airframe(name).control.Ts_s
         step_us = Ts * 1e6 / ratio
         parts = split(name, parse_effects(args.effects), args.state_source)

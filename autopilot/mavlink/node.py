@@ -5,8 +5,9 @@ simulator drives one control step (lockstep: the autopilot's clock *is* the
 simulation time in the datagram): the answer goes out first, always (a state the
 state source cannot trust in part still gets an answer), then the telemetry due at
 that time, queued per link and sent together when the loop turns. What the vehicle
-has for the simulator (injected failures, SIM_* parameters) goes out on the HIL link
-after the step or message that queued it. With
+has for the simulator (injected failures, SIM_* parameters, a reset) goes out on the HIL
+link after the step or message that queued it; the simulator's answer to a reset resets
+the vehicle (docs/sitl.md, Reset without restart). With
 ``busy_poll_s`` the simulator socket is polled between steps instead (the
 simulator on another core answers within microseconds at ``--speed max``), and
 the ground-station sockets are read and the queued telemetry sent every
@@ -17,6 +18,7 @@ meanwhile, and to flush the log.
 
 from __future__ import annotations
 
+import math
 import select
 import socket
 import time
@@ -27,6 +29,7 @@ from pathlib import Path
 from mavkit import sim_params
 from mavkit.frames import FrameDecoder, FrameEncoder
 from mavkit.geo import PX4_SITL_HOME
+from mavkit.reset import MAV_CMD_SECTORPILOT_RESET, ResetPose
 
 from ..commander import Failure
 from ..commander.failures import UNIT_MAVLINK_SIGNAL
@@ -50,6 +53,9 @@ SENSOR_TIMEOUT_S = 1.0
 FALLBACK_PERIOD_S = 1.0
 ESTIMATOR_EVENTS_PERIOD_US = 500_000
 """How often (simulation time) the estimator's status is looked at for STATUSTEXT news."""
+RESET_RESEND_S = 0.5
+"""Wall time after which a reset the simulator has not answered is sent to it again (the
+HIL link is UDP; a repeated reset at the same pose changes nothing more)."""
 GCS_POLL_S = 0.005
 """While busy polling the simulator: wall time between looks at the ground-station sockets
 and sends of the queued telemetry (in full datagrams meanwhile). Each datagram wakes a
@@ -72,6 +78,7 @@ class NodeConfig:
     busy_poll_s: float = 0.0                             # poll the simulator socket this long before select
     signing_key: Path | None = None                      # key file (docs/security.md)
     signing: dict[str, str] = field(default_factory=dict)   # link name -> require | accept | off (default)
+    telemetry_clock: str = "sim"                         # sim | wall | auto (docs/sitl.md, Telemetry clock)
 
     @property
     def autopilot_type(self) -> int:
@@ -105,6 +112,12 @@ class HilLink:
         self.send(mav.MAVLink_command_long_message(SIM_SYSID, SIM_COMPID, mav.MAV_CMD_INJECT_FAILURE, 0,
                                                    failure.unit, failure.type, failure.instance,
                                                    0, 0, 0, 0))
+
+    def send_reset(self, pose: ResetPose) -> None:
+        """MAV_CMD_SECTORPILOT_RESET to the simulator (docs/hil-link.md, Reset); yaw in degrees."""
+        self.send(mav.MAVLink_command_long_message(SIM_SYSID, SIM_COMPID, MAV_CMD_SECTORPILOT_RESET, 0,
+                                                   pose.north_m, pose.east_m, pose.down_m,
+                                                   math.degrees(pose.yaw_rad), 0, 0, 0))
 
     def send_param(self, name: str, value: float | int) -> None:
         """PARAM_SET of a simulator parameter, target 0/0, its value as the simulator reads
@@ -163,12 +176,15 @@ class AutopilotNode:
             for name, local, remote in config.links]
         self.packer = mav.MAVLink(None, srcSystem=config.sysid, srcComponent=config.compid)
         self.truth = None           # the simulator's latest HIL_STATE_QUATERNION: the true state
+        # what goes to the .tlog alone (held back by the wall cap, or logged unasked: the truth
+        # and the estimate) has a sequence of its own, so that the links' sequence has no gaps
+        # (clients count gaps as lost frames)
+        self.log_packer = mav.MAVLink(None, srcSystem=config.sysid, srcComponent=config.compid)
         self.telemetry = VehicleTelemetry(vehicle, config.autopilot_type, self.hil.decoder.latest,
                                           logging=config.log_dir is not None,
                                           truth=lambda: self.truth)
         self.scheduler = self._scheduler()
         self.log_scheduler = self._log_scheduler()
-        self._log_packer = mav.MAVLink(None, srcSystem=config.sysid, srcComponent=config.compid)
         self.source = GroundTruthSource()
         self.estimate_source = EstimatorSource(lambda: vehicle.estimator, config.home)
         self._sensor_frames = self._gps_frames = 0
@@ -195,10 +211,11 @@ class AutopilotNode:
         self._Tmax_N = vehicle.config.Tmax_N
         self._battery_frames = 0
         self._failsafe_version = 0
+        self._reset_sent_wall: float | None = None
 
     def _scheduler(self) -> Scheduler:
         builders = self.telemetry.builders()
-        s = Scheduler()
+        s = Scheduler(self.config.telemetry_clock, log_capped=self.config.log_dir is not None)
         for name, rate_hz in self.config.telemetry_rates_hz.items():
             s.add(name, rate_hz, builders[name])
         s.add("SECTOR_STABILITY_STATUS", self.vehicle.params.by_target("sector_rate_hz"), builders[
@@ -219,6 +236,13 @@ class AutopilotNode:
     def _param_changed(self, name: str, value) -> None:
         self.vehicle.on_param_change(name, value)
         if name == "SEC_RATE_HZ":
+            stream = self.scheduler.streams["SECTOR_STABILITY_STATUS"]
+            stream.default_us = stream.interval_us = int(round(1e6 / value)) if value > 0 else 0
+
+    def _param_changed_by_reset(self, name: str) -> None:
+        """A parameter the reset put back (the vehicle has it in force already)."""
+        if name == "SEC_RATE_HZ":
+            value = self.vehicle.params.get(name)
             stream = self.scheduler.streams["SECTOR_STABILITY_STATUS"]
             stream.default_us = stream.interval_us = int(round(1e6 / value)) if value > 0 else 0
 
@@ -255,17 +279,25 @@ class AutopilotNode:
                 self.tlog.write(self._timestamp_us(), frame)
 
     def _log_only(self, messages: list) -> None:
-        """Write to the .tlog alone (own sequence numbers, so the links' stay gapless) what a
-        link stream of the same message does not already carry at least as often."""
-        streams, logged = self.scheduler.streams, self.log_scheduler.streams
+        """Streamed messages the wall cap held back: to the .tlog only (full simulation-time
+        rates in the log), unless the links are silenced (MAVLINK_SIGNAL OFF)."""
+        if self.tlog is None or self.vehicle.mavlink_signal_lost:
+            return
+        packer, stamp = self.log_packer, self._timestamp_us()
         for msg in messages:
-            name = msg.get_type()
-            stream = streams.get(name)
-            if stream is not None and 0 < stream.interval_us <= logged[name].interval_us:
-                continue
-            frame = msg.pack(self._log_packer)
-            self._log_packer.seq = (self._log_packer.seq + 1) & 0xFF
-            self.tlog.write(self._timestamp_us(), frame)
+            self.tlog.write(stamp, msg.pack(packer))
+            packer.seq = (packer.seq + 1) & 0xFF
+
+    def _log_unasked(self, messages: list) -> None:
+        """Write to the .tlog alone what the log records unasked (LOG_RATES_HZ: the truth and
+        the estimate), unless a link stream of the same message already carries it as often."""
+        streams, logged = self.scheduler.streams, self.log_scheduler.streams
+        kept = []
+        for msg in messages:
+            stream = streams.get(msg.get_type())
+            if stream is None or not 0 < stream.interval_us <= logged[msg.get_type()].interval_us:
+                kept.append(msg)
+        self._log_only(kept)
 
     def _send_events(self) -> None:
         """STATUSTEXT for the vehicle's events; the navigator's events as the messages that
@@ -312,6 +344,8 @@ class AutopilotNode:
                 hsq = msg
             elif kind == "COMMAND_ACK" and msg.command == mav.MAV_CMD_INJECT_FAILURE and msg.result:
                 self.vehicle.refuse(f"Simulator refused the failure injection (MAV_RESULT {msg.result})")
+            elif kind == "COMMAND_ACK" and msg.command == MAV_CMD_SECTORPILOT_RESET:
+                self._reset_answered(msg.result)     # before this datagram's step: at the new pose
         if hsq is not None:
             self.truth = hsq
         decoder = self.hil.decoder
@@ -329,6 +363,23 @@ class AutopilotNode:
             self._control_step(odometry.time_usec, self.source.from_odometry(odometry))
         elif hsq is not None:
             self._control_step(hsq.time_usec, self.source.from_hil_state_quaternion(hsq, self.config.home))
+
+    def _reset_answered(self, result: int) -> None:
+        """The simulator's answer to a reset: the vehicle resets (:meth:`Vehicle.reset`), every
+        stream is sent afresh at the next step, the requesters get their final ACK."""
+        if self.vehicle.reset_pending is None:
+            return                              # the answer to a re-send
+        self._reset_sent_wall = None
+        if result == mav.MAV_RESULT_ACCEPTED:
+            changed = self.vehicle.reset()
+            for name in changed:                # restored parameters: in force, and announced
+                self._param_changed_by_reset(name)
+            self.scheduler.restore_defaults()   # every stream at its boot rate, sent afresh
+            self.send([self.handlers.params.param_value(name) for name in changed])
+        else:
+            self.vehicle.reset_failed(result)
+        self.send(self.handlers.reset_done(result))
+        self._send_events()
 
     def _control_step(self, time_us: int, estimate) -> None:
         """One lockstep step; always answered, whatever the state source could trust."""
@@ -361,9 +412,12 @@ class AutopilotNode:
         if self.vehicle.uses_estimator and time_us >= self._estimator_events_us:
             self._estimator_events_us = time_us + ESTIMATOR_EVENTS_PERIOD_US
             self.vehicle.events += self.vehicle.estimator_events.update(self.vehicle.estimator.status())
-        self.send(self.scheduler.due(time_us))
+        send, logged = self.scheduler.due_split(time_us)
+        self.send(send)
+        if logged:
+            self._log_only(logged)
         if self.tlog:
-            self._log_only(self.log_scheduler.due(time_us))
+            self._log_unasked(self.log_scheduler.due(time_us))
         version = self.vehicle.commander.version
         if version != self._failsafe_version:
             self._failsafe_version = version
@@ -377,6 +431,9 @@ class AutopilotNode:
         for item in self.vehicle.take_world_messages():
             if isinstance(item, Failure):
                 self.hil.send_failure(item)
+            elif isinstance(item, ResetPose):
+                self.hil.send_reset(item)
+                self._reset_sent_wall = time.monotonic()
             else:
                 self.hil.send_param(*item)
 
@@ -407,6 +464,10 @@ class AutopilotNode:
                 self.hil.heartbeat()
                 self.send(self.telemetry.heartbeat() + self.telemetry.sys_status())
             self._send_events()
+        pending = self.vehicle.reset_pending
+        if pending is not None and self._reset_sent_wall is not None and now - self._reset_sent_wall >= RESET_RESEND_S:
+            self.hil.send_reset(pending)
+            self._reset_sent_wall = now
         self.send(self.handlers.poll())
         self.signing.tick(now)
         self.send(self.signing.report(now, self.telemetry.time_boot_ms))
