@@ -1,9 +1,11 @@
 """``python -m autopilot``: the sectorpilot vehicle process.
 
 Talks lockstep HIL to the simulator (``python -m sim``) and MAVLink 2 to ground
-stations: by default, like PX4 SITL, it sends to UDP 14550 (QGroundControl) and
-14540 (MAVSDK and other API clients) from local ports 18570 and 14580, each
-plus the instance number.
+stations: by default, like PX4 SITL, it sends to UDP 14550 (QGroundControl, the
+same port for every instance) from local port 18570 + I and to 14540 + I (MAVSDK
+and other API clients) from 14580 + I, I the instance number (``mavkit.ports``).
+``--count N`` hosts the autopilots of instances I..I+N-1 in this one process, each
+with its own system id, ports and simulator link (``autopilot.mavlink.fleet``).
 """
 
 from __future__ import annotations
@@ -64,17 +66,26 @@ def assignment(text: str) -> tuple[str, float]:
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="python -m autopilot", description=__doc__.split("\n\n")[0])
     p.add_argument("--airframe", default="starmac", help="starmac, hummingbird or a TOML file")
-    p.add_argument("--instance", type=int, default=0, help="added to every default port and to the system id")
-    p.add_argument("--hil", type=address, help="simulator HOST:PORT (default 127.0.0.1:4560+instance)")
-    p.add_argument("--gcs-port", type=int, help="GCS remote UDP port (default 14550+instance)")
-    p.add_argument("--gcs-local-port", type=int, help="GCS link local port (default 18570+instance)")
-    p.add_argument("--api-port", type=int, help="API remote UDP port (default 14540+instance)")
-    p.add_argument("--api-local-port", type=int, help="API link local port (default 14580+instance)")
+    p.add_argument("--instance", type=int, default=0,
+                   help="PX4's instance: system id 1+I, ports as PX4 SITL (the first of --count)")
+    p.add_argument("--count", type=int, default=1, metavar="N",
+                   help="host the autopilots of instances I..I+N-1 in this process (default 1)")
+    p.add_argument("--hil", type=address, action="append", default=[], metavar="HOST:PORT",
+                   help="simulator HOST:PORT (default 127.0.0.1:4560+instance); with --count, "
+                        "once per vehicle")
+    p.add_argument("--gcs-port", type=int, help="GCS remote UDP port, shared (default 14550)")
+    p.add_argument("--gcs-local-port", type=int,
+                   help="GCS link local port (default 18570+instance; with --count the first, +1 each)")
+    p.add_argument("--api-port", type=int,
+                   help="API remote UDP port (default 14540+instance; with --count the first, +1 each)")
+    p.add_argument("--api-local-port", type=int,
+                   help="API link local port (default 14580+instance; with --count the first, +1 each)")
     p.add_argument("--link", type=address, action="append", default=[], metavar="HOST:PORT",
                    help="an extra ground station to send to (repeatable)")
     p.add_argument("--sysid", type=int, help="MAVLink system id (default 1+instance)")
     p.add_argument("--compid", type=int, default=1, help="MAVLink component id (default 1)")
-    p.add_argument("--home", type=home, default=PX4_SITL_HOME, help="LAT,LON,ALT of the local origin")
+    p.add_argument("--home", type=home, action="append", default=[], metavar="LAT,LON,ALT",
+                   help="the local origin (default PX4's); with --count once for all or once per vehicle")
     p.add_argument("--autopilot", choices=("px4", "generic"), default="px4",
                    help="identity announced in HEARTBEAT (default px4, what MAVSDK and QGC expect)")
     p.add_argument("--log-dir", type=Path, help="write a .tlog of the ground-station links here")
@@ -128,64 +139,79 @@ def signing_policies(args) -> dict[str, str]:
     return policies
 
 
-def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
-    from .flights import FlightError, load_flight
+class _Usage(Exception):
+    """Bad input: one line on stderr, exit status 2."""
+
+
+def _fleet_ports(args):
+    """Each vehicle's ports (mavkit.ports), checked: no two equal, instances in range."""
+    from mavkit.ports import check_fleet
+    if args.count < 1:
+        raise _Usage(f"--count must be at least 1, got {args.count}")
+    if args.count > 1 and args.sysid is not None:
+        raise _Usage("--sysid names one vehicle: with --count each has 1 + its instance")
+    if args.count > 1 and args.signing_key is not None:
+        raise _Usage("--signing-key is one vehicle's key (docs/security.md: one key file per "
+                     "vehicle): sign a fleet's vehicles one process each")
+    for option, values in (("--hil", args.hil), ("--home", args.home)):
+        if len(values) > 1 and len(values) != args.count:
+            raise _Usage(f"{option} given {len(values)} times for {args.count} vehicles "
+                         "(give it once, or once per vehicle)")
+    try:
+        return check_fleet(args.instance, args.count, hil=None, gcs_remote=args.gcs_port,
+                           gcs_local=args.gcs_local_port, api_remote=args.api_port,
+                           api_local=args.api_local_port)
+    except ValueError as exc:
+        raise _Usage(str(exc)) from None
+
+
+def _build_node(args, airframe, flight, ports, k: int):
+    """The k-th vehicle's node (its own params, vehicle, links, simulator link)."""
     from .mavlink.node import AutopilotNode, NodeConfig
-    from .mavlink.signing import SigningError, fingerprint, is_loopback
+    from .mavlink.signing import SigningError, is_loopback
     from .params import ParamError, ParamStore
     from .vehicle import Vehicle
 
-    i = args.instance
-    try:
-        airframe = load_airframe(args.airframe)
-        flight = load_flight(args.flight) if args.flight else None
-    except (AirframeError, FlightError) as exc:
-        print(f"autopilot: error: {exc}", file=sys.stderr)
-        return 2
     params = ParamStore(airframe)
     try:
         for name, value in args.param:
             params.set(name, value)
     except ParamError as exc:
-        print(f"autopilot: error: --param: {exc}", file=sys.stderr)
-        return 2
-    sysid = args.sysid if args.sysid is not None else 1 + i
+        raise _Usage(f"--param: {exc}") from None
+    i = ports.instance
+    sysid = args.sysid if args.sysid is not None else ports.sysid
     if not 1 <= sysid <= 255 or not 1 <= args.compid <= 255:
-        print("autopilot: error: --sysid and --compid must be in 1..255", file=sys.stderr)
-        return 2
-    pick = lambda value, default: default if value is None else value  # noqa: E731
+        raise _Usage("--sysid and --compid must be in 1..255")
     bind = args.bind or "127.0.0.1"
     gcs_bind, api_bind = args.gcs_bind or bind, args.api_bind or bind
     links = [
-        ("gcs", (gcs_bind, pick(args.gcs_local_port, 18570 + i)), ("127.0.0.1", pick(args.gcs_port, 14550 + i))),
-        ("api", (api_bind, pick(args.api_local_port, 14580 + i)), ("127.0.0.1", pick(args.api_port, 14540 + i))),
+        ("gcs", (gcs_bind, ports.gcs_local), ("127.0.0.1", ports.gcs_remote)),
+        ("api", (api_bind, ports.api_local), ("127.0.0.1", ports.api_remote)),
     ] + [(f"extra{n}", (bind, 0), remote) for n, remote in enumerate(args.link)]
     for name, (bind, _), (host, port) in links:
         if is_loopback(bind) and not is_loopback(host):
-            print(f"autopilot: error: link {name} sends to {host}:{port}, another machine, but is "
-                  f"bound to {bind}: give --bind 0.0.0.0 (or this machine's address on that "
-                  "network)", file=sys.stderr)
-            return 2
-    config = NodeConfig(hil_address=args.hil or ("127.0.0.1", 4560 + i), links=links, sysid=sysid,
-                        compid=args.compid, home=args.home, log_dir=args.log_dir, instance=i,
+            raise _Usage(f"link {name} sends to {host}:{port}, another machine, but is bound to "
+                         f"{bind}: give --bind 0.0.0.0 (or this machine's address on that network)")
+    hil = args.hil[k if len(args.hil) > 1 else 0] if args.hil else ("127.0.0.1", ports.hil)
+    home_lla = args.home[k if len(args.home) > 1 else 0] if args.home else PX4_SITL_HOME
+    config = NodeConfig(hil_address=hil, links=links, sysid=sysid,
+                        compid=args.compid, home=home_lla, log_dir=args.log_dir, instance=i,
                         identity=args.autopilot, busy_poll_s=args.busy_poll_us * 1e-6,
                         signing_key=args.signing_key, signing=signing_policies(args))
     try:
-        node = AutopilotNode(Vehicle(params, flight, sysid, args.home), config)
+        return AutopilotNode(Vehicle(params, flight, sysid, home_lla), config)
     except SigningError as exc:
-        print(f"autopilot: error: {exc}", file=sys.stderr)
-        return 2
+        raise _Usage(str(exc)) from None
     except OSError as exc:
-        print(f"autopilot: error: cannot open links: {exc}", file=sys.stderr)
-        return 2
+        raise _Usage(f"cannot open links: {exc}") from None
 
-    def stop(signum, frame):
-        node.running = False
-    signal.signal(signal.SIGTERM, stop)
-    signal.signal(signal.SIGINT, stop)
 
-    print(f"autopilot: {airframe.name}, system {sysid}, simulator at {config.hil_address[0]}:"
+def _announce(node, airframe) -> None:
+    """The node's lines for the launcher and for people (one vehicle's block)."""
+    from .mavlink.signing import fingerprint
+
+    config = node.config
+    print(f"autopilot: {airframe.name}, system {config.sysid}, simulator at {config.hil_address[0]}:"
           f"{config.hil_address[1]}", flush=True)
     if node.signing.key_path is not None:
         key = node.signing.key
@@ -205,7 +231,41 @@ def main(argv: list[str] | None = None) -> int:
                   "127.0.0.1)", flush=True)
     if node.tlog_path:
         print(f"autopilot: log {node.tlog_path}", flush=True)
-    node.run()
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    from .flights import FlightError, load_flight
+
+    try:
+        airframe = load_airframe(args.airframe)
+        flight = load_flight(args.flight) if args.flight else None
+    except (AirframeError, FlightError) as exc:
+        print(f"autopilot: error: {exc}", file=sys.stderr)
+        return 2
+    nodes = []
+    try:
+        for k, ports in enumerate(_fleet_ports(args)):
+            nodes.append(_build_node(args, airframe, flight, ports, k))
+    except _Usage as exc:
+        for node in nodes:
+            node.close()
+        print(f"autopilot: error: {exc}", file=sys.stderr)
+        return 2
+
+    if len(nodes) == 1:
+        runner = nodes[0]
+    else:
+        from .mavlink.fleet import NodeFleet
+        runner = NodeFleet(nodes)
+
+    def stop(signum, frame):
+        runner.running = False
+    signal.signal(signal.SIGTERM, stop)
+    signal.signal(signal.SIGINT, stop)
+    for node in nodes:
+        _announce(node, airframe)
+    runner.run()
     return 0
 
 

@@ -1,9 +1,13 @@
 """Start, watch and stop the two SITL processes (``python -m sim`` and ``python -m autopilot``).
 
 Used by ``sectorpilot sitl`` and by the ``sitl`` test fixture. Ports follow PX4
-SITL: the simulator on 4560, the vehicle sending to 14550 (ground station) and
-14540 (API clients) from 18570 and 14580; instance I adds I to each. Any port
-can be given explicitly (0 = let the system pick, for the local ones).
+SITL's multi-vehicle set-up (``mavkit.ports``): instance I's simulator on 4560 + I, the
+vehicle sending to 14550 (the ground station, shared by every instance) from 18570 + I
+and to 14540 + I (API clients) from 14580 + I. Any port can be given explicitly (0 =
+let the system pick, for the local ones). ``count > 1`` starts a fleet: one
+``python -m sim --count N`` and one ``python -m autopilot --count N`` host the N
+vehicles' simulators and autopilots, instances I..I+N-1 (explicit ports are the first
+vehicle's and go up by one per vehicle; the ground-station port is shared).
 """
 
 from __future__ import annotations
@@ -19,7 +23,8 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from mavkit.geo import PX4_SITL_HOME
+from mavkit.geo import PX4_SITL_HOME, ned_to_geodetic
+from mavkit.ports import check_fleet
 
 DEFAULT_HOME = ",".join(map(str, PX4_SITL_HOME))
 """``--home`` of both processes by default: PX4 SITL's home, as ``LAT,LON,ALT``."""
@@ -67,9 +72,42 @@ class SitlOptions:
     gcs_signing: str | None = None                      # require | accept | off (autopilot defaults)
     api_signing: str | None = None
     link_signing: str | None = None
+    count: int = 1                                      # vehicles: instances instance..instance+count-1
+    homes: list[str] | None = None                      # one LAT,LON,ALT per vehicle (default: home)
 
-    def port(self, explicit: int | None, base: int) -> int:
-        return base + self.instance if explicit is None else explicit
+    def vehicle_ports(self):
+        """Each vehicle's ports (mavkit.ports.VehiclePorts); ValueError if two meet."""
+        return check_fleet(self.instance, self.count, hil=self.hil_port, gcs_remote=self.gcs_port,
+                           gcs_local=self.gcs_local_port, api_remote=self.api_port,
+                           api_local=self.api_local_port)
+
+    def vehicle_homes(self) -> list[str]:
+        if self.homes is None:
+            return [self.home] * self.count
+        if len(self.homes) != self.count:
+            raise ValueError(f"{len(self.homes)} homes for {self.count} vehicles")
+        return list(self.homes)
+
+    def vehicle_record(self, k: int) -> Path | None:
+        """The simulator's CSV of vehicle k: ``record`` alone, else ``STEM-iI.SUFFIX``."""
+        if self.record is None or self.count == 1:
+            return self.record
+        path = Path(self.record)
+        return path.with_name(f"{path.stem}-i{self.instance + k}{path.suffix}")
+
+
+def grid_homes(home: str, count: int, spacing_m: float) -> list[str]:
+    """``count`` homes on a square grid north and east of ``home`` (``LAT,LON,ALT``),
+    ``spacing_m`` apart, row by row (vehicle k at row k // n, column k % n, n = ceil(sqrt
+    count)), as ``LAT,LON,ALT`` strings."""
+    lat, lon, alt = (float(v) for v in home.split(","))
+    columns = max(1, int(__import__("math").ceil(count ** 0.5)))
+    homes = []
+    for k in range(count):
+        north, east = (k // columns) * spacing_m, (k % columns) * spacing_m
+        la, lo, al = ned_to_geodetic(north, east, 0.0, (lat, lon, alt))
+        homes.append(f"{la:.7f},{lo:.7f},{al:g}")
+    return homes
 
 
 @dataclass
@@ -104,7 +142,8 @@ class _Child:
         self.lines: queue.Queue[str] = queue.Queue()
         self.tail: list[str] = []
         self._echo = echo
-        threading.Thread(target=self._pump, daemon=True).start()
+        self._pump_thread = threading.Thread(target=self._pump, daemon=True)
+        self._pump_thread.start()
 
     def _pump(self) -> None:
         for line in self.proc.stdout:
@@ -137,6 +176,16 @@ class _Child:
             except subprocess.TimeoutExpired:
                 self.proc.kill()
                 self.proc.wait()
+        self._pump_thread.join(2.0)         # its last lines (the simulator's counters) read
+
+    def drain(self) -> list[str]:
+        """Every line not yet taken by :meth:`wait_for`."""
+        lines = []
+        while True:
+            try:
+                lines.append(self.lines.get_nowait())
+            except queue.Empty:
+                return lines
 
 
 BUSY_POLL_US = 1000
@@ -198,7 +247,11 @@ def _has_taskset() -> bool:
 
 
 class Sitl:
-    """Both processes; ``start()`` returns when the vehicle's links are up."""
+    """Both processes; ``start()`` returns when the vehicle's links are up.
+
+    With ``options.count > 1`` the two processes host the whole fleet; ``start()``
+    returns the first vehicle's endpoints and :attr:`fleet` holds every vehicle's.
+    """
 
     def __init__(self, options: SitlOptions, echo: bool = False):
         self.options = options
@@ -206,14 +259,21 @@ class Sitl:
         self.sim: _Child | None = None
         self.autopilot: _Child | None = None
         self.endpoints: Endpoints | None = None
+        self.fleet: list[Endpoints] = []
 
     def start(self) -> Endpoints:
         o = self.options
+        ports = o.vehicle_ports()
+        homes = o.vehicle_homes()
+        fleet = o.count > 1
         sim_prefix, ap_prefix, placement_args = _placement(o)
         sim_argv = [*sim_prefix, sys.executable, "-m", "sim", *placement_args, "--airframe", o.airframe,
-                    "--hil-port", str(o.port(o.hil_port, 4560)), "--speed", o.speed,
-                    "--effects", o.effects, "--seed", str(o.seed), "--home", o.home,
+                    "--hil-port", str(ports[0].hil), "--speed", o.speed,
+                    "--effects", o.effects, "--seed", str(o.seed),
                     "--state-message", o.state_message]
+        sim_argv += [a for home in (homes if fleet else homes[:1]) for a in ("--home", home)]
+        if fleet:
+            sim_argv += ["--count", str(o.count)]
         start_ned, hovering = o.start_ned, o.start_hovering
         if o.flight:
             from autopilot.flights import load_flight
@@ -226,19 +286,22 @@ class Sitl:
         if hovering:
             sim_argv.append("--start-hovering")
         if o.record:
-            sim_argv += ["--record", str(o.record)]
+            sim_argv += [a for k in range(o.count) for a in ("--record", str(o.vehicle_record(k)))]
         sim_argv += [a for spec in o.fail for a in ("--fail", spec)]
         sim_argv += [a for value in o.sim_params for a in ("--param", value)]
         try:
             self.sim = _Child("simulator", sim_argv, self.echo)
-            hil_port = int(self.sim.wait_for(r"sim: listening on udp [\d.]+:(\d+)", READY_TIMEOUT_S).group(1))
+            hil_ports = [int(self.sim.wait_for(r"sim: listening on udp [\d.]+:(\d+)", READY_TIMEOUT_S).group(1))
+                         for _ in range(o.count)]
+            first = ports[0]
             ap_argv = [*ap_prefix, sys.executable, "-m", "autopilot", *placement_args,
-                       "--airframe", o.airframe,
-                       "--instance", str(o.instance), "--hil", f"127.0.0.1:{hil_port}", "--home", o.home,
-                       "--gcs-port", str(o.port(o.gcs_port, 14550)),
-                       "--api-port", str(o.port(o.api_port, 14540)),
-                       "--gcs-local-port", str(o.port(o.gcs_local_port, 18570)),
-                       "--api-local-port", str(o.port(o.api_local_port, 14580))]
+                       "--airframe", o.airframe, "--instance", str(o.instance),
+                       "--gcs-port", str(first.gcs_remote), "--api-port", str(first.api_remote),
+                       "--gcs-local-port", str(first.gcs_local), "--api-local-port", str(first.api_local)]
+            ap_argv += [a for port in hil_ports for a in ("--hil", f"127.0.0.1:{port}")]
+            ap_argv += [a for home in (homes if fleet else homes[:1]) for a in ("--home", home)]
+            if fleet:
+                ap_argv += ["--count", str(o.count)]
             ap_argv += [a for target in o.gcs for a in ("--link", target)]
             if o.log_dir:
                 ap_argv += ["--log-dir", str(o.log_dir)]
@@ -248,13 +311,19 @@ class Sitl:
             # the autopilot's table holds the SIM_* values it pushes at the first sample
             ap_argv += [a for value in o.sim_params for a in ("--param", value)]
             self.autopilot = _Child("autopilot", ap_argv, self.echo)
-            self.endpoints = self._read_endpoints(hil_port)
+            self.fleet = [self._read_endpoints(port) for port in hil_ports]
+            # ready means armable: the simulator's first sample has arrived (a fresh checkout's
+            # first simulator start spends several seconds compiling its kernel)
+            for _ in hil_ports:
+                self.autopilot.wait_for(r"autopilot: simulator data from", READY_TIMEOUT_S)
+            self.endpoints = self.fleet[0]
         except BaseException:
             self.stop()
             raise
         return self.endpoints
 
     def _read_endpoints(self, hil_port: int) -> Endpoints:
+        """One vehicle's block of the autopilot's start-up lines."""
         ap = self.autopilot
         sysid = int(ap.wait_for(r"autopilot: .*, system (\d+),", READY_TIMEOUT_S).group(1))
         links = {}
@@ -266,9 +335,6 @@ class Sitl:
         if self.options.log_dir:
             tlog = Path(ap.wait_for(r"autopilot: log (.+)$", READY_TIMEOUT_S).group(1))
         extra = [remote for name, (_, remote) in links.items() if name.startswith("extra")]
-        # ready means armable: the simulator's first sample has arrived (a fresh checkout's
-        # first simulator start spends several seconds compiling its kernel)
-        ap.wait_for(r"autopilot: simulator data from", READY_TIMEOUT_S)
         return Endpoints(hil_port=hil_port, gcs_local=links["gcs"][0], gcs_remote=links["gcs"][1],
                          api_local=links["api"][0], api_remote=links["api"][1], extra=extra,
                          tlog=tlog, sysid=sysid)

@@ -1,8 +1,9 @@
-"""``sectorpilot sitl``: the simulator and the autopilot, side by side."""
+"""``sectorpilot sitl``: the simulator and the autopilot, side by side; ``--count N``: a fleet."""
 
 from __future__ import annotations
 
 import argparse
+import math
 import signal
 import time
 from pathlib import Path
@@ -15,11 +16,23 @@ def add_parser(sub) -> None:
         "sitl", help="start the simulator and the autopilot (software in the loop)",
         description="Start `python -m sim` and `python -m autopilot` in lockstep over MAVLink/UDP, "
                     "print where ground stations connect, and stop both on Ctrl-C or SIGTERM. "
-                    "Ports follow PX4 SITL; --instance I adds I to each, so several vehicles run "
-                    "side by side.")
+                    "Ports follow PX4 SITL's multi-vehicle set-up: instance I is system 1+I, "
+                    "sends to the ground-station port 14550 (shared) from 18570+I and to the API "
+                    "port 14540+I from 14580+I, its simulator on 4560+I. --count N starts N "
+                    "vehicles (instances I..I+N-1) in one simulator and one autopilot process.")
     p.add_argument("--airframe", default="starmac", metavar="starmac|hummingbird|PATH")
     p.add_argument("--speed", default="1", metavar="N|max", help="times real time (default 1)")
-    p.add_argument("--instance", type=int, default=0, metavar="I")
+    p.add_argument("--instance", type=int, default=0, metavar="I",
+                   help="PX4's instance: system id 1+I (0..9 on the default ports; the first of --count)")
+    fleet = p.add_argument_group("fleet")
+    fleet.add_argument("--count", type=int, default=1, metavar="N",
+                       help="start N vehicles, instances I..I+N-1, homes on a grid (default 1)")
+    fleet.add_argument("--spacing", type=float, default=5.0, metavar="M",
+                       help="distance between neighbouring homes of the grid, north and east of "
+                            "--home (default %(default)g m)")
+    fleet.add_argument("--homes", type=Path, metavar="FILE",
+                       help="one home per vehicle instead of the grid: CSV rows or a TOML "
+                            "[[vehicle]] list of lat, lon, alt (deg, deg, m AMSL)")
     p.add_argument("--home", default=DEFAULT_HOME, metavar="LAT,LON,ALT",
                    help="local NED origin, deg, deg, m AMSL (default %(default)s)")
     p.add_argument("--gcs", action="append", default=[], metavar="HOST:PORT",
@@ -84,9 +97,66 @@ def _validate(args) -> None:
             pinned_cores(args.pin_cpu)
         except ValueError as exc:
             raise UsageError(str(exc)) from None
-    if not 0 <= args.instance <= 100:
-        raise UsageError("--instance must be in 0..100")
+    if args.count < 1:
+        raise UsageError(f"--count must be at least 1, got {args.count}")
+    if args.count > 1 and args.signing_key:
+        raise UsageError("--signing-key is one vehicle's key (docs/security.md: one key file per "
+                         "vehicle): start signed vehicles one `sectorpilot sitl --instance I` each")
+    from mavkit.ports import check_fleet
+    try:
+        check_fleet(args.instance, args.count, hil=args.hil_port, gcs_remote=args.gcs_port,
+                    gcs_local=args.gcs_local_port, api_remote=args.api_port, api_local=args.api_local_port)
+    except ValueError as exc:
+        raise UsageError(f"--instance/--count: {exc}") from None
+    if not (math.isfinite(args.spacing) and args.spacing >= 0.0):
+        raise UsageError(f"--spacing must be a distance >= 0 in metres, got {args.spacing:g}")
     _validate_security(args)
+
+
+def read_homes(path: Path, count: int) -> list[str]:
+    """``--homes FILE``: ``count`` homes as ``LAT,LON,ALT`` from a CSV file (one ``lat,lon,alt``
+    row per vehicle, an optional header row, ``#`` comments) or a TOML file (``[[vehicle]]``
+    tables with ``lat``, ``lon``, ``alt``); UsageError naming the file, line and fault."""
+    from .cli import UsageError, read_text
+
+    text = read_text(path)
+    rows: list[tuple[str, tuple]] = []
+    if path.suffix.lower() == ".toml":
+        import tomllib
+        try:
+            data = tomllib.loads(text)
+        except tomllib.TOMLDecodeError as exc:
+            raise UsageError(f"{path}: not TOML: {exc}") from None
+        vehicles = data.get("vehicle")
+        if not isinstance(vehicles, list):
+            raise UsageError(f"{path}: expected [[vehicle]] tables with lat, lon, alt")
+        for n, v in enumerate(vehicles, 1):
+            if not isinstance(v, dict) or not {"lat", "lon", "alt"} <= set(v):
+                raise UsageError(f"{path}: vehicle {n}: expected lat, lon and alt")
+            rows.append((f"vehicle {n}", (v["lat"], v["lon"], v["alt"])))
+    else:
+        for n, line in enumerate(text.splitlines(), 1):
+            line = line.split("#", 1)[0].strip()
+            if not line:
+                continue
+            fields = [f.strip() for f in line.split(",")]
+            if not rows and fields and fields[0].lower() in ("lat", "latitude", "lat_deg"):
+                continue            # a header
+            rows.append((f"line {n}", tuple(fields)))
+    homes = []
+    for where, values in rows:
+        try:
+            lat, lon, alt = (float(v) for v in values)
+        except (TypeError, ValueError):
+            raise UsageError(f"{path}: {where}: expected lat,lon,alt (three numbers), "
+                             f"got {', '.join(map(str, values))!r}") from None
+        if not all(map(math.isfinite, (lat, lon, alt))) or not (-90 < lat < 90 and -180 <= lon <= 180):
+            raise UsageError(f"{path}: {where}: latitude must be in (-90, 90), longitude in "
+                             f"[-180, 180], all finite; got {lat:g}, {lon:g}, {alt:g}")
+        homes.append(f"{lat!r},{lon!r},{alt!r}")
+    if len(homes) != count:
+        raise UsageError(f"{path}: {len(homes)} homes for --count {count} (one per vehicle)")
+    return homes
 
 
 def _validate_security(args) -> None:
@@ -101,9 +171,20 @@ def _validate_security(args) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from .launcher import LaunchError, Sitl, SitlOptions
+    from .cli import UsageError
+    from .launcher import LaunchError, Sitl, SitlOptions, grid_homes
 
     _validate(args)
+    try:
+        from autopilot.__main__ import home as parse_home
+        parse_home(args.home)
+    except argparse.ArgumentTypeError as exc:
+        raise UsageError(f"--home: {exc}") from None
+    homes = None
+    if args.homes:
+        homes = read_homes(args.homes, args.count)
+    elif args.count > 1:
+        homes = grid_homes(args.home, args.count, args.spacing)
     options = SitlOptions(
         airframe=args.airframe, speed=args.speed, instance=args.instance, home=args.home, gcs=args.gcs,
         log_dir=args.log_dir, effects=args.effects, seed=args.seed, flight=args.flight,
@@ -112,7 +193,7 @@ def run(args: argparse.Namespace) -> int:
         hil_port=args.hil_port, gcs_port=args.gcs_port, api_port=args.api_port,
         gcs_local_port=args.gcs_local_port, api_local_port=args.api_local_port, bind=args.bind,
         signing_key=args.signing_key, gcs_signing=args.gcs_signing, api_signing=args.api_signing,
-        link_signing=args.link_signing)
+        link_signing=args.link_signing, count=args.count, homes=homes)
     sitl = Sitl(options, echo=True)
     stopping = []
     signal.signal(signal.SIGTERM, lambda *_: stopping.append("SIGTERM"))
@@ -122,16 +203,11 @@ def run(args: argparse.Namespace) -> int:
         except LaunchError as exc:
             print(f"sectorpilot sitl: error: {exc}", flush=True)
             return 1
-        print(f"sectorpilot sitl: vehicle {ep.sysid} ({args.airframe}) is up, speed {args.speed}", flush=True)
-        print(f"  QGroundControl, MAVProxy, pymavlink: UDP {ep.gcs_remote[1]}  "
-              f"(e.g. mavproxy.py --master=udpin:127.0.0.1:{ep.gcs_remote[1]})", flush=True)
-        print(f"  MAVSDK and other API clients:       {ep.api_url}", flush=True)
-        if args.signing_key:
-            print(f"  MAVLink 2 signing key:              {args.signing_key} (the hex key for a ground "
-                  f"station: sectorpilot keys show {args.signing_key})", flush=True)
-        if ep.tlog:
-            print(f"  telemetry log:                      {ep.tlog}", flush=True)
-        print("  Ctrl-C stops both processes.", flush=True)
+        if args.count > 1:
+            print(fleet_table(sitl, args), flush=True)
+            print("  Ctrl-C stops every vehicle.", flush=True)
+        else:
+            _single_banner(ep, args)
         while not stopping:
             died = sitl.poll()
             if died:
@@ -143,3 +219,34 @@ def run(args: argparse.Namespace) -> int:
         return 0
     finally:
         sitl.stop()
+
+
+def fleet_table(sitl, args) -> str:
+    """Who is where: one row per vehicle."""
+    homes = sitl.options.vehicle_homes()
+    ep0 = sitl.fleet[0]
+    lines = [f"sectorpilot sitl: {len(sitl.fleet)} vehicles ({args.airframe}) are up, speed {args.speed}; "
+             f"QGroundControl, MAVProxy, pymavlink: UDP {ep0.gcs_remote[1]} (every vehicle)",
+             f"  {'inst':>4} {'sysid':>5} {'simulator':>9} {'GCS from':>8} {'API to':>7} {'API from':>8}  "
+             f"{'home (lat, lon, alt AMSL)':<32}{'MAVSDK'}"]
+    for k, ep in enumerate(sitl.fleet):
+        lat, lon, alt = homes[k].split(",")
+        lines.append(f"  {args.instance + k:>4} {ep.sysid:>5} {ep.hil_port:>9} {ep.gcs_local[1]:>8} "
+                     f"{ep.api_remote[1]:>7} {ep.api_local[1]:>8}  "
+                     f"{f'{float(lat):.7f}, {float(lon):.7f}, {float(alt):g}':<32}{ep.api_url}")
+        if ep.tlog:
+            lines.append(f"{'':>42}log {ep.tlog}")
+    return "\n".join(lines)
+
+
+def _single_banner(ep, args) -> None:
+    print(f"sectorpilot sitl: vehicle {ep.sysid} ({args.airframe}) is up, speed {args.speed}", flush=True)
+    print(f"  QGroundControl, MAVProxy, pymavlink: UDP {ep.gcs_remote[1]}  "
+          f"(e.g. mavproxy.py --master=udpin:127.0.0.1:{ep.gcs_remote[1]})", flush=True)
+    print(f"  MAVSDK and other API clients:       {ep.api_url}", flush=True)
+    if args.signing_key:
+        print(f"  MAVLink 2 signing key:              {args.signing_key} (the hex key for a ground "
+              f"station: sectorpilot keys show {args.signing_key})", flush=True)
+    if ep.tlog:
+        print(f"  telemetry log:                      {ep.tlog}", flush=True)
+    print("  Ctrl-C stops both processes.", flush=True)

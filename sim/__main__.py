@@ -2,7 +2,9 @@
 
 See ``docs/hil-link.md`` for the protocol. Bad arguments exit with status 2 and
 one line on stderr, a port that cannot be bound with status 1; SIGINT / SIGTERM
-exit 0.
+exit 0. ``--count N`` simulates N vehicles in this one process, each with its own
+socket (``--hil-port`` + k, or an ephemeral one each), world and autopilot
+(``sim.fleet``).
 """
 
 from __future__ import annotations
@@ -132,9 +134,14 @@ def _parser() -> argparse.ArgumentParser:
                    help="start airborne with every rotor at m g / 4")
     p.add_argument("--state-message", choices=STATE_MESSAGES, default="odometry",
                    help="vehicle state message (default %(default)s)")
-    p.add_argument("--home", type=_home, default=Home(), metavar="LAT,LON,ALT",
-                   help="geodetic NED origin, deg, deg, m AMSL (default %s)" % ",".join(map(str, Home())))
-    p.add_argument("--record", metavar="PATH.csv", help="CSV of the true state after each step")
+    p.add_argument("--home", type=_home, action="append", default=[], metavar="LAT,LON,ALT",
+                   help="geodetic NED origin, deg, deg, m AMSL (default %s); with --count once "
+                        "for all or once per vehicle" % ",".join(map(str, Home())))
+    p.add_argument("--record", action="append", default=[], metavar="PATH.csv",
+                   help="CSV of the true state after each step (with --count once per vehicle)")
+    p.add_argument("--count", type=lambda t: _number(t, lambda v: 1 <= v <= 255, "a count 1..255", int),
+                   default=1, metavar="N", help="simulate N vehicles in this process, on --hil-port "
+                   "+ 0..N-1 (0: an ephemeral port each; default 1)")
     p.add_argument("--busy-poll-us", type=lambda t: _number(
         t, lambda v: 0 <= v <= 1_000_000, "microseconds 0..1000000", int), default=0, metavar="US",
                    help="poll for the autopilot's answer this long before blocking; for --speed "
@@ -150,7 +157,7 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
-def _simulator(args) -> Simulator:
+def _simulator(args, warm: bool = True) -> Simulator:
     """The simulator of the arguments, checked for a lockstep step of whole
     microseconds and whole physics steps."""
     try:
@@ -172,7 +179,8 @@ def _simulator(args) -> Simulator:
                         start_hovering=args.start_hovering)
     except ValueError as exc:
         raise _UsageError(str(exc)) from None
-    _warm_up(airframe, args)
+    if warm:
+        _warm_up(airframe, args)
     return sim
 
 
@@ -216,30 +224,70 @@ class CsvRecorder:
         self._file.close()
 
 
+def _per_vehicle(values: list, count: int, option: str, default):
+    """``values`` (one, or one per vehicle) spread over ``count`` vehicles."""
+    if not values:
+        return [default] * count
+    if len(values) == 1:
+        return values * count
+    if len(values) != count:
+        raise _UsageError(f"{option} given {len(values)} times for {count} vehicles (give it once, "
+                          "or once per vehicle)")
+    return values
+
+
 def _serve(args) -> int:
-    sim = _simulator(args)
+    if args.count > 1 and len(args.record) == 1:
+        raise _UsageError("--record names one file: give it once per vehicle with --count")
+    homes = _per_vehicle(args.home, args.count, "--home", Home())
+    records = _per_vehicle(args.record, args.count, "--record", None)
+    if args.count > 1 and args.hil_port and args.hil_port + args.count - 1 > 65535:
+        raise _UsageError(f"--hil-port {args.hil_port} + {args.count} vehicles goes beyond 65535")
+    sims = [_simulator(args, warm=k == 0) for k in range(args.count)]
     with contextlib.ExitStack() as resources:
-        recorder = None
-        if args.record:
-            recorder = CsvRecorder(args.record)
-            resources.callback(recorder.close)
-        try:
-            link = HilLink(args.hil_host, args.hil_port, busy_poll_s=args.busy_poll_us * 1e-6,
-                           allowed_hosts=args.autopilot_host)
-        except OSError as exc:
-            print(f"sim: error: cannot bind udp {args.hil_host}:{args.hil_port}: {exc}",
-                  file=sys.stderr)
-            return 1
-        resources.callback(link.close)
-        resources.callback(lambda: link.log(f"stopped after {link.steps} steps, "
-                                            f"{link.resends} re-sent"))
-        host, port = link.address
-        print(f"sim: listening on udp {host}:{port}", flush=True)
-        pacer = None if math.isinf(args.speed) else Pacer(args.speed)
-        failures = SensorFailures(seed=args.seed, home_alt_m=args.home.alt_m)
-        world = World(sim, HilEncoder(args.home, args.state_message, failures=failures),
-                      args.fail, args.param, log=link.log)
-        run_lockstep(world, link, pacer, recorder)
+        vehicles = []
+        for k, (sim, home, record) in enumerate(zip(sims, homes, records)):
+            recorder = None
+            if record:
+                recorder = CsvRecorder(record)
+                resources.callback(recorder.close)
+            port = args.hil_port + k if args.hil_port else 0
+            try:
+                link = HilLink(args.hil_host, port, busy_poll_s=args.busy_poll_us * 1e-6,
+                               allowed_hosts=args.autopilot_host)
+            except OSError as exc:
+                print(f"sim: error: cannot bind udp {args.hil_host}:{port}: {exc}", file=sys.stderr)
+                return 1
+            resources.callback(link.close)
+            if args.count > 1:
+                link.log = _prefixed(link.log, f"vehicle {k}: ")
+            pacer = None if math.isinf(args.speed) else Pacer(args.speed,
+                                                               period_s=sim.airframe.control.Ts_s)
+            resources.callback(_stopped_line(link, pacer))
+            failures = SensorFailures(seed=args.seed, home_alt_m=home.alt_m)
+            world = World(sim, HilEncoder(home, args.state_message, failures=failures),
+                          args.fail, args.param, log=link.log)
+            vehicles.append((world, link, pacer, recorder))
+            host, bound = link.address
+            print(f"sim: listening on udp {host}:{bound}", flush=True)
+        if args.count == 1:
+            world, link, pacer, recorder = vehicles[0]
+            run_lockstep(world, link, pacer, recorder)
+        else:
+            from .fleet import LockstepVehicle, run_fleet
+            run_fleet([LockstepVehicle(*vehicle) for vehicle in vehicles])
+
+
+def _prefixed(log, prefix: str):
+    return lambda text: log(prefix + text)
+
+
+def _stopped_line(link, pacer):
+    """The last line of a vehicle: its steps, re-sends and late steps (the benchmarks read it)."""
+    def line():
+        late = pacer.late if pacer is not None else 0
+        link.log(f"stopped after {link.steps} steps, {link.resends} re-sent, {late} late")
+    return line
 
 
 def _stop(signum, frame):
