@@ -9,6 +9,10 @@ MavlinkDirect with the dialect's XML loaded (``load_custom_xml(xml_text())``):
 one port, no second listener, and the messages carry the values exactly (the
 NAMED_VALUE_FLOAT mirror has no k and no bound).
 
+``--all`` lists every vehicle heard on a port instead (by default the ground-station port
+14550, where every instance of a fleet sends): system id, autopilot, mode, armed, landed
+state and position of each, one MAVSDK connection seeing every system.
+
 ``links`` are the vehicle's ground-station links from LINK_SECURITY_STATUS (id
 62002, twice a wall second): each link's signing policy and the frames it accepted
 and rejected (bad signature, replay, unsigned, bad CRC), so an attack shows.
@@ -28,7 +32,7 @@ from autopilot.mavlink.dialect import mavlink as mav
 from verification.schema import LOOP_NAMES as LOOPS
 
 from .modes import mavsdk_mode_name, mode_name
-from .vehicle_link import add_link_args, connect, first, run_flow
+from .vehicle_link import DEFAULT_URL, add_link_args, connect, first, run_flow
 
 SECTOR_WAIT_S = 2.0
 LINK_COUNTERS = ("signed_accepted", "unsigned_accepted", "unsigned_dropped", "bad_signature",
@@ -36,6 +40,9 @@ LINK_COUNTERS = ("signed_accepted", "unsigned_accepted", "unsigned_dropped", "ba
 POLICY_NAMES = {0: "off", 1: "accept", 2: "require"}
 LINKS_GRACE_S = 0.1
 FAILSAFE_WAIT_S = 2.5           # FAILSAFE_STATUS comes at 1 Hz (and at once on a change)
+ALL_URL = "udpin://0.0.0.0:14550"
+ALL_LISTEN_S = 3.0              # heartbeats come at 1 Hz: three chances to be heard
+ALL_FIELD_WAIT_S = 2.0
 
 
 def add_parser(sub) -> None:
@@ -48,6 +55,11 @@ def add_parser(sub) -> None:
                     "(SECTOR_STABILITY_STATUS).")
     add_link_args(p)
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    p.add_argument("--all", action="store_true",
+                   help=f"list every vehicle heard on the port (default --connect {ALL_URL}, the "
+                        "ground-station port every instance sends to) within --listen")
+    p.add_argument("--listen", type=float, default=ALL_LISTEN_S, metavar="S",
+                   help="with --all: how long to listen for vehicles (default %(default)g s)")
     p.set_defaults(run=run)
 
 
@@ -269,7 +281,82 @@ def human(s: dict) -> str:
     return "\n".join(lines)
 
 
+async def fleet_snapshot(url: str, listen_s: float) -> list[dict]:
+    """Every autopilot heard on ``url`` within ``listen_s``: one dict each, by system id."""
+    from mavsdk.asyncio import ComponentType, Configuration, Mavsdk
+    from mavsdk.asyncio.exceptions import MavsdkConnectionError
+    from mavsdk.asyncio.plugins.telemetry import TelemetryAsync
+
+    from .cli import UsageError
+    from .vehicle_link import VehicleError, _quiet_mavsdk
+
+    _quiet_mavsdk()
+    async with Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION)) as sdk:
+        try:
+            await sdk.add_any_connection(url)
+        except MavsdkConnectionError as exc:
+            raise UsageError(f"cannot open {url}: {exc}") from None
+        await asyncio.sleep(listen_s)
+        systems = [system for system in await sdk.get_systems() if await system.has_autopilot()]
+
+        async def one(system) -> dict:
+            t = TelemetryAsync(system)
+
+            async def get(stream, what):
+                try:
+                    return await first(stream, ALL_FIELD_WAIT_S, what)
+                except VehicleError:
+                    return None
+            mode, armed, landed, pos = await asyncio.gather(
+                get(t.subscribe_flight_mode(), "mode"), get(t.subscribe_armed(), "armed"),
+                get(t.subscribe_landed_state(), "landed"), get(t.subscribe_position(), "position"))
+            return {
+                "system_id": await system.get_system_id(),
+                "autopilot": (await system.autopilot_type()).name,
+                "connected": bool(await system.is_connected()),
+                "flight_mode": mavsdk_mode_name(mode) if mode is not None else None,
+                "armed": None if armed is None else bool(armed),
+                "landed_state": landed.name if landed is not None else None,
+                "global": None if pos is None else {
+                    "lat_deg": _num(pos.latitude_deg), "lon_deg": _num(pos.longitude_deg),
+                    "alt_amsl_m": _num(pos.absolute_altitude_m), "alt_rel_m": _num(pos.relative_altitude_m)},
+            }
+        found = await asyncio.gather(*(one(system) for system in systems))
+    return sorted(found, key=lambda v: v["system_id"])
+
+
+def fleet_human(url: str, vehicles: list[dict]) -> str:
+    lines = [f"{len(vehicles)} vehicle{'s' if len(vehicles) != 1 else ''} on {url}"]
+    if vehicles:
+        lines.append(f"  {'sysid':>5}  {'autopilot':<22}{'mode':<10}{'armed':<9}{'landed':<12}position")
+    for v in vehicles:
+        g = v["global"]
+        where = "-" if g is None else (f"{_f(g['lat_deg'], '.7f')}, {_f(g['lon_deg'], '.7f')}, "
+                                       f"{_f(g['alt_amsl_m'], '.1f')} m AMSL")
+        armed = "-" if v["armed"] is None else ("armed" if v["armed"] else "disarmed")
+        lines.append(f"  {v['system_id']:>5}  {v['autopilot']:<22}{v['flight_mode'] or '-':<10}"
+                     f"{armed:<9}{(v['landed_state'] or '-').lower():<12}{where}")
+    return "\n".join(lines)
+
+
+def run_all(args: argparse.Namespace) -> int:
+    from .cli import UsageError
+    if not (math.isfinite(args.listen) and args.listen > 0):
+        raise UsageError(f"--listen must be a positive number of seconds, not {args.listen:g}")
+    url = args.connect if args.connect != DEFAULT_URL else ALL_URL
+
+    async def flow():
+        vehicles = await fleet_snapshot(url, args.listen)
+        print(json.dumps({"connect": url, "vehicles": vehicles}, indent=2) if args.json
+              else fleet_human(url, vehicles))
+        return 0 if vehicles else 1
+    return run_flow(flow(), "status")
+
+
 def run(args: argparse.Namespace) -> int:
+    if args.all:
+        return run_all(args)
+
     async def flow():
         async with connect(args.connect, args.timeout) as vehicle:
             s = await snapshot(vehicle, args.timeout)
