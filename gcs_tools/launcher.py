@@ -40,6 +40,28 @@ def free_udp_port() -> int:
         return s.getsockname()[1]
 
 
+def free_udp_port_range(count: int) -> int:
+    """The first of ``count`` consecutive UDP ports nobody holds right now on 127.0.0.1 (a
+    fleet's API ports in tests: the first vehicle's, +1 each)."""
+    for _ in range(200):
+        base = free_udp_port()
+        if base + count > 65536:
+            continue
+        held = []
+        try:
+            for port in range(base, base + count):
+                s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+                held.append(s)
+                s.bind(("127.0.0.1", port))
+            return base
+        except OSError:
+            continue
+        finally:
+            for s in held:
+                s.close()
+    raise RuntimeError(f"no {count} consecutive free UDP ports on 127.0.0.1")
+
+
 class LaunchError(RuntimeError):
     """A child did not start (its last output is in the message)."""
 

@@ -244,6 +244,9 @@ def _serve(args) -> int:
     if args.count > 1 and args.hil_port and args.hil_port + args.count - 1 > 65535:
         raise _UsageError(f"--hil-port {args.hil_port} + {args.count} vehicles goes beyond 65535")
     sims = [_simulator(args, warm=k == 0) for k in range(args.count)]
+    counters = []
+    # SIGUSR1: each vehicle's counters so far (a benchmark's window; docs/sitl.md, Fleet)
+    signal.signal(signal.SIGUSR1, lambda *_: [line("counters") for line in counters])
     with contextlib.ExitStack() as resources:
         vehicles = []
         for k, (sim, home, record) in enumerate(zip(sims, homes, records)):
@@ -263,7 +266,8 @@ def _serve(args) -> int:
                 link.log = _prefixed(link.log, f"vehicle {k}: ")
             pacer = None if math.isinf(args.speed) else Pacer(args.speed,
                                                                period_s=sim.airframe.control.Ts_s)
-            resources.callback(_stopped_line(link, pacer))
+            counters.append(_counters_line(link, pacer))
+            resources.callback(counters[-1], "stopped after")
             failures = SensorFailures(seed=args.seed, home_alt_m=home.alt_m)
             world = World(sim, HilEncoder(home, args.state_message, failures=failures),
                           args.fail, args.param, log=link.log)
@@ -282,11 +286,12 @@ def _prefixed(log, prefix: str):
     return lambda text: log(prefix + text)
 
 
-def _stopped_line(link, pacer):
-    """The last line of a vehicle: its steps, re-sends and late steps (the benchmarks read it)."""
-    def line():
+def _counters_line(link, pacer):
+    """A vehicle's steps, re-sends and late steps, as one line (its last line at the stop,
+    and at each SIGUSR1; the benchmarks read them)."""
+    def line(what: str):
         late = pacer.late if pacer is not None else 0
-        link.log(f"stopped after {link.steps} steps, {link.resends} re-sent, {late} late")
+        link.log(f"{what} {link.steps} steps, {link.resends} re-sent, {late} late")
     return line
 
 
