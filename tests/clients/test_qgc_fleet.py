@@ -20,7 +20,7 @@ from .common import CLIENT_SPEED, M
 from .fleet_support import FleetQgc, start_fleet  # noqa: F401 (the fixture)
 
 SYSIDS = (1, 2, 3)
-HOLD, POSITION = 0x03040000, 0x00030000
+HOLD = 0x03040000
 
 
 @pytest.fixture
@@ -41,7 +41,7 @@ def test_qgc_discovers_each_vehicle_and_connects_to_each_by_system_id(fleet_qgc)
     assert [ep.sysid for ep in sitl.fleet] == list(SYSIDS)
     for sysid in SYSIDS:
         hb = qgc.latest[sysid]["HEARTBEAT"]
-        assert hb.autopilot == M.MAV_AUTOPILOT_PX4 and hb.type == M.MAV_TYPE_QUADROTOR
+        assert hb.autopilot == M.MAV_AUTOPILOT_PX4 and hb.type == M.MAV_TYPE_QUADROTOR and hb.custom_mode == HOLD
     n_params = len(ParamStore(load_airframe("starmac")))
 
     for sysid in SYSIDS:
@@ -80,15 +80,19 @@ def test_qgc_discovers_each_vehicle_and_connects_to_each_by_system_id(fleet_qgc)
             assert not _answers_of_others(seen, kind, sysid), (kind, sysid)
 
 
-def test_qgc_set_mode_reaches_only_the_vehicle_addressed_and_each_reports_its_own_home(fleet_qgc):
+def test_a_parameter_set_reaches_only_the_vehicle_addressed_and_each_reports_its_own_home(fleet_qgc):
     sitl, qgc = fleet_qgc
-    for sysid in SYSIDS:
-        assert qgc.latest[sysid]["HEARTBEAT"].custom_mode == HOLD
-    base = M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
-    qgc.mav.set_mode_send(2, base, POSITION)            # the toolbar's SET_MODE, to vehicle 2
-    qgc.recv("HEARTBEAT", 2, 3.0, lambda m: m.custom_mode == POSITION)
-    for sysid in (1, 3):                                 # a fresh heartbeat of each: still Hold
-        assert qgc.recv("HEARTBEAT", sysid, 3.0, lambda m: m.get_srcComponent() == 1).custom_mode == HOLD
+    name = b"MIS_TAKEOFF_ALT"
+    default = ParamStore(load_airframe("starmac")).get("MIS_TAKEOFF_ALT")
+    seen: list = []
+    qgc.mav.param_set_send(2, 1, name, default + 1.5, M.MAV_PARAM_TYPE_REAL32)   # QGC's editor, to 2
+    echo = qgc.recv("PARAM_VALUE", 2, 3.0, lambda m: m.param_id == name.decode(), seen=seen)
+    assert echo.param_value == pytest.approx(default + 1.5)
+    assert not _answers_of_others(seen, "PARAM_VALUE", 2)
+    for sysid, expected in ((1, default), (2, default + 1.5), (3, default)):
+        qgc.mav.param_request_read_send(sysid, 1, name, -1)
+        value = qgc.recv("PARAM_VALUE", sysid, 3.0, lambda m: m.param_id == name.decode())
+        assert value.param_value == pytest.approx(expected), sysid
 
     homes = sitl.options.vehicle_homes()
     for sysid, home in zip(SYSIDS, homes):
