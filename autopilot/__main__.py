@@ -11,6 +11,7 @@ with its own system id, ports and simulator link (``autopilot.mavlink.fleet``).
 from __future__ import annotations
 
 import argparse
+import gc
 import signal
 import sys
 from pathlib import Path
@@ -265,6 +266,9 @@ def main(argv: list[str] | None = None) -> int:
     signal.signal(signal.SIGINT, stop)
     for node in nodes:
         _announce(node, airframe)
+    # everything built so far lives as long as the process: out of the collector's sight, a
+    # full collection no longer walks it (~100 ms with the dialect loaded: a stalled step)
+    gc.freeze()
     runner.run()
     return 0
 

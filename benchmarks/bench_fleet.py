@@ -42,7 +42,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from autopilot.flights import load_flight  # noqa: E402
-from gcs_tools.launcher import Sitl, SitlOptions, free_udp_port_range  # noqa: E402
+from gcs_tools.launcher import Fleet, SitlOptions, free_udp_port_range  # noqa: E402
 from tests.processes import cpu_s  # noqa: E402
 
 COUNTERS = re.compile(r"sim: (?:vehicle (\d+): )?(counters|stopped after) (\d+) steps, (\d+) re-sent, (\d+) late")
@@ -105,21 +105,22 @@ def tracking(rows, flight, until_s: float) -> dict:
             "max_m": max(errors) if errors else None, "rows": len(errors)}
 
 
-def run(count: int, airframe: str, seconds: float, flight_name: str, out: Path) -> dict:
+def run(count: int, airframe: str, seconds: float, flight_name: str, out: Path, per_process: int) -> dict:
     sink = Sink()
     record = out / ("truth.csv" if count > 1 else "truth-single.csv")
     options = SitlOptions(airframe=airframe, speed="1", log_dir=None, flight=flight_name, record=record,
                           count=count, hil_port=0, gcs_port=sink.port,
                           api_port=free_udp_port_range(count), gcs_local_port=0, api_local_port=0,
-                          pin_cpu="none")
-    sitl = Sitl(options)
+                          pin_cpu="none", per_process=per_process)
+    sitl = Fleet(options)
     try:
         t0 = time.monotonic()
         sitl.start()
         started_s = time.monotonic() - t0
-        pids = {"simulator": sitl.sim.proc.pid, "autopilot": sitl.autopilot.proc.pid}
+        pids = {f"{child.name} {n // 2}": child.proc.pid for n, child in enumerate(sitl.processes())}
         time.sleep(SETTLE_S)
-        os.kill(pids["simulator"], signal.SIGUSR1)          # the counters at the window's start
+        for pair in sitl.pairs:
+            os.kill(pair.sim.proc.pid, signal.SIGUSR1)      # the counters at the window's start
         cpu0 = {name: cpu_s(pid) for name, pid in pids.items()}
         w0 = time.monotonic()
         time.sleep(seconds)
@@ -127,17 +128,19 @@ def run(count: int, airframe: str, seconds: float, flight_name: str, out: Path) 
         cpu = {name: 100.0 * (cpu_s(pid) - cpu0[name]) / wall for name, pid in pids.items()}
         rss = {name: rss_kib(pid) for name, pid in pids.items()}
     finally:
-        # the simulator first: its counters then cover the flight only (an autopilot stopped
-        # first would leave it re-sending its last step for the time the stop takes)
-        if sitl.sim is not None:
-            sitl.sim.stop()
+        # the simulators first: their counters then cover the flight only (an autopilot
+        # stopped first would leave its simulator re-sending the last step meanwhile)
+        for pair in sitl.pairs:
+            if pair.sim is not None:
+                pair.sim.stop()
         sitl.stop()
         sink.close()
     at = {"counters": {}, "stopped after": {}}
-    for line in sitl.sim.drain():
-        m = COUNTERS.search(line)
-        if m:
-            at[m.group(2)][int(m.group(1) or 0)] = [int(m.group(i)) for i in (3, 4, 5)]
+    for first, pair in zip(range(0, count, per_process), sitl.pairs):
+        for line in pair.sim.drain():
+            m = COUNTERS.search(line)
+            if m:
+                at[m.group(2)][first + int(m.group(1) or 0)] = [int(m.group(i)) for i in (3, 4, 5)]
     counters = {}
     for k, end in at["stopped after"].items():
         start = at["counters"].get(k, [0, 0, 0])
@@ -147,7 +150,7 @@ def run(count: int, airframe: str, seconds: float, flight_name: str, out: Path) 
     truths = [read_truth(sitl.options.vehicle_record(k)) for k in range(count)]
     total_rss = sum(rss.values())
     return {
-        "count": count, "airframe": airframe, "wall_s": wall, "start_s": started_s,
+        "count": count, "airframe": airframe, "wall_s": wall, "start_s": started_s, "pairs": len(sitl.pairs),
         "rss_kib": rss, "rss_total_mib": total_rss / 1024, "rss_per_vehicle_mib": total_rss / 1024 / count,
         "cpu_percent": cpu, "cpu_total_percent": sum(cpu.values()),
         "cpu_per_vehicle_percent": sum(cpu.values()) / count,
@@ -163,13 +166,14 @@ def main() -> int:
     p.add_argument("--airframe", default="starmac")
     p.add_argument("--seconds", type=float, default=60.0, help="wall seconds of flight measured")
     p.add_argument("--flight", default="paper")
+    p.add_argument("--per-process", type=int, default=10, help="vehicles per process pair (default 10)")
     p.add_argument("--no-single", action="store_true", help="skip the single-vehicle reference")
     p.add_argument("--json", type=Path, help="write the figures here")
     args = p.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp)
-        fleet = run(args.count, args.airframe, args.seconds, args.flight, out)
-        single = None if args.no_single else run(1, args.airframe, args.seconds, args.flight, out)
+        fleet = run(args.count, args.airframe, args.seconds, args.flight, out, args.per_process)
+        single = None if args.no_single else run(1, args.airframe, args.seconds, args.flight, out, 1)
     flight = fleet["flight"]
     # the common span of every record (each vehicle started within the launcher's start-up)
     until = min(rows[-1][0] for rows in fleet["truths"] + (single["truths"] if single else []))
@@ -180,7 +184,7 @@ def main() -> int:
             continue
         steps = [c["steps"] for c in r["counters"] if c]
         report[name] = {
-            "processes": 2, "start_s": round(r["start_s"], 1), "wall_s": round(r["wall_s"], 1),
+            "processes": 2 * r["pairs"], "start_s": round(r["start_s"], 1), "wall_s": round(r["wall_s"], 1),
             "rss_kib": r["rss_kib"], "rss_total_mib": round(r["rss_total_mib"], 1),
             "rss_per_vehicle_mib": round(r["rss_per_vehicle_mib"], 1),
             "cpu_percent": {k: round(v, 1) for k, v in r["cpu_percent"].items()},
@@ -204,12 +208,12 @@ def main() -> int:
     if args.json:
         args.json.write_text(text)
     f = report["fleet"]
-    print(f"fleet of {args.count} ({args.airframe}, --speed 1, flight {args.flight}, {f['wall_s']} s measured):")
-    print(f"  RSS     simulator {f['rss_kib']['simulator'] / 1024:.0f} MiB, autopilot "
-          f"{f['rss_kib']['autopilot'] / 1024:.0f} MiB: total {f['rss_total_mib']} MiB, "
-          f"{f['rss_per_vehicle_mib']} MiB per vehicle")
-    print(f"  CPU     simulator {f['cpu_percent']['simulator']} %, autopilot {f['cpu_percent']['autopilot']} % "
-          f"of a core: {f['cpu_total_percent']} % ({f['cpu_per_vehicle_percent']} % per vehicle)")
+    print(f"fleet of {args.count} ({args.airframe}, --speed 1, flight {args.flight}, {f['wall_s']} s measured, "
+          f"{f['processes']} processes):")
+    print("  RSS     " + ", ".join(f"{k} {v / 1024:.0f} MiB" for k, v in f["rss_kib"].items())
+          + f": total {f['rss_total_mib']} MiB, {f['rss_per_vehicle_mib']} MiB per vehicle")
+    print("  CPU     " + ", ".join(f"{k} {v} %" for k, v in f["cpu_percent"].items())
+          + f" of a core: {f['cpu_total_percent']} % ({f['cpu_per_vehicle_percent']} % per vehicle)")
     print(f"  steps   {f['steps_min_max']} per vehicle in the window, {f['resends_total']} re-sent, "
           f"{f['late_total']} late (all vehicles); before it (start-up, {SETTLE_S:g} s): "
           f"{f['startup_resends_total']} re-sent, {f['startup_late_total']} late")

@@ -20,7 +20,7 @@ import subprocess
 import sys
 import threading
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from mavkit.geo import PX4_SITL_HOME, ned_to_geodetic
@@ -96,6 +96,8 @@ class SitlOptions:
     link_signing: str | None = None
     count: int = 1                                      # vehicles: instances instance..instance+count-1
     homes: list[str] | None = None                      # one LAT,LON,ALT per vehicle (default: home)
+    per_process: int = 10                               # a fleet's vehicles per process pair (Fleet)
+    record_per_instance: bool = False                   # name records STEM-iI even for one vehicle
 
     def vehicle_ports(self):
         """Each vehicle's ports (mavkit.ports.VehiclePorts); ValueError if two meet."""
@@ -112,7 +114,7 @@ class SitlOptions:
 
     def vehicle_record(self, k: int) -> Path | None:
         """The simulator's CSV of vehicle k: ``record`` alone, else ``STEM-iI.SUFFIX``."""
-        if self.record is None or self.count == 1:
+        if self.record is None or (self.count == 1 and not self.record_per_instance):
             return self.record
         path = Path(self.record)
         return path.with_name(f"{path.stem}-i{self.instance + k}{path.suffix}")
@@ -372,6 +374,68 @@ class Sitl:
         for child in (self.autopilot, self.sim):
             if child is not None:
                 child.stop()
+
+    def __enter__(self) -> Endpoints:
+        return self.start()
+
+    def __exit__(self, *exc) -> None:
+        self.stop()
+
+
+class Fleet:
+    """A fleet of ``options.count`` vehicles in pairs of processes of at most
+    ``options.per_process`` vehicles each (one :class:`Sitl` of ``count`` M per pair:
+    ``python -m sim --count M``, ``python -m autopilot --count M``).
+
+    One pair is cheapest in memory (the libraries are loaded once), but it is one
+    process on each side: at most one core for every autopilot, and one task among the
+    machine's others for the scheduler. Pairs of ten keep a 20-vehicle fleet on both
+    cores and real-time on a busy 2-core machine (docs/sitl.md, Fleet). Explicit ports
+    are the first vehicle's, as for one pair.
+    """
+
+    def __init__(self, options: SitlOptions, echo: bool = False):
+        self.options = options
+        self.echo = echo
+        per = max(1, options.per_process)
+        homes = options.vehicle_homes()
+        self.pairs: list[Sitl] = []
+        for first in range(0, options.count, per):
+            count = min(per, options.count - first)
+            shift = lambda port: port + first if port else port  # noqa: E731 (None, 0 stay)
+            self.pairs.append(Sitl(replace(
+                options, instance=options.instance + first, count=count, homes=homes[first:first + count],
+                hil_port=shift(options.hil_port), gcs_local_port=shift(options.gcs_local_port),
+                api_port=shift(options.api_port), api_local_port=shift(options.api_local_port),
+                record_per_instance=options.count > 1), echo))
+        self.fleet: list[Endpoints] = []
+        self.endpoints: Endpoints | None = None
+
+    def start(self) -> Endpoints:
+        self.options.vehicle_ports()            # the whole fleet's ports, checked at once
+        try:
+            for pair in self.pairs:
+                pair.start()
+                self.fleet += pair.fleet
+        except BaseException:
+            self.stop()
+            raise
+        self.endpoints = self.fleet[0]
+        return self.endpoints
+
+    def processes(self) -> list[_Child]:
+        return [child for pair in self.pairs for child in (pair.sim, pair.autopilot) if child is not None]
+
+    def poll(self) -> str | None:
+        for pair in self.pairs:
+            died = pair.poll()
+            if died:
+                return died
+        return None
+
+    def stop(self) -> None:
+        for pair in self.pairs:
+            pair.stop()
 
     def __enter__(self) -> Endpoints:
         return self.start()

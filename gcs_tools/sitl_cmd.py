@@ -30,6 +30,9 @@ def add_parser(sub) -> None:
     fleet.add_argument("--spacing", type=float, default=5.0, metavar="M",
                        help="distance between neighbouring homes of the grid, north and east of "
                             "--home (default %(default)g m)")
+    fleet.add_argument("--per-process", type=int, default=10, metavar="M",
+                       help="vehicles per simulator/autopilot process pair (default %(default)s: "
+                            "20 vehicles in two pairs, on both cores)")
     fleet.add_argument("--homes", type=Path, metavar="FILE",
                        help="one home per vehicle instead of the grid: CSV rows or a TOML "
                             "[[vehicle]] list of lat, lon, alt (deg, deg, m AMSL)")
@@ -108,6 +111,8 @@ def _validate(args) -> None:
                     gcs_local=args.gcs_local_port, api_remote=args.api_port, api_local=args.api_local_port)
     except ValueError as exc:
         raise UsageError(f"--instance/--count: {exc}") from None
+    if args.per_process < 1:
+        raise UsageError(f"--per-process must be at least 1, got {args.per_process}")
     if not (math.isfinite(args.spacing) and args.spacing >= 0.0):
         raise UsageError(f"--spacing must be a distance >= 0 in metres, got {args.spacing:g}")
     _validate_security(args)
@@ -172,7 +177,7 @@ def _validate_security(args) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from .cli import UsageError
-    from .launcher import LaunchError, Sitl, SitlOptions, grid_homes
+    from .launcher import Fleet, LaunchError, Sitl, SitlOptions, grid_homes
 
     _validate(args)
     try:
@@ -193,8 +198,8 @@ def run(args: argparse.Namespace) -> int:
         hil_port=args.hil_port, gcs_port=args.gcs_port, api_port=args.api_port,
         gcs_local_port=args.gcs_local_port, api_local_port=args.api_local_port, bind=args.bind,
         signing_key=args.signing_key, gcs_signing=args.gcs_signing, api_signing=args.api_signing,
-        link_signing=args.link_signing, count=args.count, homes=homes)
-    sitl = Sitl(options, echo=True)
+        link_signing=args.link_signing, count=args.count, homes=homes, per_process=args.per_process)
+    sitl = Fleet(options, echo=True) if args.count > 1 else Sitl(options, echo=True)
     stopping = []
     signal.signal(signal.SIGTERM, lambda *_: stopping.append("SIGTERM"))
     try:
@@ -225,7 +230,9 @@ def fleet_table(sitl, args) -> str:
     """Who is where: one row per vehicle."""
     homes = sitl.options.vehicle_homes()
     ep0 = sitl.fleet[0]
-    lines = [f"sectorpilot sitl: {len(sitl.fleet)} vehicles ({args.airframe}) are up, speed {args.speed}; "
+    pairs = len(sitl.pairs)
+    lines = [f"sectorpilot sitl: {len(sitl.fleet)} vehicles ({args.airframe}) are up, speed {args.speed}, "
+             f"in {pairs} simulator/autopilot process pair{'s' if pairs > 1 else ''}; "
              f"QGroundControl, MAVProxy, pymavlink: UDP {ep0.gcs_remote[1]} (every vehicle)",
              f"  {'inst':>4} {'sysid':>5} {'simulator':>9} {'GCS from':>8} {'API to':>7} {'API from':>8}  "
              f"{'home (lat, lon, alt AMSL)':<32}{'MAVSDK'}"]

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import gc
 import ipaddress
 import math
 import signal
@@ -274,6 +275,7 @@ def _serve(args) -> int:
             vehicles.append((world, link, pacer, recorder))
             host, bound = link.address
             print(f"sim: listening on udp {host}:{bound}", flush=True)
+        gc.freeze()     # the start-up's objects: a full collection no longer walks them
         if args.count == 1:
             world, link, pacer, recorder = vehicles[0]
             run_lockstep(world, link, pacer, recorder)

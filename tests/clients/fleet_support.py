@@ -13,7 +13,7 @@ import time
 import pytest
 from pymavlink import mavutil
 
-from gcs_tools.launcher import DEFAULT_HOME, Sitl, free_udp_port, free_udp_port_range, grid_homes
+from gcs_tools.launcher import DEFAULT_HOME, Fleet, free_udp_port, free_udp_port_range, grid_homes
 
 from .common import M
 
@@ -22,14 +22,14 @@ HOME_SPACING_M = 10.0
 
 @pytest.fixture
 def start_fleet():
-    started: list[Sitl] = []
+    started: list[Fleet] = []
 
-    def start(count: int, **overrides) -> Sitl:
+    def start(count: int, **overrides) -> Fleet:
         from tests.sitl.conftest import sitl_options
         base = dict(count=count, api_port=free_udp_port_range(count), gcs_port=free_udp_port(),
                     homes=grid_homes(DEFAULT_HOME, count, HOME_SPACING_M))
         base.update(overrides)
-        sitl = Sitl(sitl_options(**base))
+        sitl = Fleet(sitl_options(**base))
         started.append(sitl)
         sitl.start()
         return sitl
