@@ -166,7 +166,7 @@ def main() -> int:
     p.add_argument("--airframe", default="starmac")
     p.add_argument("--seconds", type=float, default=60.0, help="wall seconds of flight measured")
     p.add_argument("--flight", default="paper")
-    p.add_argument("--per-process", type=int, default=10, help="vehicles per process pair (default 10)")
+    p.add_argument("--per-process", type=int, default=20, help="vehicles per process pair (default 20)")
     p.add_argument("--no-single", action="store_true", help="skip the single-vehicle reference")
     p.add_argument("--json", type=Path, help="write the figures here")
     args = p.parse_args()

@@ -96,7 +96,7 @@ class SitlOptions:
     link_signing: str | None = None
     count: int = 1                                      # vehicles: instances instance..instance+count-1
     homes: list[str] | None = None                      # one LAT,LON,ALT per vehicle (default: home)
-    per_process: int = 10                               # a fleet's vehicles per process pair (Fleet)
+    per_process: int = 20                               # a fleet's vehicles per process pair (Fleet)
     record_per_instance: bool = False                   # name records STEM-iI even for one vehicle
 
     def vehicle_ports(self):
@@ -387,11 +387,10 @@ class Fleet:
     ``options.per_process`` vehicles each (one :class:`Sitl` of ``count`` M per pair:
     ``python -m sim --count M``, ``python -m autopilot --count M``).
 
-    One pair is cheapest in memory (the libraries are loaded once), but it is one
-    process on each side: at most one core for every autopilot, and one task among the
-    machine's others for the scheduler. Pairs of ten keep a 20-vehicle fleet on both
-    cores and real-time on a busy 2-core machine (docs/sitl.md, Fleet). Explicit ports
-    are the first vehicle's, as for one pair.
+    One pair is cheapest in memory (the libraries are loaded once) and, with the
+    vehicles' steps due together, in CPU (one wake-up per control period for all); more
+    pairs put more cores to work (docs/sitl.md, Fleet, has both measured). Explicit
+    ports are the first vehicle's, as for one pair.
     """
 
     def __init__(self, options: SitlOptions, echo: bool = False):

@@ -30,9 +30,8 @@ def add_parser(sub) -> None:
     fleet.add_argument("--spacing", type=float, default=5.0, metavar="M",
                        help="distance between neighbouring homes of the grid, north and east of "
                             "--home (default %(default)g m)")
-    fleet.add_argument("--per-process", type=int, default=10, metavar="M",
-                       help="vehicles per simulator/autopilot process pair (default %(default)s: "
-                            "20 vehicles in two pairs, on both cores)")
+    fleet.add_argument("--per-process", type=int, default=20, metavar="M",
+                       help="vehicles per simulator/autopilot process pair (default %(default)s)")
     fleet.add_argument("--homes", type=Path, metavar="FILE",
                        help="one home per vehicle instead of the grid: CSV rows or a TOML "
                             "[[vehicle]] list of lat, lon, alt (deg, deg, m AMSL)")

@@ -9,6 +9,11 @@ vehicles' deadlines (a step due, a re-send due), so a step of one vehicle goes o
 it is due and is integrated as soon as its answer arrives, whatever the others do.
 The steps each vehicle computes are exactly those of a vehicle alone (lockstep: the
 wall clock decides only when, never what).
+
+The vehicles' schedules share one phase (each starts on the first one's baseline when
+its autopilot connects within :data:`SHARED_PHASE_S` of it): their steps fall due
+together, go out in one burst, and both processes wake once per control period for all
+of them instead of once per vehicle.
 """
 
 from __future__ import annotations
@@ -18,9 +23,26 @@ from time import monotonic
 
 from .hil_link import RESEND_TIMEOUT_S, HilLink
 from .hil_messages import clamp_controls
-from .pacing import Pacer
+from .pacing import MAX_LAG_S, Pacer
 
-__all__ = ["LockstepVehicle", "run_fleet"]
+__all__ = ["LockstepVehicle", "run_fleet", "SHARED_PHASE_S"]
+
+SHARED_PHASE_S = MAX_LAG_S / 2
+"""A vehicle whose autopilot connects later than this after the fleet's first starts on
+its own baseline (catching up a longer gap would be a burst)."""
+
+
+class _Phase:
+    """The fleet's common schedule baseline: the wall time of the first start."""
+
+    def __init__(self):
+        self.wall_s: float | None = None
+
+    def baseline(self, now_s: float) -> float:
+        if self.wall_s is None or now_s - self.wall_s > SHARED_PHASE_S:
+            self.wall_s = now_s if self.wall_s is None else self.wall_s
+            return now_s
+        return self.wall_s
 
 
 class LockstepVehicle:
@@ -31,8 +53,10 @@ class LockstepVehicle:
     (integrated, the next one due).
     """
 
-    def __init__(self, world, link: HilLink, pacer: Pacer | None = None, recorder=None, log=None):
+    def __init__(self, world, link: HilLink, pacer: Pacer | None = None, recorder=None, log=None,
+                 phase: _Phase | None = None):
         self.world, self.link, self.pacer, self.recorder = world, link, pacer, recorder
+        self.phase = phase or _Phase()
         self.log = log or link.log
         self.Ts_us = round(world.sim.airframe.control.Ts_s * 1e6)
         self.time_usec = 0
@@ -58,9 +82,10 @@ class LockstepVehicle:
         answers = link._receive()
         if not started:
             if link.autopilot is not None:          # the first valid datagram: start
+                now = monotonic()
                 if self.pacer is not None:
-                    self.pacer.start(0.0)
-                self._send_step(monotonic())
+                    self.pacer.start(0.0, self.phase.baseline(now))
+                self._send_step(now)
             return
         if self.datagram is None:
             return                                  # an answer to an old step
@@ -119,8 +144,10 @@ class LockstepVehicle:
 def run_fleet(vehicles: list[LockstepVehicle]) -> None:
     """Serve every vehicle's lockstep until interrupted (the caller stops it with an
     exception, as :func:`sim.hil_link.run_lockstep`)."""
+    phase = _Phase()
     with selectors.DefaultSelector() as selector:
         for vehicle in vehicles:
+            vehicle.phase = phase
             selector.register(vehicle.link.sock, selectors.EVENT_READ, vehicle)
         while True:
             now = monotonic()

@@ -30,9 +30,10 @@ class Pacer:
         self._late_after_s = period_s / self.speed
         self.late = 0
 
-    def start(self, sim_time_s: float) -> None:
-        """Set the baseline: ``sim_time_s`` now."""
-        self._wall0_s, self._sim0_s = self._clock(), sim_time_s
+    def start(self, sim_time_s: float, wall_s: float | None = None) -> None:
+        """Set the baseline: ``sim_time_s`` now (or at the wall time ``wall_s``, to share
+        another schedule's phase)."""
+        self._wall0_s, self._sim0_s = self._clock() if wall_s is None else wall_s, sim_time_s
 
     def pace(self, sim_time_s: float) -> None:
         """Wait until the wall clock allows ``sim_time_s``."""

@@ -110,3 +110,57 @@ def test_bad_fleet_arguments_of_the_autopilot_exit_2(args, needles):
 ])
 def test_bad_fleet_arguments_of_the_simulator_exit_2(args, needles):
     one_line_exit_2(["-m", "sim", "--airframe", "starmac", *args], *needles)
+
+
+def _children(pid: int) -> list[int]:
+    """The processes whose parent is ``pid`` (from /proc)."""
+    from pathlib import Path
+    found = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[1]) == pid:
+            found.append(int(stat.parent.name))
+    return found
+
+
+def test_sitl_count_prints_the_table_and_ctrl_c_stops_every_process(tmp_path):
+    import os
+    import signal
+    import time
+
+    from gcs_tools.launcher import free_udp_port, free_udp_port_range
+
+    gcs, api = free_udp_port(), free_udp_port_range(3)
+    proc = subprocess.Popen([sys.executable, "-m", "gcs_tools", "sitl", "--count", "3", "--per-process", "2",
+                             "--spacing", "8", "--gcs-port", str(gcs), "--api-port", str(api),
+                             "--hil-port", "0", "--gcs-local-port", "0", "--api-local-port", "0",
+                             "--log-dir", str(tmp_path)], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                            text=True)
+    try:
+        lines = []
+        deadline = time.monotonic() + 120
+        while not any("Ctrl-C stops every vehicle" in line for line in lines):
+            assert time.monotonic() < deadline and proc.poll() is None, "".join(lines)
+            lines.append(proc.stdout.readline())
+        children = _children(proc.pid)
+        assert len(children) == 4                        # two pairs: 2 + 1 vehicles
+        table = "".join(lines)
+        assert "3 vehicles (starmac) are up, speed 1, in 2 simulator/autopilot process pairs" in table
+        assert f"UDP {gcs} (every vehicle)" in table
+        rows = [line.split() for line in lines if line.strip()[:1].isdigit()]
+        assert [(r[0], r[1], r[4]) for r in rows] == [("0", "1", str(api)), ("1", "2", str(api + 1)),
+                                                       ("2", "3", str(api + 2))]
+        assert rows[0][6:8] == ["47.3977420,", "8.5455940,"]
+        proc.send_signal(signal.SIGINT)                  # Ctrl-C
+        assert proc.wait(30) in (0, 1)
+        time.sleep(0.5)
+        for pid in children:
+            assert not os.path.exists(f"/proc/{pid}") or "Z" in open(f"/proc/{pid}/stat").read().split()[2], pid
+        assert len(list(tmp_path.glob("*.tlog"))) == 3    # one log per vehicle
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
