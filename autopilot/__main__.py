@@ -166,6 +166,11 @@ def _fleet_ports(args):
         raise _Usage(str(exc)) from None
 
 
+def vehicle_home(args, k: int = 0) -> tuple[float, float, float]:
+    """The k-th vehicle's --home: the one given for all, its own, or PX4's default."""
+    return args.home[k if len(args.home) > 1 else 0] if args.home else PX4_SITL_HOME
+
+
 def _build_node(args, airframe, flight, ports, k: int):
     """The k-th vehicle's node (its own params, vehicle, links, simulator link)."""
     from .mavlink.node import AutopilotNode, NodeConfig
@@ -194,7 +199,7 @@ def _build_node(args, airframe, flight, ports, k: int):
             raise _Usage(f"link {name} sends to {host}:{port}, another machine, but is bound to "
                          f"{bind}: give --bind 0.0.0.0 (or this machine's address on that network)")
     hil = args.hil[k if len(args.hil) > 1 else 0] if args.hil else ("127.0.0.1", ports.hil)
-    home_lla = args.home[k if len(args.home) > 1 else 0] if args.home else PX4_SITL_HOME
+    home_lla = vehicle_home(args, k)
     config = NodeConfig(hil_address=hil, links=links, sysid=sysid,
                         compid=args.compid, home=home_lla, log_dir=args.log_dir, instance=i,
                         identity=args.autopilot, busy_poll_s=args.busy_poll_us * 1e-6,

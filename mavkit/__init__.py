@@ -14,4 +14,6 @@ parameter tables use the enums of common.xml, which every dialect includes.
                        models, and the ``--fail UNIT:INSTANCE:TYPE@T`` form.
 ``mavkit.sim_params``  the simulator's SIM_* parameters (PX4's names, defaults,
                        ranges) and their wire encoding.
+``mavkit.ports``       PX4 SITL's multi-vehicle ports of instance I, and the check
+                       that no two vehicles' ports meet.
 """

@@ -42,6 +42,7 @@ def test_distances_agree_with_the_great_circle_to_centimetres_over_a_kilometre()
 def test_every_default_home_is_px4s():
     """The code defaults of both processes, the launcher and the command lines."""
     from autopilot.__main__ import build_parser as autopilot_parser
+    from autopilot.__main__ import vehicle_home
     from autopilot.mavlink.node import NodeConfig
     from airframes import load_airframe
     from autopilot.navigator import Navigator
@@ -50,6 +51,7 @@ def test_every_default_home_is_px4s():
     from gcs_tools.cli import build_parser as sectorpilot_parser
     from gcs_tools.launcher import SitlOptions
     from sim.__main__ import _parser as sim_parser
+    from sim.__main__ import _per_vehicle
     from sim.hil_messages import Home, HilEncoder
 
     assert PX4_SITL_HOME == (47.397742, 8.545594, 488.0)       # PX4's PX4_HOME_LAT/LON/ALT
@@ -57,8 +59,9 @@ def test_every_default_home_is_px4s():
     assert Navigator().home.origin == PX4_SITL_HOME
     assert Vehicle(ParamStore(load_airframe("starmac"))).navigator.home.origin == PX4_SITL_HOME
     assert Home() == HilEncoder().home == PX4_SITL_HOME
-    assert autopilot_parser().parse_args([]).home == PX4_SITL_HOME
-    assert sim_parser().parse_args(["--airframe", "starmac"]).home == PX4_SITL_HOME
+    assert vehicle_home(autopilot_parser().parse_args([])) == PX4_SITL_HOME
+    assert _per_vehicle(sim_parser().parse_args(["--airframe", "starmac"]).home, 1, "--home", Home()) == [
+        PX4_SITL_HOME]
     sitl = sectorpilot_parser().parse_args(["sitl"])
     assert tuple(map(float, sitl.home.split(","))) == PX4_SITL_HOME
     assert tuple(map(float, SitlOptions().home.split(","))) == PX4_SITL_HOME
