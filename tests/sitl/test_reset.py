@@ -41,7 +41,11 @@ def test_reset_is_refused_armed_then_puts_the_vehicle_back_on_the_ground_ready_t
         start_sitl, tmp_path):
     record = tmp_path / "truth.csv"
     extra = free_udp_port()
-    sitl, ep = start_sitl(speed=CLIENT_SPEED, record=record, gcs=[f"127.0.0.1:{extra}"])
+    # ground truth: the reset pose is checked to the centimetre in the vehicle's own telemetry
+    # (on the estimator the estimate aligns again from the fixes at the new pose; the shared
+    # client vehicles run on it, reset between tests)
+    sitl, ep = start_sitl(speed=CLIENT_SPEED, record=record, gcs=[f"127.0.0.1:{extra}"],
+                          state_source="ground-truth")
     conn = mavutil.mavlink_connection(ep.gcs_url, source_system=255)
     conn.wait_heartbeat(timeout=20)
     conn.target_system, conn.target_component = 1, 1
