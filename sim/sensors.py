@@ -47,8 +47,8 @@ from mavkit.geo import PX4_SITL_HOME
 
 from .atmosphere import isa_altitude_m, isa_baro
 from .attitude import ned_to_body
-from .measurement import Y_BODY_RATE, Y_POSITION, Y_QUATERNION, Y_SPECIFIC_FORCE, Y_VELOCITY
-from .streams import NormalStream
+from .measurement import YF, YP, YQ, YV, YW
+from .streams import NormalList
 
 __all__ = ["FAILURE_OK", "FAILURE_OFF", "FAILURE_STUCK", "FAILURE_GARBAGE", "FAILURE_WRONG",
            "FAILURE_SLOW", "FAILURE_DELAYED", "FAILURE_INTERMITTENT", "GyroParams", "AccelParams",
@@ -310,6 +310,7 @@ class _Sensor:
         self._slow_count = 0
         self._held = None           # the last good sample, for STUCK
         self._pending = []          # (release_us, sample_us, values)
+        self._release_us = 0        # the earliest release time in _pending (when not empty)
 
     @property
     def failure(self) -> int:
@@ -333,6 +334,14 @@ class _Sensor:
         self._slot = slot
         return True
 
+    def _idle(self, t_us: int) -> bool:
+        """True if this call's slot was sampled already and :meth:`_emit` would return None
+        without changing anything (nothing pending, or nothing released yet and not OFF):
+        the sensors skip such a call (about half of the steps for a 50 Hz sensor at 100 Hz)."""
+        if t_us // self._period_us != self._slot:
+            return False
+        return not self._pending or (self._failure != FAILURE_OFF and t_us < self._release_us)
+
     def _emit(self, t_us: int, values: tuple | None):
         """Apply the failure to a fresh sample (None: no new sample) and the latency."""
         failure = self._failure
@@ -352,7 +361,10 @@ class _Sensor:
                 delay_us += round(self._effects.delayed_s * 1e6)
             if delay_us == 0 and not self._pending:
                 return t_us, values
-            self._pending.append((t_us + delay_us, t_us, values))
+            release_us = t_us + delay_us
+            if not self._pending or release_us < self._release_us:
+                self._release_us = release_us
+            self._pending.append((release_us, t_us, values))
         return self._release(t_us)
 
     def _fail(self, values: tuple, failure: int) -> tuple | None:
@@ -373,10 +385,12 @@ class _Sensor:
 
     def _release(self, t_us: int):
         """The newest pending sample whose release time has come (older due ones are lost)."""
-        due = [p for p in self._pending if p[0] <= t_us]
-        if not due:
+        if not self._pending or t_us < self._release_us:
             return None
+        due = [p for p in self._pending if p[0] <= t_us]
         self._pending = [p for p in self._pending if p[0] > t_us]
+        if self._pending:
+            self._release_us = min(p[0] for p in self._pending)
         _, sample_us, values = max(due, key=lambda p: p[1])
         return sample_us, values
 
@@ -409,29 +423,43 @@ class _Inertial(_Sensor):
         self._sigma_bias = random_walk * math.sqrt(tau_s / 2.0 * (1.0 - self._phi ** 2))
         self._sigma = density / math.sqrt(period_s)      # per-sample sigma = density / sqrt(dt)
         self._range = range_
-        self._noise = NormalStream(noise_rng)
+        self._noise = NormalList(noise_rng)
 
     @property
     def bias(self) -> tuple[float, float, float]:
         """The bias in force now (turn-on + drift), in the output's units."""
         return tuple(a + b for a, b in zip(self._turn_on, self._bias))
 
-    def sample(self, t_us: int, truth) -> tuple[float, float, float] | None:
-        n = self._noise.take(6).tolist()
+    index: int      # the first of the three signals of ``y`` this sensor measures
+
+    def sample(self, t_us: int, y) -> tuple[float, float, float] | None:
+        """A sample of the signals ``y[index:index + 3]`` (noise, bias drift and range), every call."""
+        ns = self._noise
+        i = ns.next
+        if i + 6 > len(ns.buffer):
+            i = ns.refill(6)
+        ns.next = i + 6
+        n = ns.buffer
         phi, sb, s = self._phi, self._sigma_bias, self._sigma
         b, b0 = self._bias, self._turn_on
-        b[0], b[1], b[2] = phi * b[0] + sb * n[3], phi * b[1] + sb * n[4], phi * b[2] + sb * n[5]
-        out = (truth[0] + b0[0] + b[0] + s * n[0], truth[1] + b0[1] + b[1] + s * n[1],
-               truth[2] + b0[2] + b[2] + s * n[2])
+        b[0], b[1], b[2] = (phi * b[0] + sb * n[i + 3], phi * b[1] + sb * n[i + 4],
+                            phi * b[2] + sb * n[i + 5])
+        j = self.index
+        out = (y[j] + b0[0] + b[0] + s * n[i], y[j + 1] + b0[1] + b[1] + s * n[i + 1],
+               y[j + 2] + b0[2] + b[2] + s * n[i + 2])
         r = self._range
         if max(out) > r or min(out) < -r:
             out = tuple(min(max(c, -r), r) for c in out)
+        if self._failure == FAILURE_OK and not self._pending and not self._latency_us:
+            self._held = out            # _emit's fast path, inline
+            return out
         delivered = self._emit(t_us, out)
         return None if delivered is None else delivered[1]
 
 
 class Gyro(_Inertial):
     unit = mavlink.FAILURE_UNIT_SENSOR_GYRO
+    index = YW
     fields = ("noise_density_rad_s_rthz", "bias_rad_s", "bias_turn_on_rad_s",
               "bias_random_walk_rad_s2_rthz", "bias_tau_s", "range_rad_s", "wrong_scale",
               "wrong_offset_rad_s")
@@ -439,6 +467,7 @@ class Gyro(_Inertial):
 
 class Accel(_Inertial):
     unit = mavlink.FAILURE_UNIT_SENSOR_ACCEL
+    index = YF
     fields = ("noise_density_m_s2_rthz", "bias_m_s2", "bias_turn_on_m_s2",
               "bias_random_walk_m_s3_rthz", "bias_tau_s", "range_m_s2", "wrong_scale",
               "wrong_offset_m_s2")
@@ -456,15 +485,20 @@ class Magnetometer(_Sensor):
                          p.wrong_offset_gauss, effects, failure_rng)
         self.field_ned_gauss = tuple(float(c) for c in field_ned_gauss)
         self._p = p
-        self._noise = NormalStream(noise_rng)
+        self._noise = NormalList(noise_rng)
 
-    def sample(self, t_us: int, q_wxyz) -> tuple[float, float, float] | None:
+    def sample(self, t_us: int, y) -> tuple[float, float, float] | None:
+        """The field at the attitude ``y[YQ:YQ + 4]`` (the signal vector), at the rate."""
+        if self._idle(t_us):
+            return None
         values = None
         if self._due(t_us):
-            m = ned_to_body(*q_wxyz, *self.field_ned_gauss)
-            n = self._noise.take(3).tolist()
+            fn, fe, fd = self.field_ned_gauss
+            m0, m1, m2 = ned_to_body(y[YQ], y[YQ + 1], y[YQ + 2], y[YQ + 3], fn, fe, fd)
+            n = self._noise.take(3)
             s, o, r = self._p.noise_gauss, self._p.offset_frd_gauss, self._p.range_gauss
-            values = tuple(min(max(m[i] + o[i] + s * n[i], -r), r) for i in range(3))
+            values = (min(max(m0 + o[0] + s * n[0], -r), r), min(max(m1 + o[1] + s * n[1], -r), r),
+                      min(max(m2 + o[2] + s * n[2], -r), r))
         delivered = self._emit(t_us, values)
         return None if delivered is None else delivered[1]
 
@@ -484,12 +518,17 @@ class Barometer(_Sensor):
         self._phi = math.exp(-1.0 / (p.rate_hz * p.drift_tau_s))
         self._sigma_drift = p.drift_hPa * math.sqrt(1.0 - self._phi ** 2)
         self.drift_hPa = 0.0
-        self._noise = NormalStream(noise_rng)
+        self._noise = NormalList(noise_rng)
 
-    def sample(self, t_us: int, alt_amsl_m: float) -> BaroReading | None:
+    def sample(self, t_us: int, y, home_alt_m: float) -> BaroReading | None:
+        """The pressure at the altitude AMSL ``home_alt_m - y[YP + 2]`` (the signal vector's
+        down position below the home altitude), at the rate."""
+        if self._idle(t_us):
+            return None
         values = None
         if self._due(t_us):
-            n0, n1 = self._noise.take(2).tolist()
+            alt_amsl_m = home_alt_m - y[YP + 2]
+            n0, n1 = self._noise.take(2)
             self.drift_hPa = self._phi * self.drift_hPa + self._sigma_drift * n1
             pressure_hPa, temperature_degC = isa_baro(alt_amsl_m)
             lo, hi = self._p.range_hPa
@@ -520,17 +559,22 @@ class Gps(_Sensor):
                              b * p.sigma_vertical_m)
         self._sigma_velocity = (p.velocity_noise_m_s, p.velocity_noise_m_s, p.velocity_noise_down_m_s)
         self.position_error_ned_m = (0.0, 0.0, 0.0)
-        self._noise = NormalStream(noise_rng)
+        self._noise = NormalList(noise_rng)
 
-    def sample(self, t_us: int, position_ned_m, velocity_ned_m_s) -> GpsReading | None:
+    def sample(self, t_us: int, y) -> GpsReading | None:
+        """A fix of the position and velocity ``y[YP:YP + 3]``, ``y[YV:YV + 3]`` (the signal
+        vector), at the rate, delivered after the latency."""
+        if self._idle(t_us):
+            return None
         values = None
         if self._due(t_us):
-            n = self._noise.take(6).tolist()
+            n = self._noise.take(6)
             phi, se, sv = self._phi, self._sigma_error, self._sigma_velocity
-            e = tuple(phi * self.position_error_ned_m[i] + se[i] * n[i] for i in range(3))
+            e0, e1, e2 = self.position_error_ned_m
+            e = (phi * e0 + se[0] * n[0], phi * e1 + se[1] * n[1], phi * e2 + se[2] * n[2])
             self.position_error_ned_m = e
-            values = (*(position_ned_m[i] + e[i] for i in range(3)),
-                      *(velocity_ned_m_s[i] + sv[i] * n[3 + i] for i in range(3)))
+            values = (y[YP] + e[0], y[YP + 1] + e[1], y[YP + 2] + e[2],
+                      y[YV] + sv[0] * n[3], y[YV + 1] + sv[1] * n[4], y[YV + 2] + sv[2] * n[5])
         delivered = self._emit(t_us, values)
         if delivered is None:
             return None
@@ -594,11 +638,7 @@ class Sensors:
         """What every sensor delivers at ``time_s`` for the exact signal vector ``y``
         (``Simulator.true_signals()[0]``, laid out as :mod:`sim.measurement` says)."""
         t_us = round(time_s * 1e6)
-        return SensorReadings(
-            time_s,
-            self.gyro.sample(t_us, y[Y_BODY_RATE]),
-            self.accel.sample(t_us, y[Y_SPECIFIC_FORCE]),
-            self.mag.sample(t_us, y[Y_QUATERNION]),
-            self.baro.sample(t_us, self.home[2] - y[Y_POSITION.start + 2]),
-            self.gps.sample(t_us, y[Y_POSITION], y[Y_VELOCITY]))
+        return SensorReadings(time_s, self.gyro.sample(t_us, y), self.accel.sample(t_us, y),
+                              self.mag.sample(t_us, y), self.baro.sample(t_us, y, self.home[2]),
+                              self.gps.sample(t_us, y))
 
