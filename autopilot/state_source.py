@@ -41,10 +41,11 @@ class Validity(NamedTuple):
 
 ALL_VALID = Validity()
 
-_VALIDITY = {(a, hv, hp, v): Validity(a, hv, hp, v) for a in (True, False) for hv in (True, False)
-             for hp in (True, False) for v in (True, False)}
-_VALIDITY[True, True, True, True] = ALL_VALID
-"""Every combination, built once: a step never allocates one."""
+VALIDITY = {(a, hv, hp, v): Validity(a, hv, hp, v) for a in (True, False) for hv in (True, False)
+            for hp in (True, False) for v in (True, False)}
+VALIDITY[True, True, True, True] = ALL_VALID
+"""Every combination, built once (``VALIDITY[attitude, horizontal_velocity, horizontal_position,
+vertical]``): a step never allocates one."""
 
 
 class Estimate(NamedTuple):
@@ -106,7 +107,7 @@ class GroundTruthSource:
         (x, y), (vx, vy), (z, vz) = self._xy, self._vxy, self._zvz
         return Estimate(VehicleState(np.array([x, y, z]), np.array([vx, vy, vz]),
                                      np.array(self._eta), np.array(self._w)),
-                        _VALIDITY[att, hv, hp, vert])
+                        VALIDITY[att, hv, hp, vert])
 
     def from_hil_state_quaternion(self, msg, home: tuple[float, float, float]) -> Estimate:
         """HIL_STATE_QUATERNION (degE7, mm, cm/s): only the attitude can be NaN."""
@@ -117,7 +118,7 @@ class GroundTruthSource:
         state = VehicleState(np.array([north, east, down]),
                              np.array([msg.vx, msg.vy, msg.vz]) * 0.01,
                              np.array(self._eta), np.array(self._w))
-        return Estimate(state, ALL_VALID if att else _VALIDITY[False, True, True, True])
+        return Estimate(state, ALL_VALID if att else VALIDITY[False, True, True, True])
 
     def _attitude(self, q, p: float, r: float, yr: float) -> bool:
         if _finite(q[0], q[1], q[2], q[3], p, r, yr) and _unit(q):

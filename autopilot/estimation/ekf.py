@@ -15,7 +15,7 @@ import math
 import numpy as np
 
 from ..core.messages import VehicleState
-from ..state_source import Validity
+from ..state_source import VALIDITY, Validity
 from . import kernel as k
 from .config import (GPS_CTRL_ALT, GPS_CTRL_POS, GPS_CTRL_VEL, HGT_REF_BARO, HGT_REF_GNSS,
                      EstimatorConfig, EstimatorConstants)
@@ -188,12 +188,12 @@ class Estimator:
              baro_alt_m: float | None = None, gps=None) -> VehicleState:
         """One control step: the IMU sample (None when the sensor gave none), then each
         aiding sample that is new at ``t_s``; returns :meth:`vehicle_state`."""
-        if gyro_frd_rad_s is not None:
-            self._gyro_sample_s = t_s
-        if accel_frd_m_s2 is not None:
-            self._accel_sample_s = t_s
         if gyro_frd_rad_s is not None and accel_frd_m_s2 is not None:
-            self.predict(t_s, gyro_frd_rad_s, accel_frd_m_s2)
+            self.predict(t_s, gyro_frd_rad_s, accel_frd_m_s2)     # sets both sample times
+        elif gyro_frd_rad_s is not None:
+            self._gyro_sample_s = t_s
+        elif accel_frd_m_s2 is not None:
+            self._accel_sample_s = t_s
         if baro_alt_m is not None:
             self.fuse_baro(t_s, baro_alt_m)
         if mag_frd_gauss is not None:
@@ -206,15 +206,18 @@ class Estimator:
         """Propagate with one IMU sample taken at ``t_s`` (the step since the previous
         sample is the time difference; a sample not later than the previous is ignored)."""
         c = self.constants
-        g, a = _float3(gyro_frd_rad_s), _float3(accel_frd_m_s2)
+        gx, gy, gz = gyro_frd_rad_s
+        ax, ay, az = accel_frd_m_s2
+        g = gx, gy, gz = float(gx), float(gy), float(gz)
+        a = ax, ay, az = float(ax), float(ay), float(az)
         self._gyro_sample_s = self._accel_sample_s = t_s
         if g != self._gyro_prev:
             self._gyro_prev, self._gyro_changed_s = g, t_s
         if a != self._accel_prev:
             self._accel_prev, self._accel_changed_s = a, t_s
-        if max(abs(a[0]), abs(a[1]), abs(a[2])) > c.accel_clip_m_s2:
+        if max(abs(ax), abs(ay), abs(az)) > c.accel_clip_m_s2:
             self._accel_clip_s = t_s
-        if max(abs(g[0]), abs(g[1]), abs(g[2])) > c.gyro_clip_rad_s:
+        if max(abs(gx), abs(gy), abs(gz)) > c.gyro_clip_rad_s:
             self._gyro_clip_s = t_s
         self._imu.last_sample_s = t_s
         self._gyro = g
@@ -227,7 +230,8 @@ class Estimator:
         if not self.initialised:
             self._accumulate_alignment(t_s, a)
             return
-        k.predict(self.x, self.P, self._F, self._T, *g, *a, dt, self._noise, self._hist, self._k, t_s)
+        k.predict(self.x, self.P, self._F, self._T, gx, gy, gz, ax, ay, az, dt, self._noise, self._hist,
+                  self._k, t_s)
         self._k = (self._k + 1) % c.history_length
         self._after_predict(t_s)
 
@@ -318,17 +322,17 @@ class Estimator:
     def vehicle_state(self) -> VehicleState:
         """What the controller flies on: position, velocity, 3-2-1 Euler angles and the
         bias-corrected body rates (views of one new array)."""
-        out = k.outputs(self.x, *self._gyro)
-        return VehicleState(zeta_ned_m=out[0:3], v_I_ned_m_s=out[3:6], eta_rad=out[6:9],
-                            w_frd_rad_s=out[9:12])
+        gx, gy, gz = self._gyro
+        out = k.outputs(self.x, gx, gy, gz)
+        # positional: zeta_ned_m, v_I_ned_m_s, eta_rad, w_frd_rad_s
+        return VehicleState(out[0:3], out[3:6], out[6:9], out[9:12])
 
     def validity(self) -> Validity:
         """Which parts of :meth:`vehicle_state` can be trusted now (PX4's attitude, v_xy,
         xy and z validity: section 3 of ``docs/estimation.md``)."""
         t = self.t_s
         xy = self._xy_valid(t)
-        return Validity(attitude=self._attitude_valid(t), horizontal_velocity=xy,
-                        horizontal_position=xy, vertical=self._z_valid(t))
+        return VALIDITY[self._attitude_valid(t), xy, xy, self._z_valid(t)]
 
     @property
     def ready(self) -> bool:
