@@ -44,6 +44,7 @@ from mavkit.failures import (DELAYED as FAILURE_DELAYED, GARBAGE as FAILURE_GARB
                              OK as FAILURE_OK, SLOW as FAILURE_SLOW, STUCK as FAILURE_STUCK,
                              WRONG as FAILURE_WRONG)
 from mavkit.geo import PX4_SITL_HOME
+from mavkit.geomag import earth_field_ned_gauss
 
 from .atmosphere import isa_altitude_m, isa_baro
 from .attitude import ned_to_body
@@ -274,17 +275,6 @@ class SensorReadings(NamedTuple):
     mag_frd_gauss: tuple[float, float, float] | None
     baro: BaroReading | None
     gps: GpsReading | None
-
-
-def earth_field_ned_gauss(lat_deg: float, lon_deg: float, alt_m: float,
-                          decimal_year: float = 2025.0) -> tuple[float, float, float]:
-    """The main field (north, east, down) in gauss from the World Magnetic Model 2025."""
-    from pygeomag import GeoMag      # parses its coefficient file; only needed at construction
-
-    result = GeoMag(coefficients_file="wmm/WMM_2025.COF").calculate(
-        glat=lat_deg, glon=lon_deg, alt=alt_m / 1000.0, time=decimal_year,
-        allow_date_outside_lifespan=True)
-    return result.x * 1e-5, result.y * 1e-5, result.z * 1e-5      # nT -> gauss
 
 
 class _Sensor:
