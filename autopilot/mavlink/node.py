@@ -235,12 +235,11 @@ class AutopilotNode:
 
     def _param_changed(self, name: str, value) -> None:
         self.vehicle.on_param_change(name, value)
-        if name == "SEC_RATE_HZ":
-            stream = self.scheduler.streams["SECTOR_STABILITY_STATUS"]
-            stream.default_us = stream.interval_us = int(round(1e6 / value)) if value > 0 else 0
+        self._param_in_streams(name)
 
-    def _param_changed_by_reset(self, name: str) -> None:
-        """A parameter the reset put back (the vehicle has it in force already)."""
+    def _param_in_streams(self, name: str) -> None:
+        """What a parameter changes in the telemetry (the vehicle has it in force already:
+        a PARAM_SET, or a reset that put it back)."""
         if name == "SEC_RATE_HZ":
             value = self.vehicle.params.get(name)
             stream = self.scheduler.streams["SECTOR_STABILITY_STATUS"]
@@ -373,7 +372,7 @@ class AutopilotNode:
         if result == mav.MAV_RESULT_ACCEPTED:
             changed = self.vehicle.reset()
             for name in changed:                # restored parameters: in force, and announced
-                self._param_changed_by_reset(name)
+                self._param_in_streams(name)
             self.scheduler.restore_defaults()   # every stream at its boot rate, sent afresh
             self.send([self.handlers.params.param_value(name) for name in changed])
         else:
