@@ -10,7 +10,7 @@ from .ground import landed_derivative_into, lifts_off, touch_down
 from .integrate import rk4_stepper, rk4_workspace
 from .params import (C_HELD, C_NEW, N_U, P_DT, P_GUST_A, P_GUST_BD, P_GUST_BE, P_GUST_BN,
                      P_WIND_D, P_WIND_E, P_WIND_N, U_CMD, U_WIND_D, U_WIND_E, U_WIND_N)
-from .state import N_ROTORS, N_X, PD, QW, QX, QY, QZ
+from .state import N_ROTORS, N_X, PD, QW, QX, QY, QZ, VN
 
 __all__ = ["run_physics"]
 
@@ -19,7 +19,7 @@ _landed_step = rk4_stepper(landed_derivative_into)
 
 
 @kernel
-def run_physics(x, landed, cmd, n_late, n_steps, t0, p, gust, noise):
+def run_physics(x, landed, cmd, n_late, n_steps, t0, p, gust, noise, contact_dv):
     """Advance the state ``n_steps`` physics steps of ``p[P_DT]``, in place.
 
     Parameters
@@ -39,6 +39,10 @@ def run_physics(x, landed, cmd, n_late, n_steps, t0, p, gust, noise):
         Gust velocity NED, updated in place (:mod:`sim.wind`).
     noise : kernel vector of ``3 n_steps``
         Standard normal samples driving the gust filter.
+    contact_dv : kernel vector of 3
+        Set to the velocity change NED (m/s) the ground imposed by touching down in these
+        steps (zero without a touchdown): the impulse of the landing gear, which an
+        accelerometer integrates (:func:`sim.period.run_period` puts it in the sample).
 
     Returns
     -------
@@ -47,6 +51,8 @@ def run_physics(x, landed, cmd, n_late, n_steps, t0, p, gust, noise):
     u = zeros(N_U)
     work = rk4_workspace(N_X)
     dt = p[P_DT]
+    for i in range(3):
+        contact_dv[i] = 0.0
     for k in range(n_steps):
         c = C_HELD if k < n_late else C_NEW
         for i in range(N_ROTORS):
@@ -63,6 +69,8 @@ def run_physics(x, landed, cmd, n_late, n_steps, t0, p, gust, noise):
             _flight_step(t, x, u, dt, p, work)
             _normalise_quaternion(x)
         if not landed and x[PD] > 0.0:
+            for i in range(3):
+                contact_dv[i] -= x[VN + i]      # the gear stops the vehicle: v -> 0
             touch_down(x)
             landed = True
         a = p[P_GUST_A]

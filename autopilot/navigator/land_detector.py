@@ -49,10 +49,13 @@ class LandDetector:
         velocity (a lost GPS), the vertical state alone decides. ``low_thrust`` (flying an
         estimate, whose height wanders with the receiver's): touching down is decided by
         the collective thrust below hover with no vertical motion, within
-        :data:`ESTIMATED_GROUND_TOLERANCE_M` of the ground, as PX4's land detector does."""
+        :data:`ESTIMATED_GROUND_TOLERANCE_M` of the ground, as PX4's land detector does; and
+        on the ground, the height counts as a takeoff only with the collective not low."""
         height = self.height_m(state)
         if self.on_ground:
-            if height > AIRBORNE_HEIGHT_M:
+            # on an estimate, its height wandering up with the collective still low (the
+            # landing pushing down, or idle) is not a takeoff (PX4 leaves landed on thrust)
+            if height > AIRBORNE_HEIGHT_M and not low_thrust:
                 self.on_ground = False
                 self._still_since_s = None
             return self.on_ground

@@ -58,3 +58,11 @@ def test_held_on_the_ground_the_reference_follows_the_estimate():
     d.hold_on_ground(at(-0.5))
     assert d.on_ground and d.update(0.02, at(-0.55))
     assert not d.update(0.04, at(-0.65))    # 0.15 m above the new reference: airborne
+
+
+def test_on_an_estimate_landed_its_height_rising_with_low_thrust_is_no_takeoff():
+    """After a touchdown on an estimate the collective stays low (the landing pushes down) while
+    the estimate's height wanders: that is not a takeoff; the collective rising is."""
+    d = LandDetector(on_ground=True)
+    assert d.update(0.0, at(-0.3), low_thrust=True)            # 0.3 m "up", thrust low: landed
+    assert not d.update(0.02, at(-0.3), low_thrust=False)      # thrust up and the height: airborne

@@ -89,3 +89,34 @@ def test_landed_state_must_be_on_the_ground(starmac):
     sim = Simulator(starmac)
     with pytest.raises(ValueError, match="on it"):
         sim.state = State(position_ned_m=(0.0, 0.0, -1.0), landed=True)
+
+
+def test_the_accelerometer_feels_the_touchdown(airframe):
+    """GIVEN descending onto the ground at the control rate WHEN it touches down THEN the
+    velocity its specific-force samples integrate to (``R f + g e_D`` times the period, as an
+    IMU's delta velocity) is the true one, 0: the sample after the touchdown carries the
+    gear's impulse. Without it the accelerometer said the vehicle never stopped, and an
+    estimator flying on it kept descending into the ground (the estwire touchdown bug)."""
+    from sim.attitude import body_to_ned
+    from sim.params import G_M_S2
+
+    T = hover_thrust_N(airframe)
+    period = airframe.control.Ts_s
+    sim = Simulator(airframe, effects="none")
+    sim.state = State(position_ned_m=(0.0, 0.0, -1.0), thrust_N=(T,) * 4,
+                      quaternion_wxyz=quaternion_from_euler(0.0, 0.0, 0.4))
+    v_imu = [0.0, 0.0, 0.0]
+    touchdown_speed = None
+    for _ in range(round(5.0 / period)):
+        before = sim.state.velocity_ned_m_s[2]
+        sim.advance((0.9 * T,) * 4, period)
+        m = sim.truth()
+        a = body_to_ned(*m.quaternion_wxyz, *m.specific_force_frd_m_s2)
+        for i in range(3):
+            v_imu[i] += (a[i] + (G_M_S2 if i == 2 else 0.0)) * period
+        if m.landed and touchdown_speed is None:
+            touchdown_speed = before
+    assert touchdown_speed is not None and touchdown_speed > 0.5
+    assert sim.landed and sim.state.velocity_ned_m_s == (0.0, 0.0, 0.0)
+    assert v_imu == pytest.approx([0.0, 0.0, 0.0], abs=0.02)
+    assert sim.truth().specific_force_frd_m_s2 == pytest.approx((0.0, 0.0, -G_M_S2), abs=1e-12)
