@@ -5,6 +5,7 @@ simulator's record CSV (the true trajectory)."""
 from __future__ import annotations
 
 import csv
+import math
 import os
 import subprocess
 import sys
@@ -17,6 +18,7 @@ import pytest
 
 from gcs_tools.launcher import Sitl, SitlOptions, free_udp_port
 from mavkit.geo import PX4_SITL_HOME
+from tests.clients.common import ESTIMATE_H_M, ESTIMATE_V_M
 
 SECTORPILOT = str(Path(sys.executable).with_name("sectorpilot"))
 SPEED = "10"
@@ -77,9 +79,10 @@ class Listener:
             time.sleep(0.05)
         raise AssertionError(f"listener: no {kind} within {timeout_s} s")
 
-    def seen(self, kind: str, condition) -> bool:
+    def seen(self, kind: str, condition, since: float = -math.inf) -> bool:
+        """Any ``kind`` received (at ``time.monotonic()`` >= ``since``) meeting ``condition``."""
         with self._lock:
-            return any(condition(m) for _, m in self.history.get(kind, []))
+            return any(condition(m) for t, m in self.history.get(kind, []) if t >= since)
 
     def close(self) -> None:
         self._stop = True
@@ -111,13 +114,13 @@ def vehicle(tmp_path):
     listener = Listener(listen_port)
     record = tmp_path / "truth.csv"
     log_dir = tmp_path / "logs"
-    # ground truth: the ground tools' flows assert true positions to 0.25-0.5 m, and the
-    # Hummingbird flying its estimate diverged after a touchdown in three of them (open,
-    # estwire report); tests/clients and tests/sitl fly the estimator
+    # the estimator, the default: true positions are asserted with near_truth (the
+    # estimate's own error added); the ground tools' reports of where the vehicle is
+    # (LOCAL_POSITION_NED) are the estimate, to the controller's tolerances
     options = SitlOptions(airframe="hummingbird", speed=SPEED, log_dir=log_dir, record=record,
                           gcs=[f"127.0.0.1:{listen_port}"], hil_port=0, gcs_port=free_udp_port(),
                           api_port=free_udp_port(), gcs_local_port=0, api_local_port=0,
-                          state_source="ground-truth")
+                          state_source="estimator")
     sitl = Sitl(options)
     try:
         ep = sitl.start()
@@ -125,6 +128,14 @@ def vehicle(tmp_path):
     finally:
         sitl.stop()
         listener.close()
+
+
+def near_truth(row: dict[str, float], ned: tuple[float, float, float], tol_m: float) -> bool:
+    """A true position (a record row) within ``tol_m`` of ``ned`` (m), the estimate's own
+    error (``ESTIMATE_H_M`` horizontally, ``ESTIMATE_V_M`` vertically) added: the vehicle
+    flies its estimate, so the truth is off the setpoint by as much as the estimate is."""
+    return (math.hypot(row["north"] - ned[0], row["east"] - ned[1]) < tol_m + ESTIMATE_H_M
+            and abs(row["down"] - ned[2]) < tol_m + ESTIMATE_V_M)
 
 
 def local_ned(listener: Listener) -> tuple[float, float, float]:

@@ -4,11 +4,12 @@ the simulator's true trajectory."""
 from __future__ import annotations
 
 import math
+import time
 
 from mavkit.geo import ned_to_geodetic
 from tests.clients.common import ESTIMATE_H_M
 
-from .ground import HOME, assert_one_line_error, local_ned, sectorpilot, vehicle  # noqa: F401
+from .ground import HOME, assert_one_line_error, local_ned, near_truth, sectorpilot, vehicle  # noqa: F401
 
 CUSTOM_HOLD = 0x03040000
 
@@ -52,8 +53,11 @@ def test_fly_takeoff_goto_hold_land_arm_disarm_rtl(vehicle):  # noqa: F811
     assert not L.get("HEARTBEAT").base_mode & 128
     assert L.get("EXTENDED_SYS_STATE").landed_state == 1          # ON_GROUND
 
+    # armed on the ground it disarms by itself COM_DISARM_PRFLT (10 s) later: 1 s of wall
+    # time at speed 10, so the armed heartbeat is looked for since the command, not now
+    before = time.monotonic()
     assert sectorpilot("fly", "arm", *c).returncode == 0
-    assert L.get("HEARTBEAT").base_mode & 128
+    assert L.seen("HEARTBEAT", lambda m: m.base_mode & 128, since=before)
     assert sectorpilot("fly", "disarm", *c).returncode == 0
     assert not L.get("HEARTBEAT").base_mode & 128
 
@@ -64,7 +68,7 @@ def test_fly_takeoff_goto_hold_land_arm_disarm_rtl(vehicle):  # noqa: F811
 
     rows = vehicle.truth()
     assert max(-r["down"] for r in rows) > 25.0          # RTL_RETURN_ALT 30 m
-    assert any(math.dist((r["north"], r["east"], r["down"]), (4, -2, -5)) < 0.3 for r in rows)
+    assert any(near_truth(r, (4, -2, -5), 0.3) for r in rows)
     last = rows[-1]
     assert last["landed"] == 1.0 and math.hypot(last["north"], last["east"]) < 0.5 + ESTIMATE_H_M, last
 

@@ -11,7 +11,9 @@ import pytest
 from gcs_tools.missionfile import parse_plan, parse_wpl
 from mavkit.geo import ned_to_geodetic
 
-from .ground import HOME, assert_one_line_error, sectorpilot, vehicle  # noqa: F401
+from tests.clients.common import ESTIMATE_V_M
+
+from .ground import HOME, assert_one_line_error, near_truth, sectorpilot, vehicle  # noqa: F401
 
 ALT = 3.0
 
@@ -43,7 +45,7 @@ def write_wpl(path, points):
 
 
 def passed_near(rows, n, e, alt, tol=0.6):
-    return min(math.dist((r["north"], r["east"], -r["down"]), (n, e, alt)) for r in rows) < tol
+    return any(near_truth(r, (n, e, -alt), tol) for r in rows)
 
 
 def test_mission_run_plan_then_wpl_download_clear(vehicle, tmp_path):  # noqa: F811
@@ -83,7 +85,7 @@ def test_mission_run_plan_then_wpl_download_clear(vehicle, tmp_path):  # noqa: F
     rows = vehicle.truth()
     for n, e in plan_points + wpl_points:
         assert passed_near(rows, n, e, ALT), (n, e)
-    assert max(-r["down"] for r in rows) < ALT + 1.0
+    assert max(-r["down"] for r in rows) < ALT + 1.0 + ESTIMATE_V_M
     last = rows[-1]
     assert last["landed"] == 1.0 and math.hypot(last["north"] + 3.0, last["east"] - 2.0) < 1.5, last
 

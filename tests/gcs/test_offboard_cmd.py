@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-from .ground import assert_one_line_error, sectorpilot, vehicle  # noqa: F401
+from .ground import assert_one_line_error, near_truth, sectorpilot, vehicle  # noqa: F401
 
 CSV = """t,north,east,down,yaw
 0,0,0,-2,0
@@ -25,11 +25,11 @@ def test_offboard_follows_the_csv_from_the_ground(vehicle, tmp_path):  # noqa: F
     assert vehicle.listener.seen("HEARTBEAT", lambda m: m.custom_mode == 0x00060000)   # was OFFBOARD
     rows = vehicle.truth()
     for (n, e, d), yaw in POINTS:
-        near = [r for r in rows if math.dist((r["north"], r["east"], r["down"]), (n, e, d)) < 0.25]
-        assert near, f"never within 0.25 m of {(n, e, d)}"
+        near = [r for r in rows if near_truth(r, (n, e, d), 0.25)]
+        assert near, f"never within 0.25 m (+ the estimate's error) of {(n, e, d)}"
         assert any(abs((math.degrees(r["yaw"]) - yaw + 180) % 360 - 180) < 10 for r in near), yaw
     last = rows[-1]
-    assert math.dist((last["north"], last["east"], last["down"]), (0, 2, -2)) < 0.3, last
+    assert near_truth(last, (0, 2, -2), 0.3), last
 
 
 def test_offboard_csv_missing_columns_exit_2(tmp_path):
