@@ -49,7 +49,8 @@ def test_plot_writes_three_figures_with_data(flight_log, tmp_path, capsys):  # n
     out = tmp_path / "figs"
     assert main(["plot", str(flight_log), "--out", str(out)]) == 0       # in process: matplotlib loads once
     stdout = capsys.readouterr().out
-    names = {"trajectory.png", "tracking_error.png", "sector.png"}
+    # and the estimate against the truth: the .tlog always records HIL_STATE_QUATERNION
+    names = {"trajectory.png", "tracking_error.png", "sector.png", "estimation.png"}
     assert {p.name for p in out.iterdir()} == names
     for name in names:
         assert_png(out / name)
@@ -123,10 +124,10 @@ def test_report_table_ii_matches_the_logs_final_sector_status(flight_log, tmp_pa
     assert float(stats["max"]) == pytest.approx(e.max(), abs=2e-4)
     assert float(stats["final"]) == pytest.approx(e[-1], abs=2e-4)
     # Markdown links the PNGs next to it; the HTML embeds them (one file)
-    for name in ("trajectory.png", "tracking_error.png", "sector.png"):
+    for name in ("trajectory.png", "tracking_error.png", "sector.png", "estimation.png"):
         assert f"]({name})" in md
         assert_png(out / name)
-    assert page.count('src="data:image/png;base64,iVBORw0KGgo') == 3
+    assert page.count('src="data:image/png;base64,iVBORw0KGgo') == 4
     assert "<table>" in page and "Table II" in page
 
 

@@ -30,6 +30,7 @@ def test_status_json_matches_the_telemetry(vehicle):  # noqa: F811
 
     assert sectorpilot("fly", "takeoff", "--alt", "3", *c).returncode == 0
     assert sectorpilot("fly", "goto", "2", "1", "-3", "--yaw", "45", *c).returncode == 0
+    asked = time.monotonic()
     p = sectorpilot("status", "--json", *c)
     assert p.returncode == 0, p.stderr
     s = json.loads(p.stdout)
@@ -42,8 +43,10 @@ def test_status_json_matches_the_telemetry(vehicle):  # noqa: F811
     pn = s["position_ned"]
     assert math.dist((pn["north_m"], pn["east_m"], pn["down_m"]), (n, e, d)) < 0.1
     g = L.get("GLOBAL_POSITION_INT")
-    assert s["global"]["lat_deg"] == pytest.approx(g.lat / 1e7, abs=2e-7)
-    assert s["global"]["lon_deg"] == pytest.approx(g.lon / 1e7, abs=2e-7)
+    # two readings of a hovering estimate, as for position_ned above: 0.1 m in degrees
+    m_per_deg = 111_320.0
+    assert s["global"]["lat_deg"] == pytest.approx(g.lat / 1e7, abs=0.1 / m_per_deg)
+    assert s["global"]["lon_deg"] == pytest.approx(g.lon / 1e7, abs=0.1 / (m_per_deg * math.cos(math.radians(HOME[0]))))
     assert s["global"]["alt_amsl_m"] == pytest.approx(g.alt / 1e3, abs=0.1)
     assert s["global"]["alt_rel_m"] == pytest.approx(g.relative_alt / 1e3, abs=0.1)
     assert s["attitude_deg"]["yaw"] == pytest.approx(math.degrees(L.get("ATTITUDE").yaw), abs=1.0)
@@ -60,7 +63,10 @@ def test_status_json_matches_the_telemetry(vehicle):  # noqa: F811
         mine, theirs = s["sector"][name], L.get(f"SECTOR_STABILITY_STATUS[{i}]")
         assert mine["k"] == pytest.approx(theirs.k, rel=1e-6)
         assert mine["status"] == ("insufficient_excitation", "satisfied", "violated")[theirs.status]
-        assert mine["a"] == pytest.approx(theirs.a, rel=0.05, abs=1e-3)   # a drifts slowly in flight
+        # a drifts in flight (faster on the estimate's noise): one the vehicle sent while the
+        # status command ran
+        assert L.seen(f"SECTOR_STABILITY_STATUS[{i}]",
+                      lambda m: mine["a"] == pytest.approx(m.a, rel=0.05, abs=1e-3), since=asked), mine
 
     human = sectorpilot("status", *c)
     assert human.returncode == 0 and "Hold, armed, IN_AIR" in human.stdout
