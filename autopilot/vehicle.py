@@ -176,6 +176,11 @@ class Vehicle:
     def _latch_ground(self) -> None:
         """Flying the estimate, arming: the ground is where the estimate stands now."""
         self._ground_down_m = float(self.state.zeta_ned_m[2])
+        # home's height is the ground's, as PX4 sets home at arming: relative altitudes and the
+        # return's descent are taken from where the estimate stood (after a reset the
+        # receiver's error has moved the estimated ground away from the origin's height)
+        north, east, _ = self.navigator.home.ned_m.tolist()
+        self.navigator.home.set_ned((north, east, self._ground_down_m))
         self.navigator.configure(self._navigator_config())
         self.navigator.detector.ground_down_m = self._ground_down_m
 
@@ -357,6 +362,10 @@ class Vehicle:
         self.monitor.reset()
         self._statuses = None
         self._announced_violated = set()
+        # the estimate's landing floor and home height go with the flight that set them: the
+        # navigator starts again with home on the ground under the origin
+        self._ground_down_m = None
+        self.navigator.configure(self._navigator_config())
         self.navigator.reset()
         self.mission_items = []
         self.geofence.reset()

@@ -314,6 +314,12 @@ class _Sensor:
                              f"got {failure_type!r}")
         self._failure = int(failure_type)
 
+    def restart(self) -> None:
+        """The error states back to their start (a reset of the world): nothing pending,
+        nothing held; the subclasses' drifting errors to zero. The turn-on biases and the
+        random streams go on."""
+        self._pending, self._release_us, self._held = [], 0, None
+
     def _due(self, t_us: int) -> bool:
         """True at the first call in each sampling slot (always, without a rate)."""
         if self._period_us is None:
@@ -415,6 +421,10 @@ class _Inertial(_Sensor):
         self._range = range_
         self._noise = NormalList(noise_rng)
 
+    def restart(self) -> None:
+        super().restart()
+        self._bias = [0.0, 0.0, 0.0]
+
     @property
     def bias(self) -> tuple[float, float, float]:
         """The bias in force now (turn-on + drift), in the output's units."""
@@ -510,6 +520,10 @@ class Barometer(_Sensor):
         self.drift_hPa = 0.0
         self._noise = NormalList(noise_rng)
 
+    def restart(self) -> None:
+        super().restart()
+        self.drift_hPa = 0.0
+
     def sample(self, t_us: int, y, home_alt_m: float) -> BaroReading | None:
         """The pressure at the altitude AMSL ``home_alt_m - y[YP + 2]`` (the signal vector's
         down position below the home altitude), at the rate."""
@@ -550,6 +564,10 @@ class Gps(_Sensor):
         self._sigma_velocity = (p.velocity_noise_m_s, p.velocity_noise_m_s, p.velocity_noise_down_m_s)
         self.position_error_ned_m = (0.0, 0.0, 0.0)
         self._noise = NormalList(noise_rng)
+
+    def restart(self) -> None:
+        super().restart()
+        self.position_error_ned_m = (0.0, 0.0, 0.0)
 
     def sample(self, t_us: int, y) -> GpsReading | None:
         """A fix of the position and velocity ``y[YP:YP + 3]``, ``y[YV:YV + 3]`` (the signal
@@ -617,6 +635,13 @@ class Sensors:
         self.baro = Barometer(params.baro, rngs(), e)
         self.gps = Gps(params.gps, rngs(), e)
         self.by_unit = {s.unit: s for s in (self.gyro, self.accel, self.mag, self.baro, self.gps)}
+
+    def restart(self) -> None:
+        """A reset of the world: every sensor's drifting errors (GPS position error, baro drift,
+        IMU bias instability) back to zero and nothing in flight in their latencies, as at
+        start; turn-on biases and failures are the caller's (a reset clears the failures)."""
+        for sensor in self.by_unit.values():
+            sensor.restart()
 
     @property
     def declination_deg(self) -> float:

@@ -310,7 +310,8 @@ class VehicleTelemetry:
         hdg = int(round(math.degrees(s.eta_rad[2]) % 360.0 * 100)) % 36000
         return [mav.MAVLink_global_position_int_message(
             self.time_boot_ms, _i32(lat * 1e7), _i32(lon * 1e7), _i32(alt * 1000),
-            _i32(-s.zeta_ned_m[2] * 1000), int(round(vn * 100)), int(round(ve * 100)),
+            _i32((self.vehicle.navigator.home.down_m - s.zeta_ned_m[2]) * 1000),   # above home
+            int(round(vn * 100)), int(round(ve * 100)),
             int(round(vd * 100)), hdg)]
 
     def local_position_ned(self) -> list:

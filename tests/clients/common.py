@@ -20,6 +20,13 @@ horizontally and 1.15 m vertically there, and the estimate follows the receiver
 (docs/estimation.md section 6). A true position asserted against a setpoint gets these
 added when the vehicle flies its estimate (the default)."""
 
+ESTIMATE_TILT_DEG = 2.5
+"""How far the estimated roll or pitch may be from the truth: the largest error measured over
+twelve paper flights on the estimator (`benchmarks/bench_verify.py --errors 0-5`, seeds 0-5,
+both airframes; docs/verification.md), an accelerometer bias the filter cannot tell from a
+tilt until the vehicle manoeuvres. A true attitude asserted against a commanded one gets it
+added when the vehicle flies its estimate."""
+
 CLIENT_SPEED = "10"
 """Faster than real time but slow enough that a Python client keeps up with the telemetry."""
 

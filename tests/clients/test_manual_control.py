@@ -23,7 +23,7 @@ import time
 
 from pymavlink import mavutil
 
-from .common import ESTIMATE_H_M, ESTIMATE_V_M, M
+from .common import ESTIMATE_H_M, ESTIMATE_TILT_DEG, ESTIMATE_V_M, M
 from .mavsdk_support import eventually, native_system, read_record, run
 
 SPEED = "4"
@@ -306,7 +306,7 @@ def test_qgc_virtual_joystick_altitude_stabilized_and_stick_loss(shared_sitl):
     assert all(abs(-r["vd"] - expected_climb) < 0.1 for r in climbing), (expected_climb, climbing[::25])
     assert all(abs(r["vd"]) < 0.1 for r in truth.between(centred_at, hold_to))
     pitch = [math.degrees(r["pitch"]) for r in truth.between(tilt_from, tilt_to)]
-    assert all(abs(p - 0.4 * 35.0) < 1.0 for p in pitch), pitch[::25]
+    assert all(abs(p - 0.4 * 35.0) < 1.0 + ESTIMATE_TILT_DEG for p in pitch), pitch[::25]
     assert RC_LOSS_T_S + 5.0 - 0.5 < returned_at - lost_at < RC_LOSS_T_S + 5.0 + 2.0
 
 
@@ -331,7 +331,8 @@ def test_qgc_virtual_joystick_position_mode_moves_north_and_stops(shared_sitl):
     truth = Truth(sitl.truth())
     p0, p1, p2, p3 = (truth.at(t) for t in (push, release, stopped, held))
     assert -p0["down"] > 4.0 and p1["vn"] > 1.5
-    assert p2["north"] - p0["north"] > 6.0 and abs(p2["east"] - p0["east"]) < 0.2
+    # sideways, the truth strays by what the receiver's error does meanwhile (ESTIMATE_H_M)
+    assert p2["north"] - p0["north"] > 6.0 and abs(p2["east"] - p0["east"]) < 0.2 + ESTIMATE_H_M
     assert math.hypot(p2["vn"], p2["ve"], p2["vd"]) < 0.3
     assert math.dist([p3[k] for k in ("north", "east", "down")], [p2[k] for k in ("north", "east", "down")]) < 0.5
 

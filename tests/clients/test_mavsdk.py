@@ -146,10 +146,12 @@ def test_takeoff_and_land_native(shared_sitl):
             await action.arm()
             print("-- Taking off")
             await action.takeoff()
-            await asyncio.sleep(1.5)
+
+            async def at_takeoff_altitude():
+                alt = (await telemetry.position()).relative_altitude_m
+                return alt if abs(alt - TAKEOFF_ALT_M) < 0.3 else None
+            await eventually(at_takeoff_altitude, 10.0, "at the takeoff altitude")
             assert await telemetry.in_air()
-            alt = (await telemetry.position()).relative_altitude_m
-            assert abs(alt - TAKEOFF_ALT_M) < 0.3, alt
             print("-- Landing")
             await action.land()
             await native_wait_disarmed(telemetry)

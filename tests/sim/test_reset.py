@@ -74,3 +74,22 @@ def test_the_same_commands_at_the_same_steps_give_the_same_run_through_a_reset()
         out.append(link.step(after=link.inject(GPS, OFF)))
         return out + link.run(10)
     assert run() == run()
+
+
+def test_a_reset_starts_the_sensors_drifting_errors_again_as_a_fresh_start_does():
+    """After a long run the receiver's Gauss-Markov error and the drifts have grown (a shared
+    test vehicle runs for thousands of seconds); a reset puts them back to zero, so the
+    estimate after a reset is as close to the truth as after a start."""
+    from sim.sensors import SensorParams
+    link = WorldLink(sensors=SensorParams())
+    link.run(3000, controls=STOPPED)                   # 30 s on the ground
+    sensors = link.world.sensors
+    assert any(abs(e) > 1e-3 for e in sensors.gps.position_error_ned_m)
+    assert sensors.baro.drift_hPa != 0.0 and any(b != 0.0 for b in sensors.gyro._bias)
+    turn_on = list(sensors.gyro._turn_on)
+    link.step(after=reset(link), controls=STOPPED)
+    assert sensors.gps.position_error_ned_m == (0.0, 0.0, 0.0)
+    assert sensors.baro.drift_hPa == 0.0 and sensors.gyro._bias == [0.0, 0.0, 0.0]
+    assert sensors.gyro._turn_on == turn_on            # the part's own bias stays
+    after = [by_type(d) for d in link.run(100, controls=STOPPED)]
+    assert any("HIL_GPS" in d for d in after) and all("HIL_SENSOR" in d for d in after)
