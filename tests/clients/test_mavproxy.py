@@ -165,7 +165,10 @@ def test_mavproxy_flies_the_vehicle_through_its_stdin(mavproxy_and_listener, tmp
     mp.command(f"guided {lat:.7f} {HOME[1]:.7f} 8", r"Got COMMAND_ACK: DO_REPOSITION: ACCEPTED")
     drain(vehicle)
     wait_until(vehicle, "LOCAL_POSITION_NED",
-               lambda m: abs(m.x - 10) < 0.5 and abs(m.y) < 0.5 and abs(m.z + 8) < 0.3 and abs(m.vx) < 0.2,
+               # 8 m above home: home's height is the ground the estimate stood on at arming,
+               # within the estimate's vertical error of the origin's (ESTIMATE_V_M)
+               lambda m: abs(m.x - 10) < 0.5 and abs(m.y) < 0.5 and abs(m.z + 8) < 0.3 + ESTIMATE_V_M
+               and abs(m.vx) < 0.2,
                40, "reposition to 10 m north, 8 m up")
     wait_until(vehicle, "HEARTBEAT", lambda m: m.custom_mode == 0x03040000, 5, "Hold after reposition")
 
