@@ -20,7 +20,7 @@ import math
 
 import pytest
 
-from .common import ESTIMATE_H_M, SHARED_SPEED
+from .common import ESTIMATE_H_M, ESTIMATE_V_M, SHARED_SPEED
 from .mavsdk_support import (HOME, eventually, first, grpc_drone, native_system, ned_offset_m,
                              offset_latlon, run)
 
@@ -254,7 +254,8 @@ def check_telemetry_sample(position, euler, battery, gps_info, mode_name, in_air
     n, e = ned_offset_m(HOME[0], HOME[1], position.latitude_deg, position.longitude_deg)
     assert math.hypot(n, e) < 0.5, (n, e)
     assert abs(position.relative_altitude_m - TAKEOFF_ALT_M) < 0.3, position
-    assert abs(position.absolute_altitude_m - (HOME[2] + TAKEOFF_ALT_M)) < 0.3, position
+    # AMSL: home's height is the estimated ground at arming, within ESTIMATE_V_M of the origin's
+    assert abs(position.absolute_altitude_m - (HOME[2] + TAKEOFF_ALT_M)) < 0.3 + ESTIMATE_V_M, position
     assert abs(euler.roll_deg) < 5 and abs(euler.pitch_deg) < 5, euler
     assert 0.0 < battery.remaining_percent <= 100.0 and battery.voltage_v > 5.0, battery
     assert gps_info.num_satellites >= 6 and "FIX_3D" in gps_info.fix_type.name, gps_info

@@ -357,4 +357,4 @@ def test_local_frame_takeoff_then_the_telemetry_px4_scripts_request(shared_sitl)
         wait_until(conn, kind, lambda m: True, 5, kind)
     rows = truth(sitl)
     assert -rows[-1]["down"] == pytest.approx(LOCAL_TAKEOFF_M, abs=0.25 + ESTIMATE_V_M), rows[-1]   # holding at -z
-    assert max(-r["down"] for r in rows) < LOCAL_TAKEOFF_M + 1.5     # STARMAC's vertical overshoot
+    assert max(-r["down"] for r in rows) < LOCAL_TAKEOFF_M + 1.5 + ESTIMATE_V_M     # STARMAC's overshoot

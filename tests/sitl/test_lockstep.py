@@ -171,7 +171,10 @@ def test_two_lockstep_runs_with_the_same_seed_give_the_same_trajectory(start_sit
 
 
 def test_tlog_opens_with_pymavlink_and_holds_heartbeats_and_sector_status(start_sitl, tmp_path, restore_mavlink_env):
-    sitl, ep = start_sitl(airframe="starmac", log_dir=tmp_path / "logs", speed=CLIENT_SPEED)
+    # ground truth: offboard setpoints 1 m above the origin, a height the estimate cannot
+    # tell from the ground to within its vertical error
+    sitl, ep = start_sitl(airframe="starmac", log_dir=tmp_path / "logs", speed=CLIENT_SPEED,
+                          state_source="ground-truth")
     conn = connect(ep.gcs_remote[1])
     arm(conn)
     offboard(conn)
