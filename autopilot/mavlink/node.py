@@ -48,6 +48,8 @@ from .telemetry import (DEFAULT_RATES_HZ, LOG_RATES_HZ, ON_REQUEST, Scheduler, V
 from .translate import actuator_controls, battery_reading
 
 LOCKSTEP_FLAG = 1
+_TRUTH = mav.MAVLink_hil_state_quaternion_message
+"""The simulator's truth (or, without ODOMETRY, the state message flown on ground truth)."""
 SIM_SYSID, SIM_COMPID = 1, mav.MAV_COMP_ID_SYSTEM_CONTROL
 SENSOR_TIMEOUT_S = 1.0
 FALLBACK_PERIOD_S = 1.0
@@ -99,9 +101,9 @@ class HilLink:
         fallback = mav.MAVLink(None)
         fallback.robust_parsing = True
         self.decoder = FrameDecoder(
-            [mav.MAVLink_odometry_message, mav.MAVLink_hil_state_quaternion_message], fallback,
+            [mav.MAVLink_odometry_message], fallback,
             lazy=[mav.MAVLink_hil_sensor_message, mav.MAVLink_hil_gps_message,
-                  mav.MAVLink_battery_status_message])
+                  mav.MAVLink_hil_state_quaternion_message, mav.MAVLink_battery_status_message])
         self.params_sent: dict[str, float | int] = {}
 
     def send(self, msg) -> None:
@@ -175,19 +177,18 @@ class AutopilotNode:
             name, config.signing.get(name, "off"), local[0], config.sysid, config.compid))
             for name, local, remote in config.links]
         self.packer = mav.MAVLink(None, srcSystem=config.sysid, srcComponent=config.compid)
-        self.truth = None           # the simulator's latest HIL_STATE_QUATERNION: the true state
         # what goes to the .tlog alone (held back by the wall cap, or logged unasked: the truth
         # and the estimate) has a sequence of its own, so that the links' sequence has no gaps
         # (clients count gaps as lost frames)
         self.log_packer = mav.MAVLink(None, srcSystem=config.sysid, srcComponent=config.compid)
         self.telemetry = VehicleTelemetry(vehicle, config.autopilot_type, self.hil.decoder.latest,
                                           logging=config.log_dir is not None,
-                                          truth=lambda: self.truth)
+                                          truth=lambda: self.hil.decoder.latest(_TRUTH))
         self.scheduler = self._scheduler()
         self.log_scheduler = self._log_scheduler()
         self.source = GroundTruthSource()
         self.estimate_source = EstimatorSource(lambda: vehicle.estimator, config.home)
-        self._sensor_frames = self._gps_frames = 0
+        self._sensor_frames = self._gps_frames = self._truth_frames = 0
         self._ready_announced = False
         self._estimator_events_us = 0
         params = ParamProtocol(vehicle.params, config.sysid, config.compid, config.identity,
@@ -332,26 +333,24 @@ class AutopilotNode:
         """One datagram of the simulator (one lockstep step). Flying the estimator, its
         HIL_SENSOR (with the HIL_GPS of the same datagram) drives the control step; on ground
         truth, its state message does: ODOMETRY, else HIL_STATE_QUATERNION. A
-        HIL_STATE_QUATERNION next to an ODOMETRY is the truth, kept for the ground-truth
-        stream and the log, never flown."""
-        odometry = hsq = None
+        HIL_STATE_QUATERNION next to an ODOMETRY is the truth, kept undecoded for the
+        ground-truth stream and the log (``decoder.latest``), never flown."""
+        odometry = None
         for msg in messages:
             kind = msg.get_type()
             if kind == "ODOMETRY":
                 odometry = msg
-            elif kind == "HIL_STATE_QUATERNION":
-                hsq = msg
             elif kind == "COMMAND_ACK" and msg.command == mav.MAV_CMD_INJECT_FAILURE and msg.result:
                 self.vehicle.refuse(f"Simulator refused the failure injection (MAV_RESULT {msg.result})")
             elif kind == "COMMAND_ACK" and msg.command == MAV_CMD_SECTORPILOT_RESET:
                 self._reset_answered(msg.result)     # before this datagram's step: at the new pose
-        if hsq is not None:
-            self.truth = hsq
         decoder = self.hil.decoder
-        sensors, fixes = (decoder.received(mav.MAVLink_hil_sensor_message),
-                          decoder.received(mav.MAVLink_hil_gps_message))
+        sensors, fixes, truths = (decoder.received(mav.MAVLink_hil_sensor_message),
+                                  decoder.received(mav.MAVLink_hil_gps_message),
+                                  decoder.received(_TRUTH))
         new_sensor, new_fix = sensors != self._sensor_frames, fixes != self._gps_frames
-        self._sensor_frames, self._gps_frames = sensors, fixes
+        new_truth = truths != self._truth_frames
+        self._sensor_frames, self._gps_frames, self._truth_frames = sensors, fixes, truths
         if self.vehicle.uses_estimator:
             if new_sensor:
                 sensor = decoder.latest(mav.MAVLink_hil_sensor_message)
@@ -360,7 +359,8 @@ class AutopilotNode:
                                    self.estimate_source.step(sensor.time_usec, sensor, gps))
         elif odometry is not None:
             self._control_step(odometry.time_usec, self.source.from_odometry(odometry))
-        elif hsq is not None:
+        elif new_truth:
+            hsq = decoder.latest(_TRUTH)
             self._control_step(hsq.time_usec, self.source.from_hil_state_quaternion(hsq, self.config.home))
 
     def _reset_answered(self, result: int) -> None:
