@@ -96,6 +96,16 @@ class Trace:
     report_t_s: list[float] = field(default_factory=list)
     reports: list[tuple[SectorReport, ...]] = field(default_factory=list)
 
+    def record(self, time_s: float, y, zeta_s, out) -> None:
+        """One control step: the true position and yaw of the signals ``y`` after it, the raw
+        setpoint, and the conditioned setpoint of the controller's output ``out``."""
+        self.t_s.append(time_s)
+        self.zeta_ned_m.append(np.array(y[Y_POSITION]))
+        self.zeta_s_ned_m.append(zeta_s)
+        self.zeta_d_ned_m.append(out.zeta_d_ned_m)
+        self.psi_rad.append(y[_YAW])
+        self.psi_d_rad.append(out.psi_d_rad)
+
 
 @dataclass
 class EstimationTrace:
@@ -243,9 +253,7 @@ def run_verification(airframe: Airframe, flight: Flight, effects: frozenset[str]
     start_at_hover(fc, monitor, vehicle_state(sim.measured_signals()[0]))
     gains = fc.gains
     trace = Trace()
-    t_s, zeta, zeta_s_trace, zeta_d_trace = (trace.t_s, trace.zeta_ned_m, trace.zeta_s_ned_m,
-                                             trace.zeta_d_ned_m)
-    psi, psi_d = trace.psi_rad, trace.psi_d_rad
+    record = trace.record
     steps = int(round(flight.duration_s / Ts))
     stable = True
     wall0 = time.perf_counter()
@@ -256,12 +264,7 @@ def run_verification(airframe: Airframe, flight: Flight, effects: frozenset[str]
         sim.advance(out.thrust_cmd_N, Ts)
         y = sim.true_signals()[0]
         time_s, position = sim.time_s, y[Y_POSITION]
-        t_s.append(time_s)
-        zeta.append(np.array(position))
-        zeta_s_trace.append(zeta_s)
-        zeta_d_trace.append(out.zeta_d_ned_m)
-        psi.append(y[_YAW])
-        psi_d.append(out.psi_d_rad)
+        record(time_s, y, zeta_s, out)
         if k % report_every == 0 or k == steps - 1:
             trace.report_t_s.append(time_s)
             trace.reports.append(monitor.reports(gains))
@@ -363,9 +366,7 @@ def _fly_on_estimator(airframe: Airframe, flight: Flight, effects: frozenset[str
     gains = fc.gains
     trace = Trace()
     etrace = EstimationTrace(align_s=align_s, takeoff_s=t0 - align_s)
-    t_s, zeta, zeta_s_trace, zeta_d_trace = (trace.t_s, trace.zeta_ned_m, trace.zeta_s_ned_m,
-                                             trace.zeta_d_ned_m)
-    psi, psi_d = trace.psi_rad, trace.psi_d_rad
+    record = trace.record
     zeta_hat, v_hat, eta_hat = etrace.zeta_hat_ned_m, etrace.v_hat_ned_m_s, etrace.eta_hat_rad
     v_true, eta_true, gps_error = etrace.v_I_ned_m_s, etrace.eta_rad, etrace.gps_error_ned_m
     gps = sensors.gps
@@ -390,12 +391,7 @@ def _fly_on_estimator(airframe: Airframe, flight: Flight, effects: frozenset[str
         if sim.landed:
             landed += 1
         position = y[Y_POSITION]
-        t_s.append(time_s)
-        zeta.append(np.array(position))
-        zeta_s_trace.append(zeta_s)
-        zeta_d_trace.append(out.zeta_d_ned_m)
-        psi.append(y[_YAW])
-        psi_d.append(out.psi_d_rad)
+        record(time_s, y, zeta_s, out)
         zeta_hat.append(state.zeta_ned_m)
         v_hat.append(state.v_I_ned_m_s)
         eta_hat.append(state.eta_rad)
