@@ -90,3 +90,22 @@ class Heartbeats:
     def stop(self) -> None:
         self._stop.set()
         self._thread.join(2.0)
+
+
+class QgcLink:
+    """A pymavlink link that introduces itself as QGroundControl does: system 255, component
+    190 (MISSIONPLANNER), listening on ``port``, and a GCS heartbeat at most once a second
+    (:meth:`heartbeat`, called from the reading loop)."""
+
+    def __init__(self, port: int):
+        self.conn = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}", source_system=255,
+                                               source_component=M.MAV_COMP_ID_MISSIONPLANNER)
+        self.mav = self.conn.mav
+        self._last_hb = 0.0
+
+    def heartbeat(self) -> None:
+        now = time.monotonic()
+        if now - self._last_hb >= 1.0:
+            self._last_hb = now
+            self.mav.heartbeat_send(M.MAV_TYPE_GCS, M.MAV_AUTOPILOT_INVALID, M.MAV_MODE_MANUAL_ARMED, 0,
+                                    M.MAV_STATE_ACTIVE)

@@ -11,11 +11,10 @@ from __future__ import annotations
 import time
 
 import pytest
-from pymavlink import mavutil
 
 from gcs_tools.launcher import DEFAULT_HOME, Fleet, free_udp_port, free_udp_port_range, grid_homes
 
-from .common import M
+from .common import M, QgcLink
 
 HOME_SPACING_M = 10.0
 
@@ -38,26 +37,16 @@ def start_fleet():
         sitl.stop()
 
 
-class FleetQgc:
+class FleetQgc(QgcLink):
     """A pymavlink link that behaves like QGroundControl on the one ground-station port:
     255/190, a GCS heartbeat every second; it sends to every vehicle it heard (pymavlink's
     ``udpin`` answers all its clients, as QGC's UDP link does) and keeps, per system id,
     the latest message of each type."""
 
     def __init__(self, port: int):
-        self.conn = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}", source_system=255,
-                                               source_component=M.MAV_COMP_ID_MISSIONPLANNER)
-        self.mav = self.conn.mav
+        super().__init__(port)
         self.latest: dict[int, dict[str, object]] = {}
         self.heartbeat_senders: set[tuple[int, int]] = set()
-        self._last_hb = 0.0
-
-    def heartbeat(self) -> None:
-        now = time.monotonic()
-        if now - self._last_hb >= 1.0:
-            self._last_hb = now
-            self.mav.heartbeat_send(M.MAV_TYPE_GCS, M.MAV_AUTOPILOT_INVALID, M.MAV_MODE_MANUAL_ARMED, 0,
-                                    M.MAV_STATE_ACTIVE)
 
     def pump(self, timeout_s: float = 0.2):
         """One message (or None), remembered by system id and type."""

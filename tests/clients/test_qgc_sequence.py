@@ -10,35 +10,24 @@ import struct
 import time
 
 import pytest
-from pymavlink import mavutil
 
 from airframes import load_airframe
 from autopilot.params import ParamStore
 from mavkit.geo import PX4_SITL_HOME
 
-from .common import SHARED_SPEED, M
+from .common import SHARED_SPEED, M, QgcLink
 
 PX4_MODES = {"Hold": 0x03040000, "Mission": 0x04040000, "Return": 0x05040000,
              "Land": 0x06040000, "Takeoff": 0x02040000}
 NOT_SELECTABLE = 2                      # MAV_MODE_PROPERTY_NOT_USER_SELECTABLE
 
 
-class Qgc:
+class Qgc(QgcLink):
     """A pymavlink link that behaves like QGC: 255/190, a GCS heartbeat every second."""
 
     def __init__(self, port: int):
-        self.conn = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}", source_system=255,
-                                               source_component=M.MAV_COMP_ID_MISSIONPLANNER)
-        self.mav = self.conn.mav
-        self._last_hb = 0.0
+        super().__init__(port)
         self.vehicle_heartbeat = self.recv("HEARTBEAT", 20, lambda m: m.get_srcComponent() == 1)
-
-    def heartbeat(self) -> None:
-        now = time.monotonic()
-        if now - self._last_hb >= 1.0:
-            self._last_hb = now
-            self.mav.heartbeat_send(M.MAV_TYPE_GCS, M.MAV_AUTOPILOT_INVALID, M.MAV_MODE_MANUAL_ARMED, 0,
-                                    M.MAV_STATE_ACTIVE)
 
     def recv(self, kind, timeout_s: float = 5.0, condition=lambda m: True):
         deadline = time.monotonic() + timeout_s
