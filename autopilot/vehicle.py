@@ -307,9 +307,20 @@ class Vehicle:
         self.armed = True
         self.events.append(Event(SEVERITY_INFO, f"Flying scripted flight '{self.flight.name}'"))
 
-    def _simulator_restarted(self) -> None:
+    def _disarmed_afresh(self) -> None:
+        """What a simulator restart and a reset both start again: disarmed without an output,
+        no failsafe, the user's mode Hold, home not valid until the state source allows it,
+        the estimator's announcements."""
         self.armed = False
         self.output = None
+        self.commander.reset()
+        self._failsafe_action = Action.NONE
+        self.user_mode, self._user_mode_updated = FlightMode.HOLD, False
+        self._home_valid = False
+        self.estimator_events = EstimatorAnnouncer()
+
+    def _simulator_restarted(self) -> None:
+        self._disarmed_afresh()
         self.time_us = None
         rally = self.navigator.rally_points
         self.navigator = Navigator(self.navigator.config, self.origin)
@@ -317,11 +328,6 @@ class Vehicle:
         if self.mission_items:
             self.navigator.set_mission(self.mission_items)
         self.navigator.set_rally_points(rally)
-        self.commander.reset()
-        self._failsafe_action = Action.NONE
-        self.user_mode, self._user_mode_updated = FlightMode.HOLD, False
-        self._home_valid = False
-        self.estimator_events = EstimatorAnnouncer()
         self.events.append(Event(SEVERITY_WARNING, "Simulator restarted (time went backwards): disarmed"))
         self.push_sim_params()
 
@@ -351,8 +357,7 @@ class Vehicle:
             return []
         changed = self._restore_params() if self._reset_params else []
         self._reset_params = False
-        self.armed = False
-        self.output = None
+        self._disarmed_afresh()
         self._thrust_cmd_N = None
         self._unfinished_dt_s = None
         self._controlled = False
@@ -369,15 +374,9 @@ class Vehicle:
         self.navigator.reset()
         self.mission_items = []
         self.geofence.reset()
-        self.commander.reset()
-        self._failsafe_action = Action.NONE
-        self.user_mode, self._user_mode_updated = FlightMode.HOLD, False
         self._mode_after_disarm = FlightMode.HOLD
         self.valid = ALL_VALID
         # the estimate starts again from alignment at the new pose (arming and home wait for it)
-        self._home_valid = False
-        self._ground_down_m = None
-        self.estimator_events = EstimatorAnnouncer()
         if self._estimator is not None:
             self._estimator.reset()
         self.events.append(Event(SEVERITY_INFO, f"Reset: at rest at north {pose.north_m:g} m, "
