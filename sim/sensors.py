@@ -622,26 +622,34 @@ class Sensors:
                  home=PX4_SITL_HOME, imu_period_s: float = 0.01):
         self.params = params
         self.home = tuple(float(c) for c in home)
+        self._seed, self._imu_period_s = seed, imu_period_s
+        self._field_ned = earth_field_ned_gauss(*self.home, params.mag.wmm_decimal_year)
+        self._build()
+
+    def _build(self) -> None:
+        """Every sensor model as at start: its random streams spawned from the seed afresh."""
         keys = iter(range(_SENSOR_SPAWN_KEY, _SENSOR_SPAWN_KEY + 10))
 
         def rngs():
-            return tuple(np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(next(keys),)))
+            return tuple(np.random.default_rng(np.random.SeedSequence(self._seed, spawn_key=(next(keys),)))
                          for _ in range(2))
-        e = params.failure
-        self.gyro = Gyro(params.gyro, imu_period_s, rngs(), e)
-        self.accel = Accel(params.accel, imu_period_s, rngs(), e)
-        field_ned = earth_field_ned_gauss(*self.home, params.mag.wmm_decimal_year)
-        self.mag = Magnetometer(params.mag, field_ned, rngs(), e)
+        params, e = self.params, self.params.failure
+        self.gyro = Gyro(params.gyro, self._imu_period_s, rngs(), e)
+        self.accel = Accel(params.accel, self._imu_period_s, rngs(), e)
+        self.mag = Magnetometer(params.mag, self._field_ned, rngs(), e)
         self.baro = Barometer(params.baro, rngs(), e)
         self.gps = Gps(params.gps, rngs(), e)
         self.by_unit = {s.unit: s for s in (self.gyro, self.accel, self.mag, self.baro, self.gps)}
 
     def restart(self) -> None:
-        """A reset of the world: every sensor's drifting errors (GPS position error, baro drift,
-        IMU bias instability) back to zero and nothing in flight in their latencies, as at
-        start; turn-on biases and failures are the caller's (a reset clears the failures)."""
-        for sensor in self.by_unit.values():
-            sensor.restart()
+        """A reset of the world: every sensor as at start, its random streams too, so that a
+        reset vehicle reads what a freshly started one with the same seed reads (the same
+        turn-on biases, noise, GPS position error and drifts, counted from the reset; nothing
+        in flight in the latencies; every failure cleared). The satellites in use
+        (SIM_GPS_USED) stay, as every SIM_* parameter does."""
+        satellites = self.gps.satellites_used
+        self._build()
+        self.gps.satellites_used = satellites
 
     @property
     def declination_deg(self) -> float:

@@ -171,8 +171,8 @@ class World:
         """MAV_CMD_SECTORPILOT_RESET: the vehicle at rest on the ground at ``pose``
         (:meth:`sim.Simulator.place`: rotors stopped and whole, wind and gust afresh), every
         injected failure cleared and the ``--fail`` failures still to come dropped, the
-        sensors' drifting errors back to zero (:meth:`sim.sensors.Sensors.restart`), the
-        battery full. Time goes on; the SIM_* parameters stay as they are."""
+        sensors as at start, their random streams too (:meth:`sim.sensors.Sensors.restart`:
+        a reset vehicle reads what a fresh one reads), the battery full. Time goes on; the SIM_* parameters stay as they are."""
         self.sim.place((pose.north_m, pose.east_m, pose.down_m), pose.yaw_rad)
         failures = self.failures
         failures.motor_gain = [1.0] * len(failures.motor_gain)
@@ -181,7 +181,7 @@ class World:
             failures.sensors.set(unit, OK)
         failures.clear_schedule()
         if self.sensors is not None:
-            self.sensors.restart()          # the receiver's error and the drifts as at start
+            self.sensors.restart()          # every sensor as at start, its noise too
         self.battery.soc = 1.0
         self.battery.power = self.battery.relative_power(self.sim.rotor_thrust_N)
         self._battery_slot = -1                      # the full battery in the next datagram
