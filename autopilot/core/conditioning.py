@@ -17,7 +17,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.signal import cont2discrete
 
 from .limits import wrap_pi
 from .messages import Vector, Vector3, floats
@@ -67,6 +66,7 @@ class SecondOrderFilter:
     """
 
     def __init__(self, w_f_rad_s: float, Ts_s: float, initial: float):
+        from scipy.signal import cont2discrete      # here: importing the core stays cheap (~1 s)
         A = np.array([[0.0, 1.0], [-w_f_rad_s**2, -2.0 * w_f_rad_s]])
         B = np.array([[0.0], [w_f_rad_s**2]])
         Ad, Bd, *_ = cont2discrete((A, B, np.eye(2), np.zeros((2, 1))), Ts_s, method="zoh")

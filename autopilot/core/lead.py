@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import numpy as np
-from scipy.signal import cont2discrete
 
 from .messages import Vector
 
@@ -22,6 +21,7 @@ class LeadCompensator:
     def __init__(self, tau_s: float, T_s: float, Ts_s: float):
         if not 0.0 < T_s < tau_s:
             raise ValueError(f"lead compensator needs 0 < T < tau, got T={T_s}, tau={tau_s}")
+        from scipy.signal import cont2discrete      # here: importing the core stays cheap (~1 s)
         num, den, _ = cont2discrete(([tau_s, 1.0], [T_s, 1.0]), Ts_s, method="bilinear")
         num = np.ravel(num)
         self.b0, self.b1 = float(num[0] / den[0]), float(num[1] / den[0])
