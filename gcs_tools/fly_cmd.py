@@ -113,22 +113,28 @@ def _said(fs: dict) -> tuple:
 
 
 class State:
-    """The latest telemetry, read with the plugins' polled getters."""
+    """The latest telemetry, read with the plugins' polled getters. ``ned`` is the position in
+    metres from home (north, east, down), as ``goto`` takes it: home is where PX4 put it at
+    arming, which is not the estimator's local origin (LOCAL_POSITION_NED's), off it by
+    however far the estimate had wandered by then."""
 
     def __init__(self, vehicle):
         self.t = vehicle.telemetry
 
     async def read(self):
         t = self.t
+        from mavkit.geo import geodetic_to_ned
         self.pv = await t.position_velocity_ned()
         self.pos = await t.position()
+        h = await t.home()
         self.armed = await t.armed()
         self.in_air = await t.in_air()
         self.landed = (await t.landed_state()).name
         self.mode = mavsdk_mode_name(await t.flight_mode())
         self.yaw = (await t.attitude_euler()).yaw_deg
-        p, v = self.pv.position, self.pv.velocity
-        self.ned = (p.north_m, p.east_m, p.down_m)
+        v, p = self.pv.velocity, self.pos
+        self.ned = geodetic_to_ned(p.latitude_deg, p.longitude_deg, p.absolute_altitude_m,
+                                   (h.latitude_deg, h.longitude_deg, h.absolute_altitude_m))
         self.speed = math.hypot(v.north_m_s, v.east_m_s, v.down_m_s)
         return self
 
