@@ -15,6 +15,7 @@ from __future__ import annotations
 import os
 import queue
 import re
+import signal
 import socket
 import subprocess
 import sys
@@ -258,6 +259,14 @@ def pinned_cores(choice: str) -> tuple[int, ...]:
     return cores
 
 
+def _state(pid: int) -> str:
+    """The process's state letter (Linux /proc: R, S, T stopped, ...); "" if unknown."""
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except (OSError, IndexError):
+        return ""
+
+
 def _security_args(o: SitlOptions) -> list[str]:
     """The autopilot's --bind, --signing-key and --*-signing of the options."""
     argv = ["--bind", o.bind] if o.bind else []
@@ -383,9 +392,37 @@ class Sitl:
         return None
 
     def stop(self) -> None:
+        self.resume()                       # a paused child would not see its SIGTERM
         for child in (self.autopilot, self.sim):
             if child is not None:
                 child.stop()
+
+    def pause(self) -> None:
+        """Stop both processes (SIGSTOP) where they are, and return once both are stopped:
+        lockstep time stands still and an idle vehicle costs no CPU (the pytest plugin's
+        shared vehicles between their tests). :meth:`resume` lets them go on; the vehicle sees
+        no time pass, only a wall-clock gap."""
+        children = (self.autopilot, self.sim)
+        self._signal(signal.SIGSTOP, children)
+        deadline = time.monotonic() + 5.0
+        for child in children:
+            while (child is not None and child.proc.poll() is None and _state(child.proc.pid) not in "Tt"
+                   and time.monotonic() < deadline):
+                time.sleep(0.001)
+
+    def resume(self) -> None:
+        """SIGCONT, the simulator first: its next datagram is on the way when the autopilot
+        looks, so the autopilot's sensor timeout (wall clock) rarely sees the gap."""
+        self._signal(signal.SIGCONT, (self.sim, self.autopilot))
+
+    @staticmethod
+    def _signal(signum: int, children) -> None:
+        for child in children:
+            if child is not None and child.proc.poll() is None:
+                try:
+                    child.proc.send_signal(signum)
+                except ProcessLookupError:
+                    pass
 
     def __enter__(self) -> Endpoints:
         return self.start()

@@ -15,7 +15,10 @@ The fixture starts ``python -m sim`` and ``python -m autopilot`` on free ports
 always stops both processes, whatever the test does. Options, in order of
 precedence: the ``sitl`` marker's keywords, then ``--sitl-airframe``,
 ``--sitl-speed``, ``--sitl-instance``, ``--sitl-state-source`` and ``--sitl-telemetry-clock``
-on the pytest command line. The state source is the estimator by default
+on the pytest command line. The two processes block while they wait for each other, also
+at ``speed="max"`` (``pin_cpu="none"``: a machine running tests runs other work on the same
+cores, where a busy-polling pair would take them; the marker's ``pin_cpu=`` changes it). The
+state source is the estimator by default
 (``state_source="ground-truth"`` flies the simulator's truth); the fixture returns once the
 estimate allows arming.
 
@@ -47,9 +50,10 @@ import pytest
 
 from .launcher import Endpoints, Sitl, SitlOptions, free_udp_port
 
-POOL_SIZE = 2
-"""Shared vehicles kept running at once (the least recently used one stops beyond this): an
-idle vehicle still simulates at its speed, so each one alive costs CPU."""
+POOL_SIZE = 4
+"""Shared vehicles kept at once (the least recently used one stops beyond this). Between its
+tests a shared vehicle is paused (``Sitl.pause``: both processes stopped, lockstep time
+standing still), so an idle one costs memory (about 0.5 GB), not CPU."""
 
 RESET_TIMEOUT_S = 60.0
 """Wall time a reset may take (a loaded machine; the vehicle answers within a few steps)."""
@@ -184,6 +188,7 @@ def start_sitl_handle(chosen: dict, config, tmp_path_factory) -> SitlHandle:
         instance=chosen.pop("instance", opt("--sitl-instance")),
         telemetry_clock=chosen.pop("telemetry_clock", opt("--sitl-telemetry-clock")),
         state_source=chosen.pop("state_source", opt("--sitl-state-source")),
+        pin_cpu=chosen.pop("pin_cpu", "none"),
         log_dir=log_dir, hil_port=0, gcs_port=free_udp_port(), api_port=free_udp_port(),
         gcs_local_port=0, api_local_port=0, signing_key=key_file, record=record,
         **{**chosen, "gcs": [*chosen.get("gcs", []), f"127.0.0.1:{control}"]})
@@ -201,29 +206,64 @@ def start_sitl_handle(chosen: dict, config, tmp_path_factory) -> SitlHandle:
         raise
 
 
-@pytest.fixture(scope="session")
-def sitl_pool(request, tmp_path_factory):
-    """The session's shared vehicles, one per set of options (``shared=True``); all stopped at
-    the end. ``sitl_pool(**options)`` is a vehicle with those options, reset (forced disarm,
-    parameters restored) and ready to arm; one whose processes died is started again."""
-    handles: dict[tuple, SitlHandle] = {}           # least recently used first
+class SitlPool:
+    """The session's shared vehicles, one per set of options; see :func:`sitl_pool`."""
 
-    def get(**options) -> SitlHandle:
+    def __init__(self, config, tmp_path_factory):
+        self._config, self._tmp = config, tmp_path_factory
+        self.handles: dict[tuple, SitlHandle] = {}      # least recently used first
+
+    def get(self, **options) -> SitlHandle:
         key = tuple(sorted((k, repr(v)) for k, v in options.items()))
-        handle = handles.pop(key, None)
+        handle = self.handles.pop(key, None)
         if handle is not None and handle.sitl.poll() is not None:
             handle.sitl.stop()
             handle = None
         if handle is None:
-            while len(handles) >= POOL_SIZE:            # an idle vehicle still simulates: few alive
-                handles.pop(next(iter(handles))).sitl.stop()
-            handle = start_sitl_handle(dict(options), request.config, tmp_path_factory)
-        handles[key] = handle
+            while len(self.handles) >= POOL_SIZE:
+                self.handles.pop(next(iter(self.handles))).sitl.stop()
+            handle = start_sitl_handle(dict(options), self._config, self._tmp)
+        else:
+            handle.sitl.resume()
+        self.handles[key] = handle
         handle.reset(force=True, restore_params=True)
         return handle
-    yield get
-    for handle in handles.values():
-        handle.sitl.stop()
+
+    def pause(self) -> None:
+        """Every vehicle paused until its next test (no CPU while idle)."""
+        for handle in self.handles.values():
+            handle.sitl.pause()
+
+    def stop(self) -> None:
+        for handle in self.handles.values():
+            handle.sitl.stop()
+        self.handles.clear()
+
+
+_POOL = pytest.StashKey[SitlPool]()
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_teardown(item, nextitem):
+    """After each test (its fixtures torn down), the shared vehicles pause until they are
+    asked for again: a vehicle that waits for its next test does not simulate meanwhile."""
+    yield
+    pool = item.config.stash.get(_POOL, None)
+    if pool is not None:
+        pool.pause()
+
+
+@pytest.fixture(scope="session")
+def sitl_pool(request, tmp_path_factory):
+    """The session's shared vehicles, one per set of options (``shared=True``); all stopped at
+    the end. ``sitl_pool(**options)`` is a vehicle with those options, reset (forced disarm,
+    parameters restored) and ready to arm; one whose processes died is started again. Between
+    tests each is paused (:meth:`Sitl.pause`)."""
+    pool = SitlPool(request.config, tmp_path_factory)
+    request.config.stash[_POOL] = pool
+    yield pool.get
+    del request.config.stash[_POOL]
+    pool.stop()
 
 
 @pytest.fixture

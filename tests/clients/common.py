@@ -11,14 +11,14 @@ from pymavlink.dialects.v20 import all as M  # noqa: F401 (the tests import it f
 
 from tests.sitl.conftest import recv
 
-ESTIMATE_H_M = 0.9
-ESTIMATE_V_M = 1.2
-"""How far the estimate may be from the truth, horizontally and vertically, in the first 200 s
-of a SITL run with seed 0 (the fixtures' seed): the receiver's own error (``sim.sensors``
-u-blox M8 model: Gauss-Markov, 2.12 m / 4.24 m stationary sigma, 3600 s) reaches 0.89 m
-horizontally and 1.15 m vertically there, and the estimate follows the receiver
-(docs/estimation.md section 6). A true position asserted against a setpoint gets these
-added when the vehicle flies its estimate (the default)."""
+from tests.estimate_bounds import (ESTIMATE_H_M, ESTIMATE_SPREAD_H_M, ESTIMATE_SPREAD_V_M,  # noqa: F401
+                                   ESTIMATE_V_M)  # (re-exported)
+"""How far the estimate may be from the truth, horizontally and vertically, within
+``tests.estimate_bounds.WINDOW_S`` (600 s) of a SITL start or reset with seed 0 (the
+fixtures' seed): the GPS receiver model's own largest error over that window, computed from
+``sim.sensors`` (tests/estimate_bounds.py); the estimate follows the receiver (docs/estimation.md
+section 6). A true position asserted against a setpoint gets these added when the vehicle flies
+its estimate (the default)."""
 
 ESTIMATE_TILT_DEG = 2.5
 """How far the estimated roll or pitch may be from the truth: the largest error measured over

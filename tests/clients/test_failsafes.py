@@ -28,7 +28,7 @@ from pymavlink import mavutil
 
 from autopilot.mavlink.param_protocol import int32_to_float
 
-from .common import ESTIMATE_H_M, Heartbeats, M, command, wait_until
+from .common import ESTIMATE_SPREAD_H_M, Heartbeats, M, command, wait_until
 from .mavsdk_support import eventually, first, grpc_drone, native_system, read_record, run
 
 SPEED = "8"
@@ -224,7 +224,9 @@ def test_mavlink_signal_off_silences_the_vehicle_and_the_datalink_failsafe_bring
     sitl.stop()
     rows = read_record(record)
     assert max(-r["down"] for r in rows) > 25.0, "no RTL climb to RTL_RETURN_ALT"
-    assert rows[-1]["landed"] == 1.0 and math.hypot(rows[-1]["north"], rows[-1]["east"]) < 0.5 + ESTIMATE_H_M
+    # home is where the estimate put the vehicle at arming: the truth lands off it by as much as
+    # the receiver's error changed meanwhile
+    assert rows[-1]["landed"] == 1.0 and math.hypot(rows[-1]["north"], rows[-1]["east"]) < 0.5 + ESTIMATE_SPREAD_H_M
 
 
 # =========================================================================== pymavlink: datalink loss

@@ -17,7 +17,9 @@ import math
 import threading
 import time
 
-from .common import ESTIMATE_H_M, ESTIMATE_V_M, M
+from tests.estimate_bounds import estimate_bound
+
+from .common import M
 from .fleet_support import FleetQgc, start_fleet  # noqa: F401 (the fixture)
 from .mavsdk_support import CONNECT_TIMEOUT_S, eventually, ned_offset_m, offset_latlon, read_record, run
 
@@ -159,11 +161,12 @@ def test_three_vehicles_each_to_its_own_point_with_one_mavsdk_and_one_qgc_link(s
         rows = read_record(sitl.options.vehicle_record(k))
         last = rows[-1]
         north, east = TARGETS_NE_M[sysid]
-        # each vehicle flies its estimate: the truth is within the tolerance plus the GPS
-        # receiver's error (ESTIMATE_H_M, ESTIMATE_V_M)
+        # each vehicle flies its estimate: the truth is within the tolerance plus its GPS
+        # receiver's error (vehicle k's sensors have seed k: tests/estimate_bounds.py)
+        bound_h, bound_v = estimate_bound(k)
         err_h = math.dist((last["north"], last["east"]), (north, east))
         err_v = abs(-last["down"] - CLIMB_M)
-        assert err_h < 0.7 + ESTIMATE_H_M and err_v < 0.7 + ESTIMATE_V_M, (
+        assert err_h < 0.7 + bound_h and err_v < 0.7 + bound_v, (
             f"system {sysid}: true position {last} is {err_h:.2f} m (horizontal), "
             f"{err_v:.2f} m (vertical) from its point")
-        assert max(-r["down"] for r in rows) < CLIMB_M + 1.0 + ESTIMATE_V_M, sysid
+        assert max(-r["down"] for r in rows) < CLIMB_M + 1.0 + bound_v, sysid

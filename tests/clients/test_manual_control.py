@@ -23,7 +23,7 @@ import time
 
 from pymavlink import mavutil
 
-from .common import ESTIMATE_H_M, ESTIMATE_TILT_DEG, ESTIMATE_V_M, M
+from .common import ESTIMATE_SPREAD_H_M, ESTIMATE_SPREAD_V_M, ESTIMATE_TILT_DEG, M
 from .mavsdk_support import eventually, native_system, read_record, run
 
 SPEED = "4"
@@ -146,8 +146,9 @@ def test_mavsdk_manual_control_position_mode_moves_north_and_stops(start_sitl, t
     assert -push["down"] > 4.0, f"took off only to {-push['down']:.2f} m"
     assert release["vn"] > 1.5 and release["north"] - push["north"] > 2.0, release
     assert stopped["north"] - push["north"] > 6.0                 # 3 s at up to MPC_VEL_MANUAL
-    assert (abs(stopped["east"] - push["east"]) < 0.2 + ESTIMATE_H_M
-            and abs(stopped["down"] - push["down"]) < 0.5 + ESTIMATE_V_M)
+    # two true points the estimate held the same: apart by the receiver's change of error
+    assert (abs(stopped["east"] - push["east"]) < 0.2 + ESTIMATE_SPREAD_H_M
+            and abs(stopped["down"] - push["down"]) < 0.5 + ESTIMATE_SPREAD_V_M)
     assert math.hypot(stopped["vn"], stopped["ve"], stopped["vd"]) < 0.3, stopped
     assert math.dist([held[k] for k in ("north", "east", "down")],
                      [stopped[k] for k in ("north", "east", "down")]) < 0.5
@@ -331,8 +332,8 @@ def test_qgc_virtual_joystick_position_mode_moves_north_and_stops(shared_sitl):
     truth = Truth(sitl.truth())
     p0, p1, p2, p3 = (truth.at(t) for t in (push, release, stopped, held))
     assert -p0["down"] > 4.0 and p1["vn"] > 1.5
-    # sideways, the truth strays by what the receiver's error does meanwhile (ESTIMATE_H_M)
-    assert p2["north"] - p0["north"] > 6.0 and abs(p2["east"] - p0["east"]) < 0.2 + ESTIMATE_H_M
+    # sideways, the truth strays by what the receiver's error does meanwhile (its change)
+    assert p2["north"] - p0["north"] > 6.0 and abs(p2["east"] - p0["east"]) < 0.2 + ESTIMATE_SPREAD_H_M
     assert math.hypot(p2["vn"], p2["ve"], p2["vd"]) < 0.3
     assert math.dist([p3[k] for k in ("north", "east", "down")], [p2[k] for k in ("north", "east", "down")]) < 0.5
 

@@ -18,7 +18,7 @@ import pytest
 
 from mavkit.geo import PX4_SITL_HOME
 
-from .common import ESTIMATE_V_M, M, command, listen, wait_until
+from .common import ESTIMATE_SPREAD_V_M, ESTIMATE_V_M, M, command, listen, wait_until
 from .conftest import free_udp_port
 
 MAVPROXY = Path(sys.executable).with_name("mavproxy.py")
@@ -189,8 +189,9 @@ def test_mavproxy_flies_the_vehicle_through_its_stdin(mavproxy_and_listener, tmp
     mp.command("long MAV_CMD_NAV_LAND", r"Got COMMAND_ACK: NAV_LAND: ACCEPTED")
     wait_until(vehicle, "EXTENDED_SYS_STATE", lambda m: m.landed_state == M.MAV_LANDED_STATE_ON_GROUND,
                40, "landed")
-    # the estimate's height on the ground: within its vertical error of home
-    assert abs(wait_until(vehicle, "GLOBAL_POSITION_INT", lambda m: True, 5, "alt").relative_alt) < 300 + 1000 * ESTIMATE_V_M
+    # the estimate's height on the ground over home (the ground estimated at arming): the
+    # receiver's change of vertical error since then
+    assert abs(wait_until(vehicle, "GLOBAL_POSITION_INT", lambda m: True, 5, "alt").relative_alt) < 300 + 1000 * ESTIMATE_SPREAD_V_M
     mp.command("disarm", r"Got COMMAND_ACK: COMPONENT_ARM_DISARM: ACCEPTED")
     wait_until(vehicle, "HEARTBEAT", lambda m: not m.base_mode & M.MAV_MODE_FLAG_SAFETY_ARMED, 5, "disarmed")
 

@@ -20,7 +20,7 @@ import math
 
 import pytest
 
-from .common import ESTIMATE_H_M, ESTIMATE_V_M, SHARED_SPEED
+from .common import ESTIMATE_H_M, ESTIMATE_SPREAD_H_M, ESTIMATE_V_M, SHARED_SPEED
 from .mavsdk_support import (HOME, eventually, first, grpc_drone, native_system, ned_offset_m,
                              offset_latlon, run)
 
@@ -83,7 +83,9 @@ async def native_wait_disarmed(telemetry, timeout_s: float = 30.0):
     await asyncio.wait_for(disarmed(), timeout_s)
 
 
-def assert_took_off_and_landed(rows, min_alt_m: float, horizontal_m: float = 0.5 + ESTIMATE_H_M):
+def assert_took_off_and_landed(rows, min_alt_m: float, horizontal_m: float = 0.5 + ESTIMATE_SPREAD_H_M):
+    """Climbed above ``min_alt_m`` and landed where it took off: the estimate held the take-off
+    point, so the truth lands off it by the receiver's change of error meanwhile."""
     top = max(-r["down"] for r in rows)
     assert top > min_alt_m, f"climbed only to {top:.2f} m"
     last = rows[-1]

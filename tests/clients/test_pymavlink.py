@@ -8,7 +8,7 @@ import time
 import numpy as np
 from pymavlink import mavutil
 
-from .common import SHARED_SPEED, M, angle_error, command, wait_until
+from .common import ESTIMATE_SPREAD_V_M, SHARED_SPEED, M, angle_error, command, wait_until
 
 POSITION_YAW = 0b100111111000           # type_mask: x, y, z and yaw used
 TARGET = np.array([3.0, -2.0, -4.0])    # NED, m
@@ -72,7 +72,9 @@ def test_pymavlink_script_arms_takes_off_flies_offboard_and_lands(shared_sitl):
     state = wait_until(conn, "EXTENDED_SYS_STATE", lambda m: True, 5, "landed state")
     assert state.landed_state == M.MAV_LANDED_STATE_ON_GROUND
     pos = wait_until(conn, "GLOBAL_POSITION_INT", lambda m: True, 5, "position")
-    assert abs(pos.relative_alt) < 300
+    # the estimate's height on the ground over home (the ground estimated at arming): the
+    # receiver's change of vertical error since then
+    assert abs(pos.relative_alt) < 300 + 1000 * ESTIMATE_SPREAD_V_M
     # it landed where it was (within a metre of the offboard target's horizontal position)
     local = wait_until(conn, "LOCAL_POSITION_NED", lambda m: True, 5, "position")
     assert math.hypot(local.x - TARGET[0], local.y - TARGET[1]) < 1.0

@@ -15,8 +15,9 @@ import pytest
 
 from airframes import load_airframe
 from autopilot.params import ParamStore
+from tests.estimate_bounds import estimate_bound
 
-from .common import CLIENT_SPEED, ESTIMATE_H_M, ESTIMATE_V_M, M
+from .common import CLIENT_SPEED, M
 from .fleet_support import FleetQgc, start_fleet  # noqa: F401 (the fixture)
 
 SYSIDS = (1, 2, 3)
@@ -95,14 +96,15 @@ def test_a_parameter_set_reaches_only_the_vehicle_addressed_and_each_reports_its
         assert value.param_value == pytest.approx(expected), sysid
 
     homes = sitl.options.vehicle_homes()
-    for sysid, home in zip(SYSIDS, homes):
+    for k, (sysid, home) in enumerate(zip(SYSIDS, homes)):
+        bound_h, bound_v = estimate_bound(k)              # vehicle k's sensors have seed k
         lat, lon, alt = (float(v) for v in home.split(","))
         h = qgc.recv("HOME_POSITION", sysid, 5.0)
         assert h.latitude / 1e7 == pytest.approx(lat, abs=1e-7) and h.longitude / 1e7 == pytest.approx(lon, abs=1e-7)
         pos = qgc.recv("GLOBAL_POSITION_INT", sysid, 5.0)
         # where the vehicle's estimate puts it: home, within the GPS receiver's error
-        tol_deg = ESTIMATE_H_M / 111_000.0
+        tol_deg = bound_h / 111_000.0
         assert math.isclose(pos.lat / 1e7, lat, abs_tol=tol_deg)
         assert math.isclose(pos.lon / 1e7, lon, abs_tol=tol_deg / math.cos(math.radians(lat)))
-        assert pos.alt / 1000 == pytest.approx(alt, abs=0.5 + ESTIMATE_V_M)
+        assert pos.alt / 1000 == pytest.approx(alt, abs=0.5 + bound_v)
     assert len({h for h in homes}) == 3                  # three places, told apart on the map

@@ -40,7 +40,7 @@ def flight_log(tmp_path_factory) -> Path:
     csv.write_text(FLIGHT_CSV)
     options = SitlOptions(airframe="hummingbird", speed="max", flight=str(csv), log_dir=work / "logs",
                           hil_port=0, gcs_port=free_udp_port(), api_port=free_udp_port(),
-                          gcs_local_port=0, api_local_port=0)
+                          gcs_local_port=0, api_local_port=0, pin_cpu="none")
     sitl = Sitl(options)
     try:
         endpoints = sitl.start()

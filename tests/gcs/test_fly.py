@@ -7,9 +7,9 @@ import math
 import time
 
 from mavkit.geo import ned_to_geodetic
-from tests.clients.common import ESTIMATE_H_M
+from tests.clients.common import ESTIMATE_SPREAD_H_M
 
-from .ground import HOME, assert_one_line_error, local_ned, near_truth, sectorpilot, vehicle  # noqa: F401
+from .ground import HOME, assert_one_line_error, from_home, local_ned, near_truth, sectorpilot, vehicle  # noqa: F401
 
 CUSTOM_HOLD = 0x03040000
 
@@ -24,13 +24,14 @@ def test_fly_takeoff_goto_hold_land_arm_disarm_rtl(vehicle):  # noqa: F811
     p = sectorpilot("fly", "takeoff", "--alt", "3", *c)
     assert p.returncode == 0, p.stderr
     assert "taking off to 3.00 m" in p.stderr
-    n, e, d = local_ned(L)
-    assert abs(-d - 3.0) < 0.35 and math.hypot(n, e) < 0.3 + ESTIMATE_H_M, (n, e, d)   # from where it stood
+    # above where it stood: home and the take-off point are two estimates of one true point
+    n, e, d = from_home(L)
+    assert abs(-d - 3.0) < 0.35 and math.hypot(n, e) < 0.3 + ESTIMATE_SPREAD_H_M, (n, e, d)
     assert L.get("HEARTBEAT").base_mode & 128
 
     p = sectorpilot("fly", "goto", "4", "-2", "-5", "--yaw", "90", *c)
     assert p.returncode == 0, p.stderr
-    n, e, d = local_ned(L)
+    n, e, d = from_home(L)
     assert math.dist((n, e, d), (4, -2, -5)) < 0.5, (n, e, d)
     assert abs(math.degrees(L.get("ATTITUDE").yaw) - 90.0) < 5.0
     assert L.get("HEARTBEAT").custom_mode == CUSTOM_HOLD
@@ -68,9 +69,11 @@ def test_fly_takeoff_goto_hold_land_arm_disarm_rtl(vehicle):  # noqa: F811
 
     rows = vehicle.truth()
     assert max(-r["down"] for r in rows) > 25.0          # RTL_RETURN_ALT 30 m
-    assert any(near_truth(r, (4, -2, -5), 0.3) for r in rows)
+    assert any(near_truth(r, (4, -2, -5), 0.3, from_home=True) for r in rows)
     last = rows[-1]
-    assert last["landed"] == 1.0 and math.hypot(last["north"], last["east"]) < 0.5 + ESTIMATE_H_M, last
+    # home is where the estimate put the vehicle at arming: the Return lands off it by the
+    # receiver's change of error since then
+    assert last["landed"] == 1.0 and math.hypot(last["north"], last["east"]) < 0.5 + ESTIMATE_SPREAD_H_M, last
 
 
 def test_fly_times_out_with_one_line(vehicle):  # noqa: F811

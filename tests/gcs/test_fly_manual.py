@@ -13,10 +13,10 @@ import time
 import pytest
 
 from gcs_tools.fly_manual import Keyboard
-from gcs_tools.launcher import Sitl, SitlOptions, free_udp_port
+from gcs_tools.launcher import free_udp_port
 from tests.clients.common import ESTIMATE_H_M
 
-from .ground import SECTORPILOT, Listener, Vehicle, assert_one_line_error, sectorpilot
+from .ground import SECTORPILOT, assert_one_line_error, sectorpilot, shared_vehicle
 
 HOLD, POSCTL = 0x03040000, 0x00030000
 SPEED = "4"
@@ -48,23 +48,11 @@ def set_param(listener, name: str, value, kind: int) -> None:
 
 
 @pytest.fixture
-def slow_vehicle(tmp_path):
-    """A SITL on free ports at speed 4 with a listener, COM_RC_LOSS_T raised for wall-clock sticks."""
-    listen_port = free_udp_port()
-    listener = Listener(listen_port)
-    record = tmp_path / "truth.csv"
-    options = SitlOptions(speed=SPEED, log_dir=None, record=record, gcs=[f"127.0.0.1:{listen_port}"],
-                          hil_port=0, gcs_port=free_udp_port(), api_port=free_udp_port(),
-                          gcs_local_port=0, api_local_port=0)
-    sitl = Sitl(options)
-    try:
-        ep = sitl.start()
-        listener.get("HEARTBEAT")
-        set_param(listener, "COM_RC_LOSS_T", RC_LOSS_T_S, REAL32)
-        yield Vehicle(sitl, ep.api_url, listener, record, tmp_path, None)
-    finally:
-        sitl.stop()
-        listener.close()
+def slow_vehicle(sitl_pool, gcs_listener):
+    """The shared STARMAC at speed 4 with the listener, COM_RC_LOSS_T raised for wall-clock sticks."""
+    vehicle = shared_vehicle(sitl_pool, gcs_listener, speed=SPEED)
+    set_param(vehicle.listener, "COM_RC_LOSS_T", RC_LOSS_T_S, REAL32)
+    return vehicle
 
 
 def test_fly_manual_script_takes_off_flies_north_and_holds(slow_vehicle, tmp_path):

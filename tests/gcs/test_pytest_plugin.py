@@ -59,6 +59,17 @@ USER_TEST = textwrap.dedent('''
             raise AssertionError("never climbed")
         assert max(-r["down"] for r in sitl.truth()) > 3.7
 
+    def test_between_its_tests_the_shared_vehicle_is_paused():
+        """Waiting for its next test, the vehicle costs no CPU: both processes stopped."""
+        procs = [vehicles[0].sitl.sim.proc, vehicles[0].sitl.autopilot.proc]
+
+        def stat(proc):
+            fields = open(f"/proc/{proc.pid}/stat").read().rsplit(")", 1)[1].split()
+            return fields[0], int(fields[11]) + int(fields[12])
+        before = [stat(p) for p in procs]
+        time.sleep(0.5)
+        assert [stat(p) for p in procs] == before and all(s == "T" for s, _ in before)
+
     @pytest.mark.sitl(**SHARED)
     def test_shared_second_gets_the_same_vehicle_reset_on_the_ground(sitl):
         assert sitl is vehicles[0]                          # no new processes
@@ -82,7 +93,7 @@ def test_the_sitl_fixture_works_from_a_test_outside_the_project(tmp_path):
                            f"--basetemp={basetemp}", str(tmp_path / "test_user.py")],
                           cwd=tmp_path, capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stdout + proc.stderr
-    assert "5 passed" in proc.stdout
+    assert "6 passed" in proc.stdout
     # the fixture's logs are there, and every vehicle was stopped: no child is left
     assert len(list(basetemp.glob("sitl-logs[0-9]*/*.tlog"))) == 4      # one per vehicle
     leftover = subprocess.run(["pgrep", "-f", f"--log-dir {basetemp}"], capture_output=True, text=True)

@@ -10,7 +10,7 @@ import pytest
 
 from gcs_tools.launcher import free_udp_port
 
-from .ground import HOME, assert_one_line_error, local_ned, sectorpilot, vehicle  # noqa: F401
+from .ground import HOME, assert_one_line_error, from_home, sectorpilot, vehicle  # noqa: F401
 
 LOOPS = ("angular_momentum", "attitude", "velocity", "position")
 
@@ -39,23 +39,26 @@ def test_status_json_matches_the_telemetry(vehicle):  # noqa: F811
     assert s["armed"] is True and hb.base_mode & 128
     assert s["flight_mode"] == "Hold" and hb.custom_mode == 0x03040000
     assert s["landed_state"] == "IN_AIR" and L.get("EXTENDED_SYS_STATE").landed_state == 2
-    n, e, d = local_ned(L)
-    pn = s["position_ned"]
-    assert math.dist((pn["north_m"], pn["east_m"], pn["down_m"]), (n, e, d)) < 0.1
-    g = L.get("GLOBAL_POSITION_INT")
-    # two readings of a hovering estimate, as for position_ned above: 0.1 m in degrees
-    m_per_deg = 111_320.0
-    assert s["global"]["lat_deg"] == pytest.approx(g.lat / 1e7, abs=0.1 / m_per_deg)
-    assert s["global"]["lon_deg"] == pytest.approx(g.lon / 1e7, abs=0.1 / (m_per_deg * math.cos(math.radians(HOME[0]))))
-    assert s["global"]["alt_amsl_m"] == pytest.approx(g.alt / 1e3, abs=0.1)
-    assert s["global"]["alt_rel_m"] == pytest.approx(g.relative_alt / 1e3, abs=0.1)
+    # the position is one the vehicle sent while the status command ran (the listener got the
+    # same frames), to the precision of the wire's fields
+    pn, pg = s["position_ned"], s["global"]
+    assert L.seen("LOCAL_POSITION_NED", lambda m: math.dist(
+        (pn["north_m"], pn["east_m"], pn["down_m"]), (m.x, m.y, m.z)) < 1e-4, since=asked), pn
+    assert L.seen("GLOBAL_POSITION_INT", lambda m: (
+        pg["lat_deg"] == pytest.approx(m.lat / 1e7, abs=1e-9) and pg["lon_deg"] == pytest.approx(m.lon / 1e7, abs=1e-9)
+        and pg["alt_amsl_m"] == pytest.approx(m.alt / 1e3, abs=1e-4)
+        and pg["alt_rel_m"] == pytest.approx(m.relative_alt / 1e3, abs=1e-4)), since=asked), pg
+    assert math.dist(from_home(L), (2.0, 1.0, -3.0)) < 0.5          # holding the goto's point
     assert s["attitude_deg"]["yaw"] == pytest.approx(math.degrees(L.get("ATTITUDE").yaw), abs=1.0)
     bat = L.get("BATTERY_STATUS")           # the simulator's battery; MAVLink's unknowns without one
     if bat.battery_remaining == -1:
         assert s["battery"] == {"voltage_v": None, "remaining_percent": None}
-    else:
-        assert s["battery"]["remaining_percent"] == pytest.approx(bat.battery_remaining, abs=1.5)
-        assert s["battery"]["voltage_v"] == pytest.approx(L.get("SYS_STATUS").voltage_battery / 1000, abs=0.05)
+    else:                                   # (it drains: one the vehicle sent while status ran)
+        b = s["battery"]
+        assert L.seen("BATTERY_STATUS", lambda m: b["remaining_percent"] == pytest.approx(
+            m.battery_remaining, abs=1.5), since=asked), b
+        assert L.seen("SYS_STATUS", lambda m: b["voltage_v"] == pytest.approx(
+            m.voltage_battery / 1000, abs=0.05), since=asked), b
     assert s["failsafe"]["action"] == "none" and s["failures"] == []
 
     assert list(s["sector"]) == list(LOOPS)

@@ -10,9 +10,11 @@ from gcs_tools.launcher import Sitl, SitlOptions, free_udp_port  # noqa: F401 (u
 
 
 def sitl_options(**overrides) -> SitlOptions:
-    """Options with every port free and chosen by the test."""
+    """Options with every port free and chosen by the test; the processes block rather than
+    poll for each other (``pin_cpu="none"``: the suite runs other tests on the same cores,
+    docs/testing.md) unless the test asks for a placement."""
     base = dict(speed="max", log_dir=None, hil_port=0, gcs_port=free_udp_port(),
-                api_port=free_udp_port(), gcs_local_port=0, api_local_port=0)
+                api_port=free_udp_port(), gcs_local_port=0, api_local_port=0, pin_cpu="none")
     base.update(overrides)
     return SitlOptions(**base)
 

@@ -108,7 +108,7 @@ def test_sigterm_stops_both_processes_of_the_launcher_cleanly(tmp_path):
     gcs, api = free_udp_port(), free_udp_port()
     proc = subprocess.Popen([sys.executable, "-m", "gcs_tools", "sitl", "--speed", "max", "--hil-port", "0",
                              "--gcs-port", str(gcs), "--api-port", str(api), "--gcs-local-port", "0",
-                             "--api-local-port", "0", "--log-dir", str(tmp_path)],
+                             "--api-local-port", "0", "--log-dir", str(tmp_path), "--pin-cpu", "none"],
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     try:
         lines = []

@@ -1,0 +1,3 @@
+"""The ground-tool tests' shared vehicles (tests/gcs/ground.py)."""
+
+from .ground import gcs_listener, vehicle  # noqa: F401 (fixtures)
