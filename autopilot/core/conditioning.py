@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 
 from .limits import wrap_pi
 from .messages import Vector, Vector3, floats
@@ -63,16 +62,20 @@ class SecondOrderFilter:
 
     The state is the filtered value and its rate; ``reset`` puts the filter at
     rest on a value, so a step from rest never overshoots.
+
+    With A = [[0, 1], [-w^2, -2w]] and B = [0, w^2]^T the ZOH discretisation has a closed form
+    (a double pole at -w): Ad = e^{-wT} [[1 + wT, T], [-w^2 T, 1 - wT]] and
+    Bd = [1 - e^{-wT} (1 + wT), w^2 T e^{-wT}]^T, what ``scipy.signal.cont2discrete(...,
+    method="zoh")`` computes through a matrix exponential (tests/core/test_conditioning.py
+    checks the two agree). Written out because importing scipy.signal took 1.3 s of the
+    autopilot's 3 s start and 80 MB.
     """
 
     def __init__(self, w_f_rad_s: float, Ts_s: float, initial: float):
-        from scipy.signal import cont2discrete      # here: importing the core stays cheap (~1 s)
-        A = np.array([[0.0, 1.0], [-w_f_rad_s**2, -2.0 * w_f_rad_s]])
-        B = np.array([[0.0], [w_f_rad_s**2]])
-        Ad, Bd, *_ = cont2discrete((A, B, np.eye(2), np.zeros((2, 1))), Ts_s, method="zoh")
-        (a00, a01), (a10, a11) = Ad.tolist()
-        b0, b1 = Bd[:, 0].tolist()
-        self._coefficients = (a00, a01, a10, a11, b0, b1)
+        w, T = float(w_f_rad_s), float(Ts_s)
+        e = math.exp(-w * T)
+        self._coefficients = (e * (1.0 + w * T), e * T, -e * w * w * T, e * (1.0 - w * T),
+                              1.0 - e * (1.0 + w * T), w * w * T * e)
         self.reset(initial)
 
     def reset(self, value: float) -> None:

@@ -14,18 +14,19 @@ class LeadCompensator:
 
     Its pole cancels the rotor lag T_i = T_c,i / (tau s + 1) of eq. 17 and puts
     a faster one at T. One first-order section per rotor,
-    y(k) = b0 u(k) + b1 u(k-1) - a1 y(k-1); the coefficients are computed once
-    by scipy.signal.cont2discrete.
+    y(k) = b0 u(k) + b1 u(k-1) - a1 y(k-1); the coefficients are computed once, by
+    Tustin's s = (2/Ts)(z - 1)/(z + 1) on the first-order section: b0 = (2 tau + Ts)/(2 T + Ts),
+    b1 = (Ts - 2 tau)/(2 T + Ts), a1 = (Ts - 2 T)/(2 T + Ts), what
+    ``scipy.signal.cont2discrete(..., method="bilinear")`` gives (tests/core/test_lead.py checks
+    the two agree; scipy.signal is not imported for it: 1.3 s of the autopilot's start).
     """
 
     def __init__(self, tau_s: float, T_s: float, Ts_s: float):
         if not 0.0 < T_s < tau_s:
             raise ValueError(f"lead compensator needs 0 < T < tau, got T={T_s}, tau={tau_s}")
-        from scipy.signal import cont2discrete      # here: importing the core stays cheap (~1 s)
-        num, den, _ = cont2discrete(([tau_s, 1.0], [T_s, 1.0]), Ts_s, method="bilinear")
-        num = np.ravel(num)
-        self.b0, self.b1 = float(num[0] / den[0]), float(num[1] / den[0])
-        self.a1 = float(den[1] / den[0])
+        d = 2.0 * T_s + Ts_s
+        self.b0, self.b1 = (2.0 * tau_s + Ts_s) / d, (Ts_s - 2.0 * tau_s) / d
+        self.a1 = (Ts_s - 2.0 * T_s) / d
         self._u = self._y = [0.0] * ROTORS
 
     def reset(self, steady_value: Vector | float) -> None:

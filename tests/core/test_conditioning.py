@@ -71,3 +71,17 @@ def test_conditioner_limits_then_filters():
     assert c.zeta_d_ned_m == tuple(positions[-1])
     c.hold_position((5.0, 1.0, -2.0))                   # at rest on the vehicle
     assert c.update_position((5.0, 1.0, -2.0)) == (5.0, 1.0, -2.0)
+
+
+@pytest.mark.parametrize("w_f_rad_s, Ts_s", [(2.0, 0.02), (5.0, 0.01), (0.3, 0.05), (40.0, 0.02)])
+def test_the_filters_closed_form_is_scipys_zoh_discretisation(w_f_rad_s, Ts_s):
+    """SecondOrderFilter's coefficients written out equal scipy.signal.cont2discrete's ZOH of
+    w^2 / (s + w)^2 (a matrix exponential) to its rounding."""
+    from scipy.signal import cont2discrete
+
+    w = w_f_rad_s
+    A = np.array([[0.0, 1.0], [-w ** 2, -2.0 * w]])
+    B = np.array([[0.0], [w ** 2]])
+    Ad, Bd, *_ = cont2discrete((A, B, np.eye(2), np.zeros((2, 1))), Ts_s, method="zoh")
+    np.testing.assert_allclose(SecondOrderFilter(w, Ts_s, 0.0)._coefficients,
+                               [*Ad.ravel(), *Bd[:, 0]], rtol=1e-11, atol=1e-15)

@@ -39,3 +39,16 @@ def test_lead_step_response_jumps_by_tau_over_T_then_decays_to_one():
 def test_lead_requires_T_below_tau():
     with pytest.raises(ValueError, match="T < tau"):
         LeadCompensator(0.1, 0.1, 0.02)
+
+
+@pytest.mark.parametrize("tau_s, T_s, Ts_s", [(0.1, 0.02, 0.02), (0.05, 0.01, 0.01), (0.3, 0.05, 0.005)])
+def test_the_tustin_coefficients_are_scipys(tau_s, T_s, Ts_s):
+    """The lead's b0, b1, a1 written out equal scipy.signal.cont2discrete's bilinear
+    (tau s + 1)/(T s + 1)."""
+    from scipy.signal import cont2discrete
+
+    num, den, _ = cont2discrete(([tau_s, 1.0], [T_s, 1.0]), Ts_s, method="bilinear")
+    num = np.ravel(num)
+    lead = LeadCompensator(tau_s, T_s, Ts_s)
+    np.testing.assert_allclose([lead.b0, lead.b1, lead.a1], [num[0] / den[0], num[1] / den[0], den[1] / den[0]],
+                               rtol=1e-14, atol=1e-15)

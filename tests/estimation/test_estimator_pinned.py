@@ -40,9 +40,12 @@ def flight_digest(airframe: str, failures=()) -> str:
 
 
 def test_the_in_process_estimate_is_pinned():
-    assert flight_digest("hummingbird") == "8ae788ae5c086aa48ff8a4d397ea585e91efe6e1a7546f1a0ea769f61dd4d907"
+    # re-pinned once when the controller's filter and lead coefficients became closed forms
+    # (they differ from scipy.signal.cont2discrete's by <= 5e-13 relative; the controller's
+    # own pinned trajectory, tests/core/test_pinned_trajectory.py, held at 1e-12)
+    assert flight_digest("hummingbird") == "fa1b241da4ab9d4ac290b3b879f35f28f6eb8ccde36e7c22fe9af341b5451adb"
     gps = (SensorFailure("gps", FAILURE_INTERMITTENT, 2.0, 6.0),)
-    assert flight_digest("starmac", gps) == "de3b0b5439586e5bdba1a6565fbe56bf666571f831e6f53adc5129c5f2a4afe4"
+    assert flight_digest("starmac", gps) == "bb6cbc4d274453901ce0f5aa40970fcdf913719eab960b88d3520998f1503a31"
 
 
 def test_the_estimate_over_mavlink_is_pinned():
