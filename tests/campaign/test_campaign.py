@@ -34,7 +34,8 @@ def sectorpilot(*args, cwd):
 
 @pytest.fixture(scope="module")
 def campaigns(tmp_path_factory):
-    """The same spec flown on 1 worker (batches of 5) and on 2 (batches of 3)."""
+    """The same spec flown on 1 worker (batches of 5) and on 2 (batches of 3): two Dask local
+    clusters started and stopped. Alone it takes about 15 s; in the parallel suite it runs in the niced CPU group (docs/testing.md), which takes what the SITL tests leave of the two cores, so its wall time there can pass 30 s."""
     root = tmp_path_factory.mktemp("campaign")
     spec = write(root)
     one = sectorpilot("campaign", str(spec), "--workers", "1", "--out", "one", cwd=root)
@@ -122,6 +123,8 @@ def test_the_summary_counts_the_table(campaigns):
 
 
 def test_the_report_of_a_campaign(campaigns):
+    """The report of the campaign (maps, summary): a `sectorpilot report` process that draws
+    with matplotlib. Alone it takes about 8 s; in the parallel suite it runs in the niced CPU group (docs/testing.md), which takes what the SITL tests leave of the two cores, so its wall time there can pass 30 s."""
     root = campaigns[0]
     proc = sectorpilot("report", "one", "--out", "report", "--map", "k_zeta,m_kg", "--versus", "tau_s", cwd=root)
     assert proc.returncode == 0, proc.stderr

@@ -37,6 +37,8 @@ def parts(out: Path) -> dict[str, tuple[int, int]]:
 
 
 def test_a_killed_campaign_resumes_where_it_stopped(tmp_path):
+    """A campaign process killed mid-way and started again (two Dask local clusters).
+    Alone it takes about 16 s; in the parallel suite it runs in the niced CPU group (docs/testing.md), which takes what the SITL tests leave of the two cores, so its wall time there can pass 30 s."""
     spec = write(tmp_path, SLOW, "slow.toml")
     out = tmp_path / "out"
     env = {**os.environ, "MPLBACKEND": "Agg"}
@@ -73,6 +75,7 @@ def test_a_killed_campaign_resumes_where_it_stopped(tmp_path):
 
 
 def test_another_spec_in_the_same_directory_is_refused(tmp_path, capsys):
+    """A campaign flown, then another spec refused in its directory. Alone it takes about 5 s; in the parallel suite it runs in the niced CPU group (docs/testing.md), which takes what the SITL tests leave of the two cores, so its wall time there can pass 30 s."""
     from gcs_tools.cli import main
     spec = write(tmp_path, SLOW.replace("samples = 10", "samples = 1"), "slow.toml")
     out = tmp_path / "out"

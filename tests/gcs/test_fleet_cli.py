@@ -127,6 +127,9 @@ def _children(pid: int) -> list[int]:
 
 
 def test_sitl_count_prints_the_table_and_ctrl_c_stops_every_process(tmp_path):
+    """`sectorpilot sitl --count 3 --per-process 2`: two process pairs hosting three vehicles,
+    each aligning its estimator at speed 1 (what the command runs by default), before Ctrl-C
+    stops them (about 30 s)."""
     import os
     import signal
     import time

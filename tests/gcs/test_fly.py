@@ -15,6 +15,9 @@ CUSTOM_HOLD = 0x03040000
 
 
 def test_fly_takeoff_goto_hold_land_arm_disarm_rtl(vehicle):  # noqa: F811
+    """Every `fly` subcommand in one flight, as a user chains them: twelve `sectorpilot`
+    processes, each connecting MAVSDK afresh (about a wall second each), and a Return from
+    30 m at speed 10, which its clients' wall-clock waits allow (about 45 s in all)."""
     c = ("--connect", vehicle.connect)
     L = vehicle.listener
 

@@ -49,6 +49,8 @@ def passed_near(rows, n, e, alt, tol=0.6):
 
 
 def test_mission_run_plan_then_wpl_download_clear(vehicle, tmp_path):  # noqa: F811
+    """A .plan mission flown to the end, then downloaded, re-uploaded from .waypoints and
+    cleared: five `sectorpilot` processes and a whole mission at speed 10 (about 30 s)."""
     c = ("--connect", vehicle.connect)
     plan_points = [(4.0, 0.0), (4.0, 3.0)]
     write_plan(tmp_path / "square.plan", plan_points)

@@ -87,6 +87,9 @@ USER_TEST = textwrap.dedent('''
 
 
 def test_the_sitl_fixture_works_from_a_test_outside_the_project(tmp_path):
+    """A user's pytest run in a subprocess: four vehicles started one after another (a fixture,
+    the command-line option, a signing key, one shared between two tests), each a pair of
+    processes aligning its estimator: 25-35 s, more when the suite shares the cores."""
     (tmp_path / "test_user.py").write_text(USER_TEST)
     basetemp = tmp_path / "basetemp"
     proc = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider",
