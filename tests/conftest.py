@@ -18,10 +18,13 @@ command line, a report) says so with ``pytestmark = pytest.mark.cpu``.
 from __future__ import annotations
 
 import os
+import subprocess
 import sys
 from pathlib import Path
 
 import pytest
+
+from tests.warm_kernels import KERNELS
 
 # Bytecode caches on, for this run and the processes it starts (PYTHONDONTWRITEBYTECODE may be
 # set in the environment): without them every worker rewrites the asserts of every test module
@@ -35,6 +38,8 @@ SITL_FOLDERS = ("clients", "gcs", "sitl")
 
 CPU_GROUP = "cpu"
 
+WARM_TIMEOUT_S = 300.0
+
 CPU_NICE = 10
 """The CPU tests' worker's niceness (a SITL test's processes, at 0, get the CPU first)."""
 
@@ -45,6 +50,25 @@ the CPU tests, the others SITL tests, which wait more than they compute)."""
 
 def pytest_xdist_auto_num_workers(config) -> int:
     return max(2, WORKERS_PER_CORE * len(os.sched_getaffinity(0)))
+
+
+@pytest.hookimpl(tryfirst=True)
+def pytest_sessionstart(session) -> None:
+    """Before the workers start (or the tests, in one process): the numba kernels compiled into
+    their caches, the three at once (tests/warm_kernels.py). A failure here is the kernels'
+    own tests' to report."""
+    if os.environ.get("PYTEST_XDIST_WORKER") or session.config.option.collectonly:
+        return
+    root = Path(__file__).resolve().parent.parent
+    procs = [subprocess.Popen([sys.executable, "-m", "tests.warm_kernels", kernel], cwd=root,
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+             for kernel in KERNELS]
+    for proc in procs:
+        try:
+            proc.wait(WARM_TIMEOUT_S)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
 
 
 def pytest_configure(config) -> None:
