@@ -18,6 +18,7 @@ command line, a report) says so with ``pytestmark = pytest.mark.cpu``.
 from __future__ import annotations
 
 import os
+import signal
 import subprocess
 import sys
 from pathlib import Path
@@ -32,6 +33,13 @@ from tests.warm_kernels import KERNELS
 # among them, from source at each start.
 sys.dont_write_bytecode = False
 os.environ.pop("PYTHONDONTWRITEBYTECODE", None)
+
+# The Ctrl-C some tests send (SIGINT to `sectorpilot sitl`, to `sectorpilot monitor` through a
+# terminal) must reach the processes they start even when the suite itself was started with
+# SIGINT ignored (`make test &` in a shell without job control): a child inherits an ignored
+# signal, and Python then never raises KeyboardInterrupt. A handler is not inherited.
+if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+    signal.signal(signal.SIGINT, signal.default_int_handler)
 
 SITL_FOLDERS = ("clients", "gcs", "sitl")
 """The folders of tests whose processes wait for each other in wall time."""

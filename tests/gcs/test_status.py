@@ -53,10 +53,10 @@ def test_status_json_matches_the_telemetry(vehicle):  # noqa: F811
     bat = L.get("BATTERY_STATUS")           # the simulator's battery; MAVLink's unknowns without one
     if bat.battery_remaining == -1:
         assert s["battery"] == {"voltage_v": None, "remaining_percent": None}
-    else:                                   # (it drains: one the vehicle sent while status ran)
-        b = s["battery"]
-        assert L.seen("BATTERY_STATUS", lambda m: b["remaining_percent"] == pytest.approx(
-            m.battery_remaining, abs=1.5), since=asked), b
+    else:                                   # (it drains: one the vehicle sent while status ran,
+        b = s["battery"]                    # in BATTERY_STATUS or SYS_STATUS, MAVSDK reads both)
+        assert any(L.seen(kind, lambda m: b["remaining_percent"] == pytest.approx(
+            m.battery_remaining, abs=1.5), since=asked) for kind in ("BATTERY_STATUS", "SYS_STATUS")), b
         assert L.seen("SYS_STATUS", lambda m: b["voltage_v"] == pytest.approx(
             m.voltage_battery / 1000, abs=0.05), since=asked), b
     assert s["failsafe"]["action"] == "none" and s["failures"] == []
